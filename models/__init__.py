@@ -1,0 +1,1 @@
+"""MJCF robots and arenas, shipped inside the wheel as ``wmrsim.models``."""

@@ -1,0 +1,1 @@
+"""Bundled YAML scenarios, shipped inside the wheel as ``wmrsim.scenarios``."""

@@ -1,0 +1,42 @@
+"""The inner-loop interface (DESIGN.md "The loop", step 2)."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from wmrsim.kinematics import Twist
+from wmrsim.registry import Registry
+from wmrsim.robots.base import Robot
+
+INNER_LOOPS: Registry[type["InnerLoop"]] = Registry("inner loop")
+
+
+class InnerLoopParams(BaseModel):
+    """Base of every inner loop's typed parameters (frozen, unknown keys refused)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class InnerLoop(ABC):
+    """Maps (v_c, dv_c/dt) and the measured state to actuator inputs, every physics step."""
+
+    Params: ClassVar[type[InnerLoopParams]] = InnerLoopParams
+    description: ClassVar[str] = ""
+    #: True for loops that need the MuJoCo plant (all but ``ideal``).
+    needs_dynamics: ClassVar[bool] = True
+
+    def __init__(self, params: InnerLoopParams | None = None) -> None:
+        self.params = params if params is not None else self.Params()
+
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
+        """Called once per case, after the world is built."""
+        self.model, self.data, self.robot = model, data, robot
+
+    @abstractmethod
+    def inputs(self, command: Twist, command_rate: Twist, measured: Twist) -> np.ndarray:
+        """Actuator inputs (nu,) before clipping. ``data`` holds positions and velocities (mj_step1)."""

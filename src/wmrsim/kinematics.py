@@ -1,0 +1,127 @@
+"""Pure kinematics of wheeled mobile robots: no MuJoCo, no state.
+
+Conventions (DESIGN.md): pose q = (x, y, theta) of the reference point P (axle midpoint for the
+differential drive), pseudo-velocity (v, omega) in m/s and rad/s, angles wrapped to (-pi, pi],
+wheels ordered (left, right), a positive wheel rate rolls the robot forward.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "Pose",
+    "Twist",
+    "PolarPose",
+    "wrap_angle",
+    "wheels_to_twist",
+    "twist_to_wheels",
+    "selection_matrix",
+    "constraint_matrix",
+    "integrate_unicycle",
+    "polar_pose",
+    "pose_error_in_robot_frame",
+]
+
+
+class Pose(NamedTuple):
+    """Planar pose: x [m], y [m], theta [rad] (counter-clockwise from +x)."""
+
+    x: float
+    y: float
+    theta: float
+
+
+class Twist(NamedTuple):
+    """Pseudo-velocity: forward speed v [m/s] of P and yaw rate omega [rad/s]."""
+
+    v: float
+    omega: float
+
+
+class PolarPose(NamedTuple):
+    """Polar coordinates of the goal seen from the robot (seed 000, "Coordinates Transformation").
+
+    rho [m]: distance to the goal; alpha [rad]: bearing of the goal from the robot's x_R axis;
+    beta [rad]: -theta - alpha measured relative to the goal heading.
+    """
+
+    rho: float
+    alpha: float
+    beta: float
+
+
+def wrap_angle(angle: float) -> float:
+    """Wrap an angle [rad] to (-pi, pi]; -pi itself maps to +pi."""
+    wrapped = math.remainder(angle, 2.0 * math.pi)  # in [-pi, pi]
+    return math.pi if wrapped <= -math.pi else wrapped
+
+
+def wheels_to_twist(w_left: float, w_right: float, *, r: float, b: float) -> Twist:
+    """Differential drive forward kinematics: v = r(wR + wL)/2, omega = r(wR - wL)/(2b).
+
+    w_left, w_right [rad/s] wheel rates; r [m] wheel radius; b [m] half track (seed 001,
+    "Exercise - Open loop control", with d = 2b the distance between the wheels).
+    """
+    return Twist(r * (w_right + w_left) / 2.0, r * (w_right - w_left) / (2.0 * b))
+
+
+def twist_to_wheels(v: float, omega: float, *, r: float, b: float) -> tuple[float, float]:
+    """Inverse of :func:`wheels_to_twist`: wheel rates (left, right) [rad/s]."""
+    return ((v - b * omega) / r, (v + b * omega) / r)
+
+
+def selection_matrix(theta: float, *, d: float = 0.0) -> np.ndarray:
+    """S(q) of seed 003 eq. 12: q_dot = S(q) (v, omega) for a point C at distance d ahead of P.
+
+    With d = 0 (wmrsim's reference point P) this is the unicycle of seed 000.
+    """
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -d * s], [s, d * c], [0.0, 1.0]])
+
+
+def constraint_matrix(theta: float, *, d: float = 0.0) -> np.ndarray:
+    """Pfaffian constraint A(q) of seed 003 eq. 11 (a 1x3 row): A(q) q_dot = 0, A(q) S(q) = 0."""
+    return np.array([[-math.sin(theta), math.cos(theta), -d]])
+
+
+def integrate_unicycle(pose: Pose, v: float, omega: float, dt: float) -> Pose:
+    """Exact pose after moving dt [s] at constant (v, omega): an arc of radius v/omega.
+
+    Straight line when omega ~ 0 (a second-order series keeps it smooth through omega = 0).
+    """
+    x, y, theta = pose
+    dtheta = omega * dt
+    if abs(dtheta) < 1e-9:
+        # sin(a+h)-sin(a) and cos(a+h)-cos(a) expanded to second order in h
+        mid = theta + 0.5 * dtheta
+        dx = v * dt * math.cos(mid)
+        dy = v * dt * math.sin(mid)
+    else:
+        radius = v / omega
+        dx = radius * (math.sin(theta + dtheta) - math.sin(theta))
+        dy = -radius * (math.cos(theta + dtheta) - math.cos(theta))
+    return Pose(x + dx, y + dy, wrap_angle(theta + dtheta))
+
+
+def pose_error_in_robot_frame(pose: Pose, goal: Pose) -> tuple[float, float, float]:
+    """Goal minus pose, rotated into the robot frame: (e1, e2, e3) of seed 003 eq. 28."""
+    c, s = math.cos(pose.theta), math.sin(pose.theta)
+    dx, dy = goal.x - pose.x, goal.y - pose.y
+    return (c * dx + s * dy, -s * dx + c * dy, wrap_angle(goal.theta - pose.theta))
+
+
+def polar_pose(pose: Pose, goal: Pose) -> PolarPose:
+    """(rho, alpha, beta) of seed 000 / seed 001 for a goal with arbitrary heading.
+
+    rho = |goal - P|, alpha = -theta + atan2(dy, dx), beta = -theta - alpha, where theta is measured
+    relative to the goal heading (the seed puts the goal frame at the origin with heading 0).
+    """
+    dx, dy = goal.x - pose.x, goal.y - pose.y
+    rho = math.hypot(dx, dy)
+    alpha = wrap_angle(math.atan2(dy, dx) - pose.theta)
+    beta = wrap_angle(goal.theta - pose.theta - alpha)
+    return PolarPose(rho, alpha, beta)

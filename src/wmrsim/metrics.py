@@ -1,0 +1,164 @@
+"""Metrics over a recorded trajectory (names are a contract, DESIGN.md "Metrics").
+
+Each metric is a function of (Trajectory, Task) registered with its unit and whether lower or
+higher is better. A task lists the metrics it reports; ``score`` thresholds decide pass/fail.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from wmrsim.registry import Registry
+from wmrsim.tasks import Task
+from wmrsim.trajectory import Trajectory
+
+MetricFn = Callable[[Trajectory, Task], "float | None"]
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A named metric: ``fn`` returns a float, or None when it has no value (never settled)."""
+
+    name: str
+    unit: str
+    lower_is_better: bool
+    fn: MetricFn
+    description: str
+
+
+METRICS: Registry[Metric] = Registry("metric")
+
+
+def metric(name: str, unit: str, *, lower_is_better: bool = True) -> Callable[[MetricFn], MetricFn]:
+    def decorator(fn: MetricFn) -> MetricFn:
+        doc = (fn.__doc__ or "").strip().splitlines()[0]
+        METRICS.register(name)(Metric(name, unit, lower_is_better, fn, doc))
+        return fn
+
+    return decorator
+
+
+def _after_transient(traj: Trajectory, task: Task) -> np.ndarray:
+    mask = traj.t >= traj.t[0] + task.params.transient
+    return mask if mask.any() else np.ones_like(mask)
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values)))) if len(values) else 0.0
+
+
+def position_errors(traj: Trajectory, task: Task) -> np.ndarray:
+    goal = task.goal
+    return np.hypot(traj.x - goal.x, traj.y - goal.y)
+
+
+def heading_errors(traj: Trajectory, task: Task) -> np.ndarray:
+    goal = task.goal
+    return np.abs(np.remainder(goal.theta - traj.theta + np.pi, 2.0 * np.pi) - np.pi)
+
+
+@metric("final_position_error", "m")
+def final_position_error(traj: Trajectory, task: Task) -> float:
+    """Distance from P to the goal position at the end of the run."""
+    return float(position_errors(traj, task)[-1])
+
+
+@metric("final_heading_error", "rad")
+def final_heading_error(traj: Trajectory, task: Task) -> float:
+    """|wrap(theta_goal - theta)| at the end of the run."""
+    return float(heading_errors(traj, task)[-1])
+
+
+@metric("settling_time", "s")
+def settling_time(traj: Trajectory, task: Task) -> float | None:
+    """First time after which position and heading errors stay inside the task's settling bands.
+
+    None (JSON null, counted as worst) when the last sample is still outside them.
+    """
+    inside = (position_errors(traj, task) <= task.params.settle_position_tol) & (
+        heading_errors(traj, task) <= task.params.settle_heading_tol
+    )
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(traj.t[outside[-1] + 1] if len(outside) else traj.t[0])
+
+
+@metric("rms_v_tracking_error", "m/s")
+def rms_v_tracking_error(traj: Trajectory, task: Task) -> float:
+    """RMS of v_cmd - v after the task's transient: how well the inner loop tracks speed."""
+    mask = _after_transient(traj, task)
+    return _rms(traj.v_cmd[mask] - traj.v[mask])
+
+
+@metric("rms_omega_tracking_error", "rad/s")
+def rms_omega_tracking_error(traj: Trajectory, task: Task) -> float:
+    """RMS of omega_cmd - omega after the task's transient."""
+    mask = _after_transient(traj, task)
+    return _rms(traj.omega_cmd[mask] - traj.omega[mask])
+
+
+@metric("kinematic_deviation", "m")
+def kinematic_deviation(traj: Trajectory, task: Task) -> float:
+    """Largest distance, at equal times, between this path and the same case on the kinematic plant.
+
+    0 on the kinematic plant itself.
+    """
+    if traj.kinematic is None:
+        return 0.0
+    n = min(len(traj), len(traj.kinematic))
+    return float(np.max(np.hypot(traj.x[:n] - traj.kinematic[:n, 0], traj.y[:n] - traj.kinematic[:n, 1])))
+
+
+@metric("max_lateral_slip", "m/s")
+def max_lateral_slip(traj: Trajectory, task: Task) -> float:
+    """Largest |sideways velocity of P| after the transient: violation of the rolling constraint."""
+    mask = _after_transient(traj, task)
+    return float(np.max(np.abs(traj.lateral_velocity[mask])))
+
+
+@metric("effort", "N^2 m^2 s")
+def effort(traj: Trajectory, task: Task) -> float:
+    """Integral of the sum of squared actuator inputs, sum(tau^2) dt."""
+    return float(np.sum(np.square(traj.inputs)) * traj.dt)
+
+
+@metric("peak_torque", "N m")
+def peak_torque(traj: Trajectory, task: Task) -> float:
+    """Largest |actuator input| over the run."""
+    return float(np.max(np.abs(traj.inputs))) if traj.inputs.size else 0.0
+
+
+@metric("energy", "J")
+def energy(traj: Trajectory, task: Task) -> float:
+    """Integral of sum |tau * joint rate| dt: mechanical work the motors deliver or absorb."""
+    return float(np.sum(np.abs(traj.inputs * traj.joint_rates)) * traj.dt)
+
+
+@metric("path_length", "m")
+def path_length(traj: Trajectory, task: Task) -> float:
+    """Length of the path of P."""
+    return float(np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y))))
+
+
+@metric("saturation_fraction", "-")
+def saturation_fraction(traj: Trajectory, task: Task) -> float:
+    """Fraction of physics steps at which any actuator input was clipped to its limit."""
+    return float(np.mean(traj.saturated)) if len(traj) else 0.0
+
+
+def compute(names: tuple[str, ...], traj: Trajectory, task: Task) -> dict[str, float | None]:
+    """The named metrics for one trajectory."""
+    return {name: METRICS.get(name).fn(traj, task) for name in names}
+
+
+def worst(name: str, values: list[float | None]) -> float | None:
+    """The worst of one metric over cases (None = never reached, the worst of all)."""
+    if any(v is None or (isinstance(v, float) and math.isnan(v)) for v in values):
+        return None
+    m = METRICS.get(name)
+    return max(values) if m.lower_is_better else min(values)

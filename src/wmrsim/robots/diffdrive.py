@@ -1,0 +1,177 @@
+"""The differential-drive robot (``models/diffdrive.xml``): two torque-driven wheels and a caster."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from wmrsim.kinematics import Twist, twist_to_wheels
+from wmrsim.limits import CommandLimits
+from wmrsim.robots.base import ROBOTS, Robot
+
+
+@dataclass(frozen=True)
+class DiffDriveParams:
+    """Physical parameters of a differential drive, read from the compiled MJCF.
+
+    Seed 004's wheel-coordinate model names: m_c, I_c, d_c for the chassis (everything but the
+    wheels: mass [kg], yaw inertia about its own centre of mass [kg m^2], distance of that centre
+    ahead of P [m]); m_w, I_w, I_m for each wheel (mass, inertia about the axle including motor
+    armature, inertia about a vertical diameter); r wheel radius [m]; b half track [m];
+    wheel_damping [N m s/rad] viscous friction of each wheel joint.
+    """
+
+    m_c: float
+    I_c: float
+    d_c: float
+    m_w: float
+    I_w: float
+    I_m: float
+    r: float
+    b: float
+    wheel_damping: float
+
+    @property
+    def m(self) -> float:
+        """Total mass m = m_c + 2 m_w [kg] (seed 004)."""
+        return self.m_c + 2.0 * self.m_w
+
+    @property
+    def d(self) -> float:
+        """Distance [m] from P to the centre of mass of the whole robot (seed 003's d)."""
+        return self.m_c * self.d_c / self.m
+
+    @property
+    def I(self) -> float:  # noqa: E743 - the seeds' name
+        """Yaw inertia [kg m^2] of the rigid robot about the vertical through P.
+
+        Seed 004 writes I = I_c + 2 m_w (d^2 + b^2) + 2 I_m about the chassis centre; moved to P
+        (wheels on the axle through P) it is I_c + m_c d_c^2 + 2 (m_w b^2 + I_m).
+        """
+        return self.I_c + self.m_c * self.d_c**2 + 2.0 * (self.m_w * self.b**2 + self.I_m)
+
+
+@ROBOTS.register("diffdrive")
+class DiffDrive(Robot):
+    """Pioneer-3DX-like differential drive: wheels (left, right) on torque motors, rear caster."""
+
+    name = "diffdrive"
+    model_file = "diffdrive.xml"
+    description = "Pioneer-3DX-like differential drive, 8.95 kg, r=0.0975 m, b=0.19 m, 0.5 N m wheels"
+    default_limits: ClassVar[CommandLimits] = CommandLimits(v_max=1.2, omega_max=3.0, a_max=0.8, alpha_max=3.0)
+    wheels = ("wheel_left", "wheel_right")
+
+    @property
+    def base_height(self) -> float:
+        return self.params.r
+
+    def _bind_robot(self, model: mujoco.MjModel) -> None:
+        p = self.prefix
+        self.wheel_dofs = np.array([model.joint(p + w).dofadr[0] for w in self.wheels])
+        self.actuator_ids = np.array([model.actuator(p + w).id for w in self.wheels])
+        self._B = np.zeros((model.nv, model.nu))
+        for act, dof in zip(self.actuator_ids, self.wheel_dofs):
+            self._B[dof, act] = model.actuator_gear[act, 0]
+        self._limits = np.array(model.actuator_ctrlrange[self.actuator_ids])
+        self.params = self._extract_params(model)
+
+    def _extract_params(self, model: mujoco.MjModel) -> DiffDriveParams:
+        """Masses, inertias and geometry from the compiled model, at the identity pose."""
+        data = mujoco.MjData(model)
+        a = self.free_qpos
+        data.qpos[a : a + 7] = (0, 0, 0, 1, 0, 0, 0)
+        mujoco.mj_kinematics(model, data)
+        wheel_bodies = [model.joint(self.prefix + w).bodyid[0] for w in self.wheels]
+        origin = data.xpos[self.base_body_id]
+
+        def inertia_world(body: int) -> np.ndarray:
+            rot = data.ximat[body].reshape(3, 3)
+            return rot @ np.diag(model.body_inertia[body]) @ rot.T
+
+        chassis = [
+            b for b in range(model.nbody)
+            if self._in_subtree(model, b) and b not in wheel_bodies
+        ]
+        m_c = float(sum(model.body_mass[b] for b in chassis))
+        com = sum(model.body_mass[b] * data.xipos[b] for b in chassis) / m_c - origin
+        I_c = 0.0
+        for b in chassis:
+            offset = data.xipos[b] - origin - com
+            I_c += inertia_world(b)[2, 2] + model.body_mass[b] * (offset[0] ** 2 + offset[1] ** 2)
+        if abs(com[1]) > 1e-9:
+            raise ValueError(f"{self.name}: chassis centre of mass is off the axis of symmetry ({com[1]:.3g} m)")
+        left, right = wheel_bodies
+        axis = model.jnt_axis[model.joint(self.prefix + self.wheels[0]).id]
+        wheel_inertia = inertia_world(left)
+        geom = model.geom(self.prefix + self.wheels[0])
+        return DiffDriveParams(
+            m_c=m_c,
+            I_c=float(I_c),
+            d_c=float(com[0]),
+            m_w=float(model.body_mass[left]),
+            I_w=float(axis @ wheel_inertia @ axis + model.dof_armature[self.wheel_dofs[0]]),
+            I_m=float(wheel_inertia[2, 2]),
+            r=float(geom.size[0]),
+            b=float(abs(data.xpos[left][1] - data.xpos[right][1]) / 2.0),
+            wheel_damping=float(model.dof_damping[self.wheel_dofs[0]]),
+        )
+
+    def _in_subtree(self, model: mujoco.MjModel, body: int) -> bool:
+        while body > 0:
+            if body == self.base_body_id:
+                return True
+            body = model.body_parentid[body]
+        return False
+
+    # ----- readout ------------------------------------------------------------------------------
+    def joint_rates(self, data: mujoco.MjData) -> np.ndarray:
+        return data.qvel[self.wheel_dofs].copy()
+
+    def wheel_rates(self, data: mujoco.MjData) -> tuple[float, float]:
+        """Measured wheel rates (left, right) [rad/s]."""
+        left, right = data.qvel[self.wheel_dofs]
+        return float(left), float(right)
+
+    # ----- maps ---------------------------------------------------------------------------------
+    def velocity_map(self, data: mujoco.MjData) -> np.ndarray:
+        """S over qvel: free-joint linear velocity in world axes, angular in the base frame, wheels.
+
+        Seed 003 eq. 12 with d = 0 (P is the reference point), extended by the wheel rows
+        (1/r, -b/r) and (1/r, b/r) of seed 004's S(q).
+        """
+        theta = self.pose(data).theta
+        r, b = self.params.r, self.params.b
+        S = np.zeros((self.nv, 2))
+        d = self.free_dof
+        S[d, 0], S[d + 1, 0] = math.cos(theta), math.sin(theta)
+        S[d + 5, 1] = 1.0
+        S[self.wheel_dofs[0]] = (1.0 / r, -b / r)
+        S[self.wheel_dofs[1]] = (1.0 / r, b / r)
+        return S
+
+    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist) -> np.ndarray:
+        theta = self.pose(data).theta
+        rate = np.zeros(self.nv)
+        d = self.free_dof
+        vw = twist.v * twist.omega
+        rate[d], rate[d + 1] = -vw * math.sin(theta), vw * math.cos(theta)
+        return rate
+
+    def input_map(self) -> np.ndarray:
+        return self._B
+
+    @property
+    def actuator_dofs(self) -> np.ndarray:
+        return self.wheel_dofs
+
+    @property
+    def input_limits(self) -> np.ndarray:
+        return self._limits
+
+    def wheel_rates_for(self, twist: Twist) -> tuple[float, float]:
+        """Wheel rates (left, right) [rad/s] that realise ``twist`` without slipping."""
+        return twist_to_wheels(twist.v, twist.omega, r=self.params.r, b=self.params.b)

@@ -1,0 +1,208 @@
+"""The closed loop (DESIGN.md "The loop"): Robot readout -> Controller -> InnerLoop -> MuJoCo.
+
+Each physics step: ``mj_step1`` (positions, velocities, M, bias for the current state), read the
+robot, run the kinematic controller every ``control_period``, limit the command, run the inner
+loop, clip the inputs to their limits, ``mj_step2``. ``plant: kinematic`` integrates
+q_dot = S(q) v_c exactly instead. A case that produces NaN, flips the robot or runs away is
+marked ``diverged`` with the time and reason; the other cases still run.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from wmrsim import metrics as metric_fns
+from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
+from wmrsim.dynamics import INNER_LOOPS
+from wmrsim.kinematics import Pose, Twist
+from wmrsim.robots import ROBOTS
+from wmrsim.scenario import Plant, Scenario
+from wmrsim.tasks import TASKS, Task
+from wmrsim.trajectory import Trajectory
+from wmrsim.world import build_world
+
+#: a case diverges when |v| or |omega| exceed this multiple of their command limits
+RUNAWAY_FACTOR = 5.0
+
+
+@dataclass
+class CaseResult:
+    """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail."""
+
+    start: Pose
+    status: str
+    passed: bool
+    failed: list[str]
+    metrics: dict[str, float | None]
+    reason: str | None = None
+    time: float | None = None
+    trajectory: Trajectory | None = field(default=None, repr=False)
+    sim_steps: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "start": list(self.start),
+            "status": self.status,
+            "passed": self.passed,
+            "failed": self.failed,
+            "metrics": self.metrics,
+        }
+        if self.status != "ok":
+            out["reason"] = self.reason
+            out["time"] = self.time
+        return out
+
+
+@dataclass
+class Result:
+    """A scenario's result; ``to_dict()`` is the result JSON of DESIGN.md."""
+
+    scenario: str
+    robot: str
+    plant: str
+    controller: str
+    passed: bool
+    sim_steps: int
+    wall_time_s: float
+    metrics: dict[str, float | None]
+    cases: list[CaseResult]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario,
+            "robot": self.robot,
+            "plant": self.plant,
+            "controller": self.controller,
+            "passed": self.passed,
+            "sim_steps": self.sim_steps,
+            "wall_time_s": self.wall_time_s,
+            "metrics": self.metrics,
+            "cases": [case.to_dict() for case in self.cases],
+        }
+
+
+class Diverged(Exception):
+    def __init__(self, reason: str, t: float, steps: int) -> None:
+        super().__init__(reason)
+        self.reason, self.t, self.steps = reason, t, steps
+
+
+def _make_task(scenario: Scenario) -> Task:
+    return TASKS.get(scenario.task.type)(scenario.task.params)
+
+
+def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> tuple[Trajectory, Diverged | None]:
+    """Run one case; returns its trajectory and the divergence (None if it ran to the end)."""
+    plant = plant or scenario.plant
+    task = _make_task(scenario)
+    robot = ROBOTS.get(scenario.robot)()
+    world = build_world(robot, start, timestep=scenario.timestep, goal=task.goal)
+    model, data = world.model, world.data
+    controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
+    limits = scenario.limits
+    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal))
+
+    kinematic = plant is Plant.kinematic
+    inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
+        None if kinematic else scenario.inner_loop.params
+    )
+    inner.reset(model, data, robot)
+
+    input_limits = robot.input_limits.copy()
+    if scenario.wheel_torque is not None:
+        input_limits = np.clip(input_limits, -scenario.wheel_torque, scenario.wheel_torque)
+    low, high = input_limits[:, 0], input_limits[:, 1]
+    input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
+
+    dt = scenario.timestep
+    n_steps = round(scenario.duration / dt)
+    every = scenario.steps_per_control
+    traj = Trajectory.allocate(n_steps + 1, input_names=input_names, input_limits=input_limits, dt=dt)
+    v_limit = RUNAWAY_FACTOR * limits.v_max
+    omega_limit = RUNAWAY_FACTOR * limits.omega_max
+
+    pose, twist = start, Twist(0.0, 0.0)
+    lateral = 0.0
+    command = target = Twist(0.0, 0.0)
+    tau = np.zeros(model.nu)
+    for i in range(n_steps + 1):
+        t = i * dt
+        if not kinematic:
+            mujoco.mj_step1(model, data)
+            pose = robot.pose(data)
+            forward, lateral, yaw_rate = robot.body_velocity(data)
+            twist = Twist(forward, yaw_rate)
+            if not (math.isfinite(forward) and math.isfinite(yaw_rate) and np.all(np.isfinite(data.qpos))):
+                traj.truncate(i)
+                return traj, Diverged("state is not finite (NaN or inf)", t, i)
+            if not robot.is_upright(data):
+                traj.truncate(i)
+                return traj, Diverged("robot tipped over (base tilted more than 60 degrees)", t, i)
+            if abs(forward) > v_limit or abs(yaw_rate) > omega_limit:
+                traj.truncate(i)
+                return traj, Diverged(
+                    f"runaway state (v={forward:.3g} m/s, omega={yaw_rate:.3g} rad/s beyond "
+                    f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
+        if i % every == 0:
+            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t))
+            target = limits.saturate(controller.command(obs, t))
+        previous, command = command, limits.rate_limit(target, command, dt)
+        rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)
+        if not kinematic:
+            raw = inner.inputs(command, rate, twist)
+            tau = np.clip(raw, low, high)
+            traj.saturated[i] = bool(np.any(tau != raw))
+            data.ctrl[:] = tau
+            traj.joint_rates[i] = robot.joint_rates(data)
+        traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
+        traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
+        traj.v_cmd[i], traj.omega_cmd[i] = command
+        traj.inputs[i] = tau
+        if i == n_steps:
+            break
+        if kinematic:
+            pose = robot.integrate(pose, command, dt)
+            twist = command
+        else:
+            mujoco.mj_step2(model, data)
+    return traj, None
+
+
+def run_case(scenario: Scenario, start: Pose) -> CaseResult:
+    """Simulate one start pose, add the kinematic twin's path, score it."""
+    task = _make_task(scenario)
+    traj, diverged = simulate(scenario, start)
+    if scenario.plant is Plant.mujoco:
+        twin, _ = simulate(scenario, start, plant=Plant.kinematic)
+        traj.kinematic = np.column_stack([twin.x, twin.y])
+    steps = len(traj) - 1 if diverged is None else diverged.steps
+    values = metric_fns.compute(task.metrics, traj, task) if len(traj) > 1 else {m: None for m in task.metrics}
+    failed = [name for name, bound in scenario.score.items() if not bound.passes(values.get(name))]
+    if diverged is not None:
+        return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, steps)
+    return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, sim_steps=steps)
+
+
+def run(scenario: Scenario) -> Result:
+    """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
+    began = time.perf_counter()
+    cases = [run_case(scenario, start) for start in scenario.starts]
+    names = list(cases[0].metrics)
+    aggregate = {name: metric_fns.worst(name, [c.metrics.get(name) for c in cases]) for name in names}
+    return Result(
+        scenario=scenario.name,
+        robot=scenario.robot,
+        plant=scenario.plant.value,
+        controller=scenario.controller.type,
+        passed=all(c.passed for c in cases),
+        sim_steps=sum(c.sim_steps for c in cases),
+        wall_time_s=time.perf_counter() - began,
+        metrics=aggregate,
+        cases=cases,
+    )

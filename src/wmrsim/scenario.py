@@ -1,0 +1,363 @@
+"""YAML scenario -> validated, frozen :class:`Scenario`.
+
+Loading never evaluates anything: YAML goes through ``yaml.safe_load``, ``--set`` values too. Every
+error names the file, the key path, the value given and what was expected, with "did you mean"
+for unknown names, and is raised as :class:`ScenarioError` (the CLI turns it into exit code 2).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from wmrsim.controllers import CONTROLLERS
+from wmrsim.dynamics import INNER_LOOPS
+from wmrsim.kinematics import Pose
+from wmrsim.limits import CommandLimits
+from wmrsim.metrics import METRICS
+from wmrsim.registry import UnknownNameError
+from wmrsim.resources import scenario_dir
+from wmrsim.robots import ROBOTS
+from wmrsim.tasks import TASKS, parse_pose
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input. ``str()`` is the full message: file, key path, value, expectation."""
+
+    def __init__(self, source: str, problems: list[tuple[str, str]]) -> None:
+        self.source = source
+        self.problems = problems
+        lines = [f"{source}: {key}: {message}" if key else f"{source}: {message}" for key, message in problems]
+        super().__init__("\n".join(lines))
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class Plant(str, Enum):
+    mujoco = "mujoco"
+    kinematic = "kinematic"
+
+
+@dataclass(frozen=True)
+class Component:
+    """A registered component chosen by ``type`` with its validated parameters."""
+
+    type: str
+    params: BaseModel
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """A score bound on one metric: ``{max: X}`` and/or ``{min: X}``."""
+
+    max: float | None = None
+    min: float | None = None
+
+    def passes(self, value: float | None) -> bool:
+        if value is None or math.isnan(value):
+            return False
+        return (self.max is None or value <= self.max) and (self.min is None or value >= self.min)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. Built by :func:`load_scenario`; see README "Scenario format"."""
+
+    name: str
+    description: str
+    tags: tuple[str, ...]
+    robot: str
+    plant: Plant
+    duration: float
+    timestep: float
+    control_period: float
+    starts: tuple[Pose, ...]
+    task: Component
+    controller: Component
+    inner_loop: Component
+    limits: CommandLimits
+    wheel_torque: float | None
+    score: dict[str, Threshold]
+    source: str = "<dict>"
+    raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def steps_per_control(self) -> int:
+        return round(self.control_period / self.timestep)
+
+
+class _Top(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    name: str
+    description: str = ""
+    tags: tuple[str, ...] = ()
+    robot: str = "diffdrive"
+    plant: Plant = Plant.mujoco
+    duration: float = Field(gt=0, description="simulated time per case [s]")
+    timestep: float = Field(0.001, gt=0, description="physics step [s]")
+    control_period: float = Field(0.01, gt=0, description="kinematic controller period [s]")
+    start: Any
+    task: dict[str, Any]
+    controller: dict[str, Any]
+    inner_loop: dict[str, Any] = {"type": "computed_torque"}
+    limits: dict[str, Any] = {}
+    score: dict[str, Any] = {}
+    force: bool = Field(False, description="run gains that break the controller's conditions")
+
+    @field_validator("start", mode="before")
+    @classmethod
+    def _starts(cls, value: Any) -> tuple[Pose, ...]:
+        if isinstance(value, (list, tuple)) and value and isinstance(value[0], (list, tuple, dict)):
+            return tuple(parse_pose(v) for v in value)
+        return (parse_pose(value),)
+
+
+class _Limits(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    v_max: float | None = Field(None, gt=0, description="[m/s]")
+    omega_max: float | None = Field(None, gt=0, description="[rad/s]")
+    a_max: float | None = Field(None, gt=0, description="[m/s^2]")
+    alpha_max: float | None = Field(None, gt=0, description="[rad/s^2]")
+    wheel_torque: float | None = Field(None, gt=0, description="[N m], at most the actuator range")
+
+
+class _Bound(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    max: float | None = None
+    min: float | None = None
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _pydantic_problems(exc: ValidationError, prefix: str, model: type[BaseModel]) -> list[tuple[str, str]]:
+    problems = []
+    for err in exc.errors():
+        loc = [str(p) for p in err["loc"]]
+        key = ".".join([prefix, *loc] if prefix else loc)
+        if err["type"] == "extra_forbidden":
+            known = list(model.model_fields)
+            close = difflib.get_close_matches(loc[-1], known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            problems.append((key, f"unknown key{hint}; expected one of: {', '.join(known)}"))
+        elif err["type"] == "missing":
+            problems.append((key, "required key is missing"))
+        else:
+            msg = err["msg"]
+            if msg.startswith("Value error, "):
+                msg = msg[len("Value error, ") :]
+            given = f"got {_describe(err['input'])}: " if "input" in err and err["type"] != "value_error" else ""
+            field_info = model.model_fields.get(loc[0]) if loc else None
+            unit = f" {field_info.description}" if field_info is not None and field_info.description else ""
+            problems.append((key, f"{given}{msg}{' —' + unit if unit else ''}"))
+    return problems
+
+
+def _component(section: dict[str, Any], key: str, registry: Any, problems: list[tuple[str, str]]) -> Component | None:
+    if not isinstance(section, dict):
+        problems.append((key, f"expected a mapping with a 'type', got {_describe(section)}"))
+        return None
+    kind = section.get("type")
+    if kind is None:
+        problems.append((f"{key}.type", f"required key is missing; expected one of: {', '.join(registry.names())}"))
+        return None
+    try:
+        cls = registry.get(kind)
+    except UnknownNameError as exc:
+        problems.append((f"{key}.type", str(exc)))
+        return None
+    params_cls = cls.Params
+    try:
+        params = params_cls(**{k: v for k, v in section.items() if k != "type"})
+    except ValidationError as exc:
+        problems.extend(_pydantic_problems(exc, key, params_cls))
+        return None
+    return Component(kind, params)
+
+
+def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    parts = path.split(".")
+    node: Any = data
+    for i, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            node = node[int(part)]
+        else:
+            node = node.setdefault(part, {})
+        if not isinstance(node, (dict, list)):
+            raise KeyError(".".join(parts[: i + 1]))
+    last = parts[-1]
+    if isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+
+
+def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> dict[str, Any]:
+    """Apply ``key.path=value`` overrides; values are parsed with ``yaml.safe_load``."""
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError(source, [("--set", f"expected key.path=value, got {item!r}")])
+        path, text = item.split("=", 1)
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ScenarioError(source, [(path, f"--set value {text!r} is not valid YAML: {exc}")]) from None
+        try:
+            _set_path(raw, path, value)
+        except (KeyError, IndexError, ValueError):
+            raise ScenarioError(source, [(path, f"--set cannot set this path in the scenario")]) from None
+    return raw
+
+
+def resolve_path(name_or_path: str | Path) -> Path:
+    """A scenario file path, or the bundled scenario of that name (``parking`` -> parking.yaml)."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        if not path.exists():
+            raise ScenarioError(str(path), [("", "file not found")])
+        return path
+    bundled = scenario_dir() / f"{name_or_path}.yaml"
+    if bundled.exists():
+        return bundled
+    names = bundled_scenarios()
+    close = difflib.get_close_matches(str(name_or_path), names, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise ScenarioError(str(name_or_path), [("", f"no such file or bundled scenario{hint}; bundled: {', '.join(names)}")])
+
+
+def bundled_scenarios() -> list[str]:
+    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(str(path), [("", f"cannot read file: {exc.strerror}")]) from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ScenarioError(str(path), [("", f"invalid YAML at {where}{problem}")]) from None
+    if not isinstance(raw, dict):
+        raise ScenarioError(str(path), [("", f"expected a mapping of scenario keys, got {_describe(raw)}")])
+    return raw
+
+
+def load_scenario(
+    source: str | Path | dict[str, Any], *, overrides: list[str] = (), force: bool = False
+) -> Scenario:
+    """Load and validate a scenario from a path, a bundled name or a dict."""
+    if isinstance(source, dict):
+        raw, origin = dict(source), "<dict>"
+    else:
+        path = resolve_path(source)
+        raw, origin = read_yaml(path), str(path)
+    raw = apply_overrides(raw, list(overrides), origin)
+    return validate(raw, origin, force=force)
+
+
+def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenario:
+    problems: list[tuple[str, str]] = []
+    try:
+        top = _Top(**raw)
+    except ValidationError as exc:
+        raise ScenarioError(origin, _pydantic_problems(exc, "", _Top)) from None
+    except TypeError as exc:
+        raise ScenarioError(origin, [("", str(exc))]) from None
+
+    if top.robot not in ROBOTS:
+        problems.append(("robot", str(UnknownNameError("robot", top.robot, ROBOTS.names()))))
+    ratio = top.control_period / top.timestep
+    if abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
+        problems.append(
+            ("control_period", f"got {top.control_period}: must be a whole multiple of timestep ({top.timestep})")
+        )
+
+    task = _component(top.task, "task", TASKS, problems)
+    controller = _component(top.controller, "controller", CONTROLLERS, problems)
+    inner_loop = _component(top.inner_loop, "inner_loop", INNER_LOOPS, problems)
+    if controller is not None and not (force or top.force):
+        for condition in controller.params.violated_conditions():
+            problems.append(
+                (f"controller", f"gains break the condition {condition} of {controller.type}; "
+                 "fix the gains, or pass --force (force: true) to run them anyway")
+            )
+    if inner_loop is not None:
+        needs_dynamics = INNER_LOOPS.get(inner_loop.type).needs_dynamics
+        if top.plant is Plant.mujoco and not needs_dynamics:
+            problems.append(("inner_loop.type", f"{inner_loop.type!r} only works with plant: kinematic"))
+        if top.plant is Plant.kinematic:
+            inner_loop = Component("ideal", INNER_LOOPS.get("ideal").Params())
+
+    limits = None
+    wheel_torque = None
+    try:
+        spec = _Limits(**top.limits)
+        robot_limits = ROBOTS.get(top.robot).default_limits if top.robot in ROBOTS else CommandLimits()
+        limits = CommandLimits(
+            v_max=spec.v_max or robot_limits.v_max,
+            omega_max=spec.omega_max or robot_limits.omega_max,
+            a_max=spec.a_max or robot_limits.a_max,
+            alpha_max=spec.alpha_max or robot_limits.alpha_max,
+        )
+        wheel_torque = spec.wheel_torque
+    except ValidationError as exc:
+        problems.extend(_pydantic_problems(exc, "limits", _Limits))
+
+    score: dict[str, Threshold] = {}
+    task_metrics = TASKS.get(task.type).metrics if task is not None else None
+    for metric_name, bound in top.score.items():
+        key = f"score.{metric_name}"
+        if metric_name not in METRICS:
+            problems.append((key, str(UnknownNameError("metric", metric_name, METRICS.names()))))
+            continue
+        if task_metrics is not None and metric_name not in task_metrics:
+            problems.append((key, f"task {task.type!r} does not report this metric; it reports: {', '.join(task_metrics)}"))
+            continue
+        if not isinstance(bound, dict):
+            problems.append((key, f"expected {{max: X}} or {{min: X}}, got {_describe(bound)}"))
+            continue
+        try:
+            b = _Bound(**bound)
+        except ValidationError as exc:
+            problems.extend(_pydantic_problems(exc, key, _Bound))
+            continue
+        if b.max is None and b.min is None:
+            problems.append((key, "expected {max: X} or {min: X}, got an empty mapping"))
+            continue
+        score[metric_name] = Threshold(max=b.max, min=b.min)
+
+    if problems:
+        raise ScenarioError(origin, problems)
+    return Scenario(
+        name=top.name,
+        description=top.description,
+        tags=top.tags,
+        robot=top.robot,
+        plant=top.plant,
+        duration=top.duration,
+        timestep=top.timestep,
+        control_period=top.control_period,
+        starts=top.start,
+        task=task,
+        controller=controller,
+        inner_loop=inner_loop,
+        limits=limits,
+        wheel_torque=wheel_torque,
+        score=score,
+        source=origin,
+        raw=raw,
+    )

@@ -1,0 +1,99 @@
+"""Tasks: what a scenario asks of the robot, what the controller observes, and which metrics apply."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from wmrsim.kinematics import Pose
+from wmrsim.registry import Registry
+
+TASKS: Registry[type["Task"]] = Registry("task")
+
+
+def parse_pose(value: Any) -> Pose:
+    """A pose from YAML: ``[x, y, theta]`` or ``{x: .., y: .., theta: ..}`` (m, m, rad)."""
+    if isinstance(value, Pose):
+        return value
+    if isinstance(value, dict):
+        unknown = set(value) - {"x", "y", "theta"}
+        if unknown:
+            raise ValueError(f"a pose has keys x, y, theta; got unknown {sorted(unknown)}")
+        value = [value.get("x", 0.0), value.get("y", 0.0), value.get("theta", 0.0)]
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"expected a pose [x, y, theta] (m, m, rad), got {value!r}")
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise ValueError(f"expected three numbers [x, y, theta], got {value!r}")
+    return Pose(float(value[0]), float(value[1]), float(value[2]))
+
+
+class TaskParams(BaseModel):
+    """Base of every task's typed parameters (frozen, unknown keys refused)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    transient: float = Field(
+        0.5, ge=0, description="time [s] excluded from tracking-error and slip metrics"
+    )
+
+
+class Task(ABC):
+    """A task: markers for the world, the goal/reference a controller sees, the metrics that apply."""
+
+    Params: ClassVar[type[TaskParams]] = TaskParams
+    description: ClassVar[str] = ""
+    #: names of the metrics (metrics.py) that this task reports
+    metrics: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, params: TaskParams) -> None:
+        self.params = params
+
+    @property
+    def goal(self) -> Pose | None:
+        """The goal pose, for tasks that have one."""
+        return None
+
+    @abstractmethod
+    def observe(self, t: float) -> dict[str, Any]:
+        """Task fields of the Observation at time t [s] (``goal``, ``reference``)."""
+
+
+class PoseTaskParams(TaskParams):
+    goal: Pose = Field(Pose(0.0, 0.0, 0.0), description="goal pose [x, y, theta] (m, m, rad)")
+    settle_position_tol: float = Field(0.02, gt=0, description="settling band on position [m]")
+    settle_heading_tol: float = Field(0.05, gt=0, description="settling band on heading [rad]")
+
+    @field_validator("goal", mode="before")
+    @classmethod
+    def _pose(cls, value: Any) -> Pose:
+        return parse_pose(value)
+
+
+COMMON_METRICS = (
+    "rms_v_tracking_error",
+    "rms_omega_tracking_error",
+    "kinematic_deviation",
+    "max_lateral_slip",
+    "effort",
+    "peak_torque",
+    "energy",
+    "path_length",
+    "saturation_fraction",
+)
+
+
+@TASKS.register("pose")
+class PoseTask(Task):
+    """Reach a goal pose and stay there (point stabilization, seed 003 Fig. 2)."""
+
+    Params = PoseTaskParams
+    description = "reach and hold a goal pose"
+    metrics = ("final_position_error", "final_heading_error", "settling_time", *COMMON_METRICS)
+
+    @property
+    def goal(self) -> Pose:
+        return self.params.goal
+
+    def observe(self, t: float) -> dict[str, Any]:
+        return {"goal": self.params.goal}

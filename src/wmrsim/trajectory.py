@@ -1,0 +1,75 @@
+"""The recorded trajectory of one case: plain arrays, one row per physics step (plus the last state)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+BASE_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd", "lateral_velocity")
+
+
+@dataclass
+class Trajectory:
+    """Arrays over time (SI units). ``inputs`` and ``joint_rates`` are (n, nu) in actuator order.
+
+    ``saturated`` is True at a step where any input was clipped to its limit. ``kinematic`` holds the
+    (x, y) path [m] of the same case on the kinematic plant, for ``kinematic_deviation``.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    v_cmd: np.ndarray
+    omega_cmd: np.ndarray
+    lateral_velocity: np.ndarray
+    inputs: np.ndarray
+    joint_rates: np.ndarray
+    saturated: np.ndarray
+    input_names: tuple[str, ...]
+    input_limits: np.ndarray
+    dt: float
+    kinematic: np.ndarray | None = None
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @classmethod
+    def allocate(cls, n: int, *, input_names: tuple[str, ...], input_limits: np.ndarray, dt: float) -> "Trajectory":
+        nu = len(input_names)
+        arrays = {name: np.zeros(n) for name in BASE_COLUMNS}
+        return cls(
+            **arrays,
+            inputs=np.zeros((n, nu)),
+            joint_rates=np.zeros((n, nu)),
+            saturated=np.zeros(n, dtype=bool),
+            input_names=input_names,
+            input_limits=input_limits,
+            dt=dt,
+        )
+
+    def truncate(self, n: int) -> None:
+        """Keep the first n rows (a diverged case stops early)."""
+        for name in (*BASE_COLUMNS, "inputs", "joint_rates", "saturated"):
+            setattr(self, name, getattr(self, name)[:n])
+        self.extra = {k: v[:n] for k, v in self.extra.items()}
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Name -> column, in CSV order: the base columns, then tau_<input>, rate_<input>, extras."""
+        cols = {name: getattr(self, name) for name in BASE_COLUMNS}
+        for i, name in enumerate(self.input_names):
+            cols[f"tau_{name}"] = self.inputs[:, i]
+        for i, name in enumerate(self.input_names):
+            cols[f"rate_{name}"] = self.joint_rates[:, i]
+        cols.update(self.extra)
+        return cols
+
+    def write_csv(self, path: Path) -> None:
+        cols = self.columns()
+        table = np.column_stack(list(cols.values()))
+        np.savetxt(path, table, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")

@@ -1,0 +1,65 @@
+"""Compose a simulation world with dm_control.mjcf: arena + robot + task markers.
+
+Every world is the arena of ``models/arena.xml`` with the robot's MJCF attached at its start pose
+(the free joint goes on the attachment frame, so it moves P) and non-colliding markers for the
+task (a goal-pose arrow; later: walls, reference paths, a ball). Markers are visual only
+(contype = conaffinity = 0) unless a task asks for a physical object.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+from dm_control import mjcf
+
+from wmrsim.kinematics import Pose
+from wmrsim.resources import model_path
+from wmrsim.robots.base import Robot
+
+
+@dataclass
+class World:
+    """A compiled world: the MjModel, a matching MjData and the robot bound to it."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    robot: Robot
+    mjcf_root: mjcf.RootElement
+
+
+def _yaw_quat(theta: float) -> list[float]:
+    return [math.cos(theta / 2.0), 0.0, 0.0, math.sin(theta / 2.0)]
+
+
+def add_goal_marker(arena: mjcf.RootElement, goal: Pose, *, name: str = "goal") -> None:
+    """A flat disc and an arrow along the goal heading, drawn on the floor (no collision)."""
+    body = arena.worldbody.add("body", name=name, pos=[goal.x, goal.y, 0.0], quat=_yaw_quat(goal.theta))
+    visual = dict(contype=0, conaffinity=0, group=2)
+    body.add("geom", name=f"{name}_disc", type="cylinder", size=[0.08, 0.001], pos=[0, 0, 0.001],
+             rgba=[0.1, 0.7, 0.2, 0.5], **visual)
+    body.add("geom", name=f"{name}_arrow", type="capsule", fromto=[0, 0, 0.004, 0.25, 0, 0.004],
+             size=[0.012], rgba=[0.1, 0.7, 0.2, 0.9], **visual)
+
+
+def build_world(
+    robot: Robot,
+    start: Pose,
+    *,
+    timestep: float,
+    goal: Pose | None = None,
+) -> World:
+    """Compile the arena with ``robot`` standing at ``start`` and an optional goal marker."""
+    arena = mjcf.from_path(str(model_path("arena.xml")))
+    arena.option.timestep = timestep
+    if goal is not None:
+        add_goal_marker(arena, goal)
+    frame = arena.attach(robot.mjcf_model())
+    frame.add("freejoint")
+    model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+    data = mujoco.MjData(model)
+    robot.bind(model, base_body=robot.prefix)
+    robot.set_pose(data, start)
+    mujoco.mj_forward(model, data)
+    return World(model=model, data=data, robot=robot, mjcf_root=arena)
