@@ -88,6 +88,20 @@ def settling_time(traj: Trajectory, task: Task) -> float | None:
     return float(traj.t[outside[-1] + 1] if len(outside) else traj.t[0])
 
 
+@metric("rms_cross_track_error", "m")
+def rms_cross_track_error(traj: Trajectory, task: Task) -> float:
+    """RMS of the signed distance from the task's path, after the transient (path/tracking tasks)."""
+    mask = _after_transient(traj, task)
+    return _rms(task.cross_track_errors(traj)[mask])
+
+
+@metric("max_cross_track_error", "m")
+def max_cross_track_error(traj: Trajectory, task: Task) -> float:
+    """Largest |distance from the task's path| after the transient (path/tracking tasks)."""
+    mask = _after_transient(traj, task)
+    return float(np.max(np.abs(task.cross_track_errors(traj)[mask])))
+
+
 @metric("rms_v_tracking_error", "m/s")
 def rms_v_tracking_error(traj: Trajectory, task: Task) -> float:
     """RMS of v_cmd - v after the task's transient: how well the inner loop tracks speed."""

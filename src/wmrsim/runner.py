@@ -102,7 +102,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     plant = plant or scenario.plant
     task = _make_task(scenario)
     robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, start, timestep=scenario.timestep, goal=task.goal)
+    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate)
     model, data = world.model, world.data
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
@@ -123,7 +123,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     dt = scenario.timestep
     n_steps = round(scenario.duration / dt)
     every = scenario.steps_per_control
-    traj = Trajectory.allocate(n_steps + 1, input_names=input_names, input_limits=input_limits, dt=dt)
+    traj = Trajectory.allocate(n_steps + 1, nq=model.nq, input_names=input_names, input_limits=input_limits, dt=dt)
     v_limit = RUNAWAY_FACTOR * limits.v_max
     omega_limit = RUNAWAY_FACTOR * limits.omega_max
 
@@ -160,6 +160,9 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             traj.saturated[i] = bool(np.any(tau != raw))
             data.ctrl[:] = tau
             traj.joint_rates[i] = robot.joint_rates(data)
+        else:
+            traj.joint_rates[i] = (robot.velocity_map(data) @ np.asarray(twist))[robot.actuator_dofs]
+        traj.qpos[i] = data.qpos
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
         traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
         traj.v_cmd[i], traj.omega_cmd[i] = command
@@ -169,6 +172,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
         if kinematic:
             pose = robot.integrate(pose, command, dt)
             twist = command
+            robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)
     return traj, None

@@ -14,6 +14,7 @@ BASE_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd", "lat
 class Trajectory:
     """Arrays over time (SI units). ``inputs`` and ``joint_rates`` are (n, nu) in actuator order.
 
+    ``qpos`` is MuJoCo's full generalized position (n, nq), for replay and rendering.
     ``saturated`` is True at a step where any input was clipped to its limit. ``kinematic`` holds the
     (x, y) path [m] of the same case on the kinematic plant, for ``kinematic_deviation``.
     """
@@ -30,6 +31,7 @@ class Trajectory:
     inputs: np.ndarray
     joint_rates: np.ndarray
     saturated: np.ndarray
+    qpos: np.ndarray
     input_names: tuple[str, ...]
     input_limits: np.ndarray
     dt: float
@@ -37,7 +39,7 @@ class Trajectory:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
     @classmethod
-    def allocate(cls, n: int, *, input_names: tuple[str, ...], input_limits: np.ndarray, dt: float) -> "Trajectory":
+    def allocate(cls, n: int, *, nq: int, input_names: tuple[str, ...], input_limits: np.ndarray, dt: float) -> "Trajectory":
         nu = len(input_names)
         arrays = {name: np.zeros(n) for name in BASE_COLUMNS}
         return cls(
@@ -45,6 +47,7 @@ class Trajectory:
             inputs=np.zeros((n, nu)),
             joint_rates=np.zeros((n, nu)),
             saturated=np.zeros(n, dtype=bool),
+            qpos=np.zeros((n, nq)),
             input_names=input_names,
             input_limits=input_limits,
             dt=dt,
@@ -52,7 +55,7 @@ class Trajectory:
 
     def truncate(self, n: int) -> None:
         """Keep the first n rows (a diverged case stops early)."""
-        for name in (*BASE_COLUMNS, "inputs", "joint_rates", "saturated"):
+        for name in (*BASE_COLUMNS, "inputs", "joint_rates", "saturated", "qpos"):
             setattr(self, name, getattr(self, name)[:n])
         self.extra = {k: v[:n] for k, v in self.extra.items()}
 

@@ -9,6 +9,7 @@ task (a goal-pose arrow; later: walls, reference paths, a ball). Markers are vis
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -48,13 +49,16 @@ def build_world(
     start: Pose,
     *,
     timestep: float,
-    goal: Pose | None = None,
+    decorate: Callable[[mjcf.RootElement], None] | None = None,
 ) -> World:
-    """Compile the arena with ``robot`` standing at ``start`` and an optional goal marker."""
+    """Compile the arena with ``robot`` standing at ``start``.
+
+    ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling.
+    """
     arena = mjcf.from_path(str(model_path("arena.xml")))
     arena.option.timestep = timestep
-    if goal is not None:
-        add_goal_marker(arena, goal)
+    if decorate is not None:
+        decorate(arena)
     frame = arena.attach(robot.mjcf_model())
     frame.add("freejoint")
     model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())

@@ -57,6 +57,7 @@ class Robot(ABC):
         self.free_dof = int(model.jnt_dofadr[jnt])
         self.nv = model.nv
         self.nu = model.nu
+        self._model = model
         self._bind_robot(model)
         self._bound = True
 
@@ -129,6 +130,19 @@ class Robot(ABC):
     def set_twist(self, data: mujoco.MjData, twist: Twist) -> None:
         """Set qvel = S (v, omega): the robot rolls at ``twist`` without slipping."""
         data.qvel[:] = self.velocity_map(data) @ np.asarray(twist)
+
+    def set_kinematic_state(self, data: mujoco.MjData, pose: Pose, twist: Twist, dt: float) -> None:
+        """Kinematic plant bookkeeping: joints advance by S v dt, the base is put exactly at ``pose``.
+
+        Keeps ``data.qpos`` meaningful (wheel angles included) for replay and rendering.
+        """
+        qvel = self.velocity_map(data) @ np.asarray(twist)
+        mujoco.mj_integratePos(self._model, data.qpos, qvel, dt)
+        a = self.free_qpos
+        data.qpos[a : a + 3] = (pose.x, pose.y, self.base_height)
+        half = 0.5 * pose.theta
+        data.qpos[a + 3 : a + 7] = (math.cos(half), 0.0, 0.0, math.sin(half))
+        data.qvel[:] = qvel
 
     def integrate(self, pose: Pose, twist: Twist, dt: float) -> Pose:
         """Kinematic plant: exact pose after dt [s] at constant twist (unicycle about P)."""

@@ -1,11 +1,12 @@
-"""Tasks: what a scenario asks of the robot, what the controller observes, and which metrics apply."""
+"""The task interface: what a scenario asks of the robot, what the controller observes, which metrics apply."""
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from wmrsim.kinematics import Pose
 from wmrsim.registry import Registry
@@ -58,18 +59,15 @@ class Task(ABC):
     def observe(self, t: float) -> dict[str, Any]:
         """Task fields of the Observation at time t [s] (``goal``, ``reference``)."""
 
+    def decorate(self, arena: Any) -> None:
+        """Add the task's markers and objects to the arena (a dm_control.mjcf root) before compiling."""
 
-class PoseTaskParams(TaskParams):
-    goal: Pose = Field(Pose(0.0, 0.0, 0.0), description="goal pose [x, y, theta] (m, m, rad)")
-    settle_position_tol: float = Field(0.02, gt=0, description="settling band on position [m]")
-    settle_heading_tol: float = Field(0.05, gt=0, description="settling band on heading [rad]")
-
-    @field_validator("goal", mode="before")
-    @classmethod
-    def _pose(cls, value: Any) -> Pose:
-        return parse_pose(value)
+    def cross_track_errors(self, traj: Any) -> np.ndarray:
+        """Signed distance [m] of P from the task's path at every sample (path and tracking tasks)."""
+        raise NotImplementedError(f"task {type(self).__name__} has no path")
 
 
+#: metrics every task reports (metrics.py names)
 COMMON_METRICS = (
     "rms_v_tracking_error",
     "rms_omega_tracking_error",
@@ -81,19 +79,3 @@ COMMON_METRICS = (
     "path_length",
     "saturation_fraction",
 )
-
-
-@TASKS.register("pose")
-class PoseTask(Task):
-    """Reach a goal pose and stay there (point stabilization, seed 003 Fig. 2)."""
-
-    Params = PoseTaskParams
-    description = "reach and hold a goal pose"
-    metrics = ("final_position_error", "final_heading_error", "settling_time", *COMMON_METRICS)
-
-    @property
-    def goal(self) -> Pose:
-        return self.params.goal
-
-    def observe(self, t: float) -> dict[str, Any]:
-        return {"goal": self.params.goal}
