@@ -29,6 +29,13 @@ from wmrsim.world import build_world
 
 #: a case diverges when |v| or |omega| exceed this multiple of their command limits
 RUNAWAY_FACTOR = 5.0
+#: MuJoCo warnings that mean it reset an unstable simulation
+_BAD_STATE_WARNINGS = [
+    ("bad qacc", mujoco.mjtWarning.mjWARN_BADQACC),
+    ("bad qvel", mujoco.mjtWarning.mjWARN_BADQVEL),
+    ("bad qpos", mujoco.mjtWarning.mjWARN_BADQPOS),
+    ("bad ctrl", mujoco.mjtWarning.mjWARN_BADCTRL),
+]
 
 
 @dataclass
@@ -151,7 +158,11 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
                     f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
         if i % every == 0:
             obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t))
-            target = limits.saturate(controller.command(obs, t))
+            raw_command = controller.command(obs, t)
+            if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
+                traj.truncate(i)
+                return traj, Diverged(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
+            target = limits.saturate(raw_command)
         previous, command = command, limits.rate_limit(target, command, dt)
         rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)
         if not kinematic:
@@ -175,6 +186,10 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)
+            bad = [name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0]
+            if bad:
+                traj.truncate(i + 1)
+                return traj, Diverged(f"MuJoCo found an unstable state ({', '.join(bad)}) and reset it", t + dt, i + 1)
     return traj, None
 
 

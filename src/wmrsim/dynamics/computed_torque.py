@@ -90,4 +90,7 @@ class ComputedTorque(InnerLoop):
             Mbar, bias, Bbar = reduced_dynamics_analytic(self.robot.params, measured)
         else:
             Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, self.robot, measured, M=self._M)
-        return np.linalg.lstsq(Bbar, Mbar @ u + bias, rcond=None)[0]
+        force = Mbar @ u + bias
+        if Bbar.shape[0] == Bbar.shape[1]:
+            return np.linalg.solve(Bbar, force)
+        return np.linalg.lstsq(Bbar, force, rcond=None)[0]  # more inputs than pseudo-velocities
