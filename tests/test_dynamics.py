@@ -71,7 +71,7 @@ def test_velocity_error_decays_at_the_inner_loop_gain(world, model_source):
         mujoco.mj_step1(model, data)
         measured = robot.twist(data)
         errors.append(np.subtract(command, measured))
-        data.ctrl[:] = loop.inputs(command, Twist(0.0, 0.0), measured)
+        data.ctrl[:] = loop.inputs(command, Twist(0.0, 0.0), measured, robot.pose(data))
         mujoco.mj_step2(model, data)
     errors = np.array(errors)
     t = 0.1 - model.opt.timestep

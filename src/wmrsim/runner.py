@@ -34,7 +34,6 @@ _BAD_STATE_WARNINGS = [
     ("bad qacc", mujoco.mjtWarning.mjWARN_BADQACC),
     ("bad qvel", mujoco.mjtWarning.mjWARN_BADQVEL),
     ("bad qpos", mujoco.mjtWarning.mjWARN_BADQPOS),
-    ("bad ctrl", mujoco.mjtWarning.mjWARN_BADCTRL),
 ]
 
 
@@ -143,9 +142,9 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
         if not kinematic:
             mujoco.mj_step1(model, data)
             pose = robot.pose(data)
-            forward, lateral, yaw_rate = robot.body_velocity(data)
+            forward, lateral, yaw_rate = robot.body_velocity(data, pose)
             twist = Twist(forward, yaw_rate)
-            if not (math.isfinite(forward) and math.isfinite(yaw_rate) and np.all(np.isfinite(data.qpos))):
+            if not (math.isfinite(forward) and math.isfinite(yaw_rate) and math.isfinite(pose.x + pose.y + pose.theta)):
                 traj.truncate(i)
                 return traj, Diverged("state is not finite (NaN or inf)", t, i)
             if not robot.is_upright(data):
@@ -166,13 +165,16 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
         previous, command = command, limits.rate_limit(target, command, dt)
         rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)
         if not kinematic:
-            raw = inner.inputs(command, rate, twist)
+            raw = inner.inputs(command, rate, twist, pose)
+            if not math.isfinite(float(np.sum(raw))):
+                traj.truncate(i)
+                return traj, Diverged(f"inner loop returned non-finite inputs {raw.tolist()}", t, i)
             tau = np.clip(raw, low, high)
-            traj.saturated[i] = bool(np.any(tau != raw))
+            traj.saturated[i] = not np.array_equal(tau, raw)
             data.ctrl[:] = tau
             traj.joint_rates[i] = robot.joint_rates(data)
         else:
-            traj.joint_rates[i] = (robot.velocity_map(data) @ np.asarray(twist))[robot.actuator_dofs]
+            traj.joint_rates[i] = (robot.velocity_map(data, pose) @ np.asarray(twist))[robot.actuator_dofs]
         traj.qpos[i] = data.qpos
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
         traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
@@ -186,10 +188,10 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)
-            bad = [name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0]
-            if bad:
+            if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
+                bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0)
                 traj.truncate(i + 1)
-                return traj, Diverged(f"MuJoCo found an unstable state ({', '.join(bad)}) and reset it", t + dt, i + 1)
+                return traj, Diverged(f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it", t + dt, i + 1)
     return traj, None
 
 

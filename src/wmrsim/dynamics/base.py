@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from wmrsim.kinematics import Twist
+from wmrsim.kinematics import Pose, Twist
 from wmrsim.registry import Registry
 from wmrsim.robots.base import Robot
 
@@ -38,5 +38,8 @@ class InnerLoop(ABC):
         self.model, self.data, self.robot = model, data, robot
 
     @abstractmethod
-    def inputs(self, command: Twist, command_rate: Twist, measured: Twist) -> np.ndarray:
-        """Actuator inputs (nu,) before clipping. ``data`` holds positions and velocities (mj_step1)."""
+    def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
+        """Actuator inputs (nu,) before clipping, from v_c, dv_c/dt and the measured twist and pose.
+
+        ``data`` holds the current positions and velocities (after mj_step1).
+        """

@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop, InnerLoopParams
-from wmrsim.kinematics import Twist
+from wmrsim.kinematics import Pose, Twist
 from wmrsim.robots.base import Robot
 from wmrsim.robots.diffdrive import DiffDrive, DiffDriveParams
 
@@ -35,19 +35,25 @@ class ComputedTorqueParams(InnerLoopParams):
 
 
 def reduced_dynamics_mjcf(
-    model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, twist: Twist, *, M: np.ndarray | None = None
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    robot: Robot,
+    twist: Twist,
+    *,
+    pose: Pose | None = None,
+    M: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Mbar [2x2], Vbar v + Fbar [2], Bbar [2xnu]) from MuJoCo at the current state.
 
-    Needs M and qfrc_bias for the state in ``data`` (after mj_step1 or mj_forward). ``M`` is an
-    optional (nv, nv) buffer for the dense inertia.
+    Needs M and qfrc_bias for the state in ``data`` (after mj_step1 or mj_forward). ``pose`` is
+    the robot's pose if already read; ``M`` an optional (nv, nv) buffer for the dense inertia.
     """
-    S = robot.velocity_map(data)
+    S = robot.velocity_map(data, pose)
     if M is None:
         M = np.empty((model.nv, model.nv))
     mujoco.mj_fullM(model, data, M)
     Mbar = S.T @ M @ S
-    bias = S.T @ (M @ robot.velocity_map_rate(data, twist) + data.qfrc_bias - data.qfrc_passive)
+    bias = S.T @ (M @ robot.velocity_map_rate(data, twist, pose) + data.qfrc_bias - data.qfrc_passive)
     return Mbar, bias, S.T @ robot.input_map()
 
 
@@ -84,13 +90,15 @@ class ComputedTorque(InnerLoop):
         self._gains = np.array([self.params.k_v, self.params.k_omega])
         self._M = np.empty((model.nv, model.nv))
 
-    def inputs(self, command: Twist, command_rate: Twist, measured: Twist) -> np.ndarray:
+    def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
         u = np.asarray(command_rate) + self._gains * (np.asarray(command) - np.asarray(measured))
         if self.params.model is ModelSource.analytic:
             Mbar, bias, Bbar = reduced_dynamics_analytic(self.robot.params, measured)
         else:
-            Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, self.robot, measured, M=self._M)
+            Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, self.robot, measured, pose=pose, M=self._M)
         force = Mbar @ u + bias
-        if Bbar.shape[0] == Bbar.shape[1]:
-            return np.linalg.solve(Bbar, force)
+        if Bbar.shape == (2, 2):  # Cramer's rule: numpy's solve costs more than the physics step
+            (a, b), (c, d) = Bbar
+            det = a * d - b * c
+            return np.array([d * force[0] - b * force[1], a * force[1] - c * force[0]]) / det
         return np.linalg.lstsq(Bbar, force, rcond=None)[0]  # more inputs than pseudo-velocities

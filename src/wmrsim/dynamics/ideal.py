@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop
-from wmrsim.kinematics import Twist
+from wmrsim.kinematics import Pose, Twist
 
 
 @INNER_LOOPS.register("ideal")
@@ -19,5 +19,5 @@ class Ideal(InnerLoop):
     description = "perfect velocity tracking (kinematic plant only)"
     needs_dynamics = False
 
-    def inputs(self, command: Twist, command_rate: Twist, measured: Twist) -> np.ndarray:
+    def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
         return np.zeros(0)

@@ -12,7 +12,7 @@ import numpy as np
 from pydantic import Field
 
 from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop, InnerLoopParams
-from wmrsim.kinematics import Twist
+from wmrsim.kinematics import Pose, Twist
 from wmrsim.robots.base import Robot
 
 
@@ -35,8 +35,8 @@ class SpeedPI(InnerLoop):
         self._limits = robot.input_limits
         self._dofs = robot.actuator_dofs
 
-    def inputs(self, command: Twist, command_rate: Twist, measured: Twist) -> np.ndarray:
-        target = (self.robot.velocity_map(self.data) @ np.asarray(command))[self._dofs]
+    def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
+        target = (self.robot.velocity_map(self.data, pose) @ np.asarray(command))[self._dofs]
         error = target - self.data.qvel[self._dofs]
         tau = self.params.k_p * error + self.params.k_i * self._integral
         free = (tau > self._limits[:, 0]) & (tau < self._limits[:, 1])

@@ -74,9 +74,12 @@ class Robot(ABC):
         theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
         return Pose(float(qpos[a]), float(qpos[a + 1]), theta)
 
-    def body_velocity(self, data: mujoco.MjData) -> tuple[float, float, float]:
-        """(forward, lateral, yaw rate) of P: [m/s, m/s, rad/s]. Lateral is the slip (should be 0)."""
-        _, _, theta = self.pose(data)
+    def body_velocity(self, data: mujoco.MjData, pose: Pose | None = None) -> tuple[float, float, float]:
+        """(forward, lateral, yaw rate) of P: [m/s, m/s, rad/s]. Lateral is the slip (should be 0).
+
+        ``pose``: the current pose if already read (saves reading it again).
+        """
+        theta = (pose or self.pose(data)).theta
         d = self.free_dof
         vx, vy = data.qvel[d], data.qvel[d + 1]
         c, s = math.cos(theta), math.sin(theta)
@@ -97,11 +100,11 @@ class Robot(ABC):
 
     # ----- maps for the inner loops ------------------------------------------------------------
     @abstractmethod
-    def velocity_map(self, data: mujoco.MjData) -> np.ndarray:
-        """S: (nv, 2) with qvel = S (v, omega) under rolling without slipping."""
+    def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
+        """S: (nv, 2) with qvel = S (v, omega) under rolling without slipping (``pose`` if read)."""
 
     @abstractmethod
-    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist) -> np.ndarray:
+    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist, pose: Pose | None = None) -> np.ndarray:
         """S_dot (v, omega): (nv,), the part of qacc that comes from S changing with the pose."""
 
     @abstractmethod

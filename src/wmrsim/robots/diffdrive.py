@@ -9,7 +9,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from wmrsim.kinematics import Twist, twist_to_wheels
+from wmrsim.kinematics import Pose, Twist, twist_to_wheels
 from wmrsim.limits import CommandLimits
 from wmrsim.robots.base import ROBOTS, Robot
 
@@ -137,13 +137,13 @@ class DiffDrive(Robot):
         return float(left), float(right)
 
     # ----- maps ---------------------------------------------------------------------------------
-    def velocity_map(self, data: mujoco.MjData) -> np.ndarray:
+    def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
         """S over qvel: free-joint linear velocity in world axes, angular in the base frame, wheels.
 
         Seed 003 eq. 12 with d = 0 (P is the reference point), extended by the wheel rows
         (1/r, -b/r) and (1/r, b/r) of seed 004's S(q).
         """
-        theta = self.pose(data).theta
+        theta = (pose or self.pose(data)).theta
         r, b = self.params.r, self.params.b
         S = np.zeros((self.nv, 2))
         d = self.free_dof
@@ -153,8 +153,8 @@ class DiffDrive(Robot):
         S[self.wheel_dofs[1]] = (1.0 / r, b / r)
         return S
 
-    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist) -> np.ndarray:
-        theta = self.pose(data).theta
+    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist, pose: Pose | None = None) -> np.ndarray:
+        theta = (pose or self.pose(data)).theta
         rate = np.zeros(self.nv)
         d = self.free_dof
         vw = twist.v * twist.omega
