@@ -24,6 +24,11 @@ __all__ = [
     "integrate_unicycle",
     "polar_pose",
     "pose_error_in_robot_frame",
+    "pose_in_frame",
+    "chained_form",
+    "chained_form_inverse",
+    "twist_to_chained_inputs",
+    "chained_inputs_to_twist",
 ]
 
 
@@ -125,3 +130,52 @@ def polar_pose(pose: Pose, goal: Pose) -> PolarPose:
     alpha = wrap_angle(math.atan2(dy, dx) - pose.theta)
     beta = wrap_angle(goal.theta - pose.theta - alpha)
     return PolarPose(rho, alpha, beta)
+
+
+def pose_in_frame(pose: Pose, frame: Pose) -> Pose:
+    """``pose`` expressed in the coordinates of ``frame`` (a pose in the same world frame).
+
+    Position rotated by -frame.theta about the frame's origin; heading wrap(theta - frame.theta).
+    """
+    c, s = math.cos(frame.theta), math.sin(frame.theta)
+    dx, dy = pose.x - frame.x, pose.y - frame.y
+    return Pose(c * dx + s * dy, -s * dx + c * dy, wrap_angle(pose.theta - frame.theta))
+
+
+def chained_form(pose: Pose) -> tuple[float, float, float]:
+    """Chained-form coordinates (eta1, eta2, eta3) of seed 003 eq. 51.
+
+    eta1 = x cos(theta) + y sin(theta)   [m]
+    eta2 = theta                         [rad]
+    eta3 = x sin(theta) - y cos(theta)   [m]
+
+    Along the unicycle q_dot = (v cos(theta), v sin(theta), omega) these obey (seed 003 eq. 52)
+    eta1' = v1, eta2' = v2, eta3' = eta1 v2 with v1 = v - eta3 omega, v2 = omega:
+      eta1' = v cos^2 + v sin^2 + (-x sin(theta) + y cos(theta)) omega = v - eta3 omega,
+      eta3' = v cos sin - v sin cos + (x cos(theta) + y sin(theta)) omega = eta1 omega.
+    (The standard chained form z1' = u1, z2' = u2, z3' = z2 u1 with z1 = eta2, z2 = eta1, z3 = eta3.)
+    The map is a global diffeomorphism for theta in R; with theta wrapped it jumps at theta = +-pi.
+    """
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    return (x * c + y * s, theta, x * s - y * c)
+
+
+def chained_form_inverse(eta: tuple[float, float, float]) -> Pose:
+    """The pose whose chained-form coordinates are ``eta`` (the transpose of eq. 51's rotation):
+
+    x = eta1 cos(eta2) + eta3 sin(eta2), y = eta1 sin(eta2) - eta3 cos(eta2), theta = eta2 (wrapped).
+    """
+    eta1, eta2, eta3 = eta
+    c, s = math.cos(eta2), math.sin(eta2)
+    return Pose(eta1 * c + eta3 * s, eta1 * s - eta3 * c, wrap_angle(eta2))
+
+
+def twist_to_chained_inputs(eta: tuple[float, float, float], twist: Twist) -> tuple[float, float]:
+    """Chained-form inputs (v1 [m/s], v2 [rad/s]) = (v - eta3 omega, omega) (seed 003 eq. 52)."""
+    return (twist.v - eta[2] * twist.omega, twist.omega)
+
+
+def chained_inputs_to_twist(eta: tuple[float, float, float], v1: float, v2: float) -> Twist:
+    """Inverse of :func:`twist_to_chained_inputs`: v = v1 + eta3 v2, omega = v2."""
+    return Twist(v1 + eta[2] * v2, v2)

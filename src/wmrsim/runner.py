@@ -106,7 +106,11 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     model, data = world.model, world.data
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
-    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal))
+    geometry = getattr(robot, "params", None)
+    controller.reset(ControllerContext(
+        limits=limits, start=start, goal=task.goal,
+        wheel_radius=getattr(geometry, "r", None), half_track=getattr(geometry, "b", None),
+    ))
 
     kinematic = plant is Plant.kinematic
     inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
@@ -150,7 +154,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
                     f"runaway state (v={forward:.3g} m/s, omega={yaw_rate:.3g} rad/s beyond "
                     f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
         if i % every == 0:
-            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t))
+            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t), **task.measure(pose))
             target = limits.saturate(controller.command(obs, t))
         previous, command = command, limits.rate_limit(target, command, dt)
         rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)

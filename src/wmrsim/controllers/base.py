@@ -31,11 +31,17 @@ class Observation:
 
 @dataclass(frozen=True)
 class ControllerContext:
-    """Fixed facts for one case: the command limits and the task's goal (if any)."""
+    """Fixed facts for one case: the command limits, the task's goal (if any), the wheel geometry.
+
+    ``wheel_radius`` r [m] and ``half_track`` b [m] are the robot's (None for robots without a
+    differential wheel pair); controllers that speak in wheel rates (``open_loop``) need them.
+    """
 
     limits: CommandLimits
     start: Pose
     goal: Pose | None = None
+    wheel_radius: float | None = None
+    half_track: float | None = None
 
 
 class ControllerParams(BaseModel):

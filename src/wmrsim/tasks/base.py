@@ -59,6 +59,14 @@ class Task(ABC):
     def observe(self, t: float) -> dict[str, Any]:
         """Task fields of the Observation at time t [s] (``goal``, ``reference``)."""
 
+    def measure(self, pose: Pose) -> dict[str, Any]:
+        """Relative measurements of the task's objects from the robot's pose (Observation fields).
+
+        E.g. the wall task's distance and relative angle to the wall, as ``reference``. A task
+        returns a field either here or from :meth:`observe`, never from both.
+        """
+        return {}
+
     def decorate(self, arena: Any) -> None:
         """Add the task's markers and objects to the arena (a dm_control.mjcf root) before compiling."""
 

@@ -1,0 +1,186 @@
+"""Point stabilization by time-varying feedback (seed 003 eqs. 46-54).
+
+Brockett's condition (seed 001, seed 003) rules out any smooth time-invariant feedback that makes a
+pose of the unicycle asymptotically stable. Both laws here escape it through explicit time
+dependence: Samson's smooth time-periodic law (slow, at most t^-1/2) and M'Closkey-Murray's
+continuous, homogeneous law on the chained form (exponential in the homogeneous norm).
+
+Both work in the goal frame: the pose q = (x, y, theta) below is the robot's pose expressed in the
+goal's coordinates (:func:`~wmrsim.kinematics.pose_in_frame`), so the goal is the origin with
+heading 0, as the seed assumes "without loss of generality". Time t [s] is the case's time.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import Field
+
+from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, ControllerParams, Observation
+from wmrsim.kinematics import (
+    Pose,
+    Twist,
+    chained_form,
+    chained_inputs_to_twist,
+    pose_error_in_robot_frame,
+    pose_in_frame,
+)
+
+
+def sinc(x: float) -> float:
+    """sin(x)/x, equal to 1 at x = 0 (Taylor series below |x| = 1e-4, exact to double precision)."""
+    return 1.0 - x * x / 6.0 if abs(x) < 1e-4 else math.sin(x) / x
+
+
+class SamsonParams(ControllerParams):
+    k1: float = Field(1.0, description="longitudinal error gain [1/s] (seed 003 eq. 49)")
+    k2: float = Field(4.0, description="lateral error gain [1/m^2] (seed 003 eq. 49)")
+    k3: float = Field(1.5, description="heading error gain [1/s] (seed 003 eq. 49)")
+    k5: float = Field(0.5, description="gain pulling the virtual reference back to the goal [1/s] (eq. 47)")
+    excitation_gain: float = Field(
+        2.0, description="gain k_g of g = k_g ||e_p||^2 sin(Omega t) [1/(m s)], seed 003 eq. 48 has 1"
+    )
+    excitation_power: float = Field(
+        2.0, ge=1, description="exponent p of g = k_g ||e_p||^p sin(Omega t) [-], seed 003 eq. 48 has 2"
+    )
+    excitation_frequency: float = Field(
+        1.0, gt=0, description="Omega of the excitation sin(Omega t) [rad/s], seed 003 eq. 48 has 1"
+    )
+
+    def violated_conditions(self) -> list[str]:
+        """Seed 003 (after eq. 50): k1, k2, k3, k5 > 0; and g must excite (k_g > 0), or Brockett bites."""
+        broken = [f"{name} > 0 (got {name}={getattr(self, name)})"
+                  for name in ("k1", "k2", "k3", "k5") if not getattr(self, name) > 0]
+        if not self.excitation_gain > 0:
+            broken.append(
+                f"excitation_gain > 0 (got {self.excitation_gain}; without the time-varying term no "
+                "smooth feedback stabilizes a pose, Brockett's condition)"
+            )
+        return broken
+
+
+@CONTROLLERS.register("samson_time_varying")
+class SamsonTimeVarying(Controller):
+    """Samson's smooth time-periodic point stabilizer (seed 003 eqs. 46-49).
+
+    A virtual reference cart moves on the goal's x axis, q_r = (x_r, 0, 0), v_r = (v_r, 0)
+    (eq. 46), and the robot tracks it with the Samson tracking law (eq. 49), while the cart itself
+    is driven home by
+
+        x_r' = v_r = -k5 x_r + g(e_p, t),   g = k_g ||e_p||^2 sin(Omega t)       (eqs. 47-48)
+
+    with e_p = (e1, e2, e3) = T_e(q_r - q), the error in the robot frame (eq. 28, e3 in rad), so
+    ||e_p||^2 = e1^2 + e2^2 + e3^2 mixes m^2 and rad^2 as the seed does. The velocity command is
+
+        v     = v_r cos(e3) + k1 e1
+        omega = k2 v_r (sin(e3)/e3) e2 + k3 e3                                 (eq. 49)
+
+    Derivation (the seed's eq. 49 omits omega_r, which is 0 here). With omega_r = 0 the tracking
+    error obeys e1' = omega e2 - v + v_r cos e3, e2' = -omega e1 + v_r sin e3, e3' = -omega, so
+    the law gives e1' = omega e2 - k1 e1, e3' = -k2 v_r sinc(e3) e2 - k3 e3, and
+    V = (e1^2 + e2^2)/2 + e3^2/(2 k2) has V' = -k1 e1^2 - (k3/k2) e3^2 <= 0. Where e_p != 0 the
+    excitation g keeps v_r moving, which is what makes e2 observable in V' (the LaSalle argument);
+    as e_p -> 0, g -> 0 and x_r -> 0 at rate k5. Convergence is slow: smooth time-periodic laws
+    converge at most like t^-1/2 (seed 003, after eq. 50).
+
+    Signs: the seed's (and wmrsim's) e = T_e(q_r - q); all gains positive. The reference state x_r
+    starts at 0 (on the goal) and is advanced between calls by the held v_r, exactly as the
+    reference cart would move. Eq. 50 (dv_c/dt) is not needed: the runner's inner loop receives the
+    rate of the rate-limited command. Sign convention of the parameters: all positive (seed).
+    """
+
+    Params = SamsonParams
+    description = "Samson's smooth time-periodic point stabilization (slow, t^-1/2)"
+    seed_reference = "seed 003 eqs. 46-49"
+
+    def reset(self, context: ControllerContext) -> None:
+        super().reset(context)
+        if context.goal is None:
+            raise ValueError("samson_time_varying needs a task with a goal pose")
+        self.x_r = 0.0
+        self._last: tuple[float, float] | None = None  # (t, v_r) of the previous call
+
+    def command(self, obs: Observation, t: float) -> Twist:
+        p = self.params
+        if self._last is not None:
+            t_prev, v_r_prev = self._last
+            self.x_r += v_r_prev * (t - t_prev)
+        q = pose_in_frame(obs.pose, obs.goal)
+        e1, e2, e3 = pose_error_in_robot_frame(q, Pose(self.x_r, 0.0, 0.0))
+        g = p.excitation_gain * (e1 * e1 + e2 * e2 + e3 * e3) ** (0.5 * p.excitation_power) * math.sin(p.excitation_frequency * t)
+        v_r = -p.k5 * self.x_r + g
+        self._last = (t, v_r)
+        return Twist(v_r * math.cos(e3) + p.k1 * e1, p.k2 * v_r * sinc(e3) * e2 + p.k3 * e3)
+
+
+class ChainedFormParams(ControllerParams):
+    rate: float = Field(
+        1.0, gt=0, description="time scale lambda [1/s]: gains and frequency of eq. 53 times lambda (seed: 1)"
+    )
+    length_scale: float = Field(
+        1.0, gt=0, description="length L [m] that makes eta1, eta3 dimensionless (seed: 1 m)"
+    )
+    rho_min: float = Field(
+        1e-9, gt=0, description="homogeneous norm below which the command is exactly zero [-]"
+    )
+
+
+@CONTROLLERS.register("chained_form")
+class ChainedForm(Controller):
+    """M'Closkey-Murray exponential stabilizer on the chained form (seed 003 eqs. 51-54).
+
+    Coordinates (eq. 51, :func:`~wmrsim.kinematics.chained_form`), in the goal frame and scaled
+    by the length L: z1 = eta1 / L, z2 = eta2 = theta, z3 = eta3 / L. Then (eq. 52)
+
+        z1' = u1 = (v - eta3 omega) / L,   z2' = u2 = omega,   z3' = z1 u2
+
+    (eta3' = eta1 omega, divided by L). The law (eqs. 53-54), time-scaled by lambda = ``rate``:
+
+        u1 = lambda (-z1 + (z3 / rho) cos(lambda t))
+        u2 = lambda (-z2 - (z3^2 / rho^3) sin(lambda t))
+        rho = (z1^4 + z2^4 + z3^2)^(1/4)
+
+    and back to the robot: omega = u2, v = L u1 + eta3 omega.
+
+    Why it works. The closed loop is homogeneous of degree 0 for the dilation
+    (z1, z2, z3) -> (s z1, s z2, s^2 z3), under which rho has degree 1; such a (continuous,
+    time-periodic) system that is asymptotically stable is exponentially stable in rho:
+    rho(t) <= C rho(0) exp(-gamma t). The mechanism: z1 low-pass filters (z3/rho) cos t, lagging
+    it by 45 degrees, so z1 u2 contains -(z3^3/rho^4)(cos t + sin t) sin t / 2 + ..., whose average
+    -(z3^3/rho^4)/4 shrinks z3. Time-scaling by lambda multiplies gamma by lambda exactly (the
+    closed loop in tau = lambda t is the seed's), and gamma(lambda = 1) ~= 0.27 1/s on the unit
+    chained form (tests/test_stabilization.py fits it). The law is continuous at rho = 0 since
+    |z3| <= rho^2 gives |z3|/rho <= rho and z3^2/rho^3 <= rho; below ``rho_min`` it returns zero.
+
+    The seed's eq. 52 prints eta3' = n1 v2: n1 is eta1 (a garbled eta). The seed's normalization
+    (L = 1 m) mixes metres and radians in rho, as does any L; L sets which counts as "large".
+    Sign convention: the seed's, all terms as printed; the heading is wrapped, so starts need
+    |theta - theta_goal| < pi.
+    """
+
+    Params = ChainedFormParams
+    description = "M'Closkey-Murray homogeneous time-varying stabilization (exponential)"
+    seed_reference = "seed 003 eqs. 51-54"
+
+    def reset(self, context: ControllerContext) -> None:
+        super().reset(context)
+        if context.goal is None:
+            raise ValueError("chained_form needs a task with a goal pose")
+
+    def command(self, obs: Observation, t: float) -> Twist:
+        p = self.params
+        eta = chained_form(pose_in_frame(obs.pose, obs.goal))
+        z1, z2, z3 = eta[0] / p.length_scale, eta[1], eta[2] / p.length_scale
+        rho = (z1**4 + z2**4 + z3**2) ** 0.25
+        if rho < p.rho_min:
+            return Twist(0.0, 0.0)
+        lam = p.rate
+        u1 = lam * (-z1 + z3 / rho * math.cos(lam * t))
+        u2 = lam * (-z2 - z3 * z3 / rho**3 * math.sin(lam * t))
+        return chained_inputs_to_twist(eta, p.length_scale * u1, u2)
+
+
+def homogeneous_norm(pose: Pose, goal: Pose, *, length_scale: float = 1.0) -> float:
+    """rho of seed 003 eq. 54 for ``pose`` relative to ``goal`` (the chained form's distance) [-]."""
+    eta1, eta2, eta3 = chained_form(pose_in_frame(pose, goal))
+    return ((eta1 / length_scale) ** 4 + eta2**4 + (eta3 / length_scale) ** 2) ** 0.25
