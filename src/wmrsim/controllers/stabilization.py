@@ -34,11 +34,11 @@ def sinc(x: float) -> float:
 
 class SamsonParams(ControllerParams):
     k1: float = Field(1.0, description="longitudinal error gain [1/s] (seed 003 eq. 49)")
-    k2: float = Field(4.0, description="lateral error gain [1/m^2] (seed 003 eq. 49)")
-    k3: float = Field(1.5, description="heading error gain [1/s] (seed 003 eq. 49)")
+    k2: float = Field(10.0, description="lateral error gain [1/m^2] (seed 003 eq. 49)")
+    k3: float = Field(1.0, description="heading error gain [1/s] (seed 003 eq. 49)")
     k5: float = Field(0.5, description="gain pulling the virtual reference back to the goal [1/s] (eq. 47)")
     excitation_gain: float = Field(
-        2.0, description="gain k_g of g = k_g ||e_p||^2 sin(Omega t) [1/(m s)], seed 003 eq. 48 has 1"
+        5.0, description="gain k_g of g = k_g ||e_p||^2 sin(Omega t) [1/(m s)], seed 003 eq. 48 has 1"
     )
     excitation_power: float = Field(
         2.0, ge=1, description="exponent p of g = k_g ||e_p||^p sin(Omega t) [-], seed 003 eq. 48 has 2"
@@ -83,6 +83,11 @@ class SamsonTimeVarying(Controller):
     as e_p -> 0, g -> 0 and x_r -> 0 at rate k5. Convergence is slow: smooth time-periodic laws
     converge at most like t^-1/2 (seed 003, after eq. 50).
 
+    Not in the seed: v_r is clipped to the command limit +-v_max. Far from the goal g grows like
+    ||e_p||^2; once the robot's command saturates, e_p grows with x_r and x_r' ~ x_r^2 escapes in
+    finite time (a start 0.7 m away did, at v_max = 0.5 m/s). The clip keeps the virtual cart
+    within reach and changes nothing near the goal.
+
     Signs: the seed's (and wmrsim's) e = T_e(q_r - q); all gains positive. The reference state x_r
     starts at 0 (on the goal) and is advanced between calls by the held v_r, exactly as the
     reference cart would move. Eq. 50 (dv_c/dt) is not needed: the runner's inner loop receives the
@@ -90,7 +95,7 @@ class SamsonTimeVarying(Controller):
     """
 
     Params = SamsonParams
-    description = "Samson's smooth time-periodic point stabilization (slow, t^-1/2)"
+    description = "Samson's smooth time-periodic point stabilization (slow: a power of t)"
     seed_reference = "seed 003 eqs. 46-49"
 
     def reset(self, context: ControllerContext) -> None:
@@ -108,7 +113,8 @@ class SamsonTimeVarying(Controller):
         q = pose_in_frame(obs.pose, obs.goal)
         e1, e2, e3 = pose_error_in_robot_frame(q, Pose(self.x_r, 0.0, 0.0))
         g = p.excitation_gain * (e1 * e1 + e2 * e2 + e3 * e3) ** (0.5 * p.excitation_power) * math.sin(p.excitation_frequency * t)
-        v_r = -p.k5 * self.x_r + g
+        v_max = self.context.limits.v_max
+        v_r = min(max(-p.k5 * self.x_r + g, -v_max), v_max)
         self._last = (t, v_r)
         return Twist(v_r * math.cos(e3) + p.k1 * e1, p.k2 * v_r * sinc(e3) * e2 + p.k3 * e3)
 
