@@ -38,13 +38,13 @@ class SamsonParams(ControllerParams):
     k3: float = Field(1.0, description="heading error gain [1/s] (seed 003 eq. 49)")
     k5: float = Field(0.5, description="gain pulling the virtual reference back to the goal [1/s] (eq. 47)")
     excitation_gain: float = Field(
-        5.0, description="gain k_g of g = k_g ||e_p||^2 sin(Omega t) [1/(m s)], seed 003 eq. 48 has 1"
+        5.0, description="gain k_g of g = k_g ||e_p||^p sin(W t) [m^(1-p)/s], seed 003 eq. 48 has 1"
     )
     excitation_power: float = Field(
-        2.0, ge=1, description="exponent p of g = k_g ||e_p||^p sin(Omega t) [-], seed 003 eq. 48 has 2"
+        2.0, ge=1, description="exponent p of g = k_g ||e_p||^p sin(W t) [-], seed 003 eq. 48 has 2"
     )
     excitation_frequency: float = Field(
-        1.0, gt=0, description="Omega of the excitation sin(Omega t) [rad/s], seed 003 eq. 48 has 1"
+        1.0, gt=0, description="frequency W of the excitation sin(W t) [rad/s], seed 003 eq. 48 has 1"
     )
 
     def violated_conditions(self) -> list[str]:
@@ -67,10 +67,11 @@ class SamsonTimeVarying(Controller):
     (eq. 46), and the robot tracks it with the Samson tracking law (eq. 49), while the cart itself
     is driven home by
 
-        x_r' = v_r = -k5 x_r + g(e_p, t),   g = k_g ||e_p||^2 sin(Omega t)       (eqs. 47-48)
+        x_r' = v_r = -k5 x_r + g(e_p, t),   g = k_g ||e_p||^p sin(W t)       (eqs. 47-48)
 
     with e_p = (e1, e2, e3) = T_e(q_r - q), the error in the robot frame (eq. 28, e3 in rad), so
-    ||e_p||^2 = e1^2 + e2^2 + e3^2 mixes m^2 and rad^2 as the seed does. The velocity command is
+    ||e_p||^2 = e1^2 + e2^2 + e3^2 mixes m^2 and rad^2 as the seed does (generalized here to
+    g = k_g ||e_p||^p sin(W t); the seed has k_g = 1, p = 2, W = 1 rad/s). The velocity command is
 
         v     = v_r cos(e3) + k1 e1
         omega = k2 v_r (sin(e3)/e3) e2 + k3 e3                                 (eq. 49)
@@ -80,18 +81,26 @@ class SamsonTimeVarying(Controller):
     the law gives e1' = omega e2 - k1 e1, e3' = -k2 v_r sinc(e3) e2 - k3 e3, and
     V = (e1^2 + e2^2)/2 + e3^2/(2 k2) has V' = -k1 e1^2 - (k3/k2) e3^2 <= 0. Where e_p != 0 the
     excitation g keeps v_r moving, which is what makes e2 observable in V' (the LaSalle argument);
-    as e_p -> 0, g -> 0 and x_r -> 0 at rate k5. Convergence is slow: smooth time-periodic laws
-    converge at most like t^-1/2 (seed 003, after eq. 50).
+    as e_p -> 0, g -> 0 and x_r -> 0 at rate k5.
+
+    Convergence is slow (seed 003 after eq. 50: smooth time-periodic laws converge at most like
+    t^-1/2). Averaging makes it quantitative near the goal, with e2 dominant: e3 is e2 v_r
+    filtered by the pole k3, e3 ~ -k2 v_r e2 / (k3 + i W); x_r filters g, so v_r = g iW / (k5 + iW);
+    and e2' ~ v_r e3. With g = k_g |e2|^p sin(W t) the average is e2' = -(K / 2p) e2^(2p+1),
+        K = p k2 k_g^2 k3 W^2 / ((k3^2 + W^2)(k5^2 + W^2)),
+    so e2^(-2p) = e2(0)^(-2p) + K t and e2 ~ t^(-1/(2p)): t^-1/4 for the seed's p = 2, the
+    t^-1/2 bound only for p = 1 (a g that is not smooth at e_p = 0). ``excitation_power`` sets p;
+    tests/test_stabilization.py checks the law and K on the kinematic plant.
 
     Not in the seed: v_r is clipped to the command limit +-v_max. Far from the goal g grows like
     ||e_p||^2; once the robot's command saturates, e_p grows with x_r and x_r' ~ x_r^2 escapes in
-    finite time (a start 0.7 m away did, at v_max = 0.5 m/s). The clip keeps the virtual cart
+    finite time (parking_samson's start (-0.6, 0.3, 0.5) did, with k_g = 2, k2 = 4, v_max = 0.5 m/s). The clip keeps the virtual cart
     within reach and changes nothing near the goal.
 
     Signs: the seed's (and wmrsim's) e = T_e(q_r - q); all gains positive. The reference state x_r
     starts at 0 (on the goal) and is advanced between calls by the held v_r, exactly as the
     reference cart would move. Eq. 50 (dv_c/dt) is not needed: the runner's inner loop receives the
-    rate of the rate-limited command. Sign convention of the parameters: all positive (seed).
+    rate of the rate-limited command.
     """
 
     Params = SamsonParams
