@@ -66,7 +66,7 @@ Segment = Annotated[Union[WheelsSegment, LineSegment, ArcSegment, TurnSegment], 
 
 
 class OpenLoopParams(ControllerParams):
-    segments: tuple[Segment, ...] = Field(min_length=1, description="the motion, in order")
+    segments: tuple[Segment, ...] = Field(description="the motion, in order (at least one segment)")
     ramp: float = Field(
         0.0, ge=0,
         description="[s] rest-to-rest linear ramps at both ends of every segment (0: piecewise constant)",
@@ -74,6 +74,8 @@ class OpenLoopParams(ControllerParams):
 
     @model_validator(mode="after")
     def _ramps_fit(self) -> "OpenLoopParams":
+        if not self.segments:
+            raise ValueError("segments: expected at least one segment (kind: wheels, line, arc or turn)")
         for i, seg in enumerate(self.segments):
             if 2.0 * self.ramp > seg.duration + BOUNDARY_TOL:
                 raise ValueError(
