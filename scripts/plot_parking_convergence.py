@@ -51,7 +51,8 @@ def main() -> int:
         ax.semilogy(t, distance, color=colour, label=f"{scenario.controller.type}: distance [m]")
         ax.semilogy(t, heading, color=colour, ls=":", label=f"{scenario.controller.type}: |heading error| [rad]")
         if scenario.controller.type == "chained_form":
-            rho = np.array([homogeneous_norm(Pose(x, y, th), goal) for x, y, th in zip(traj.x, traj.y, traj.theta)])[::step]
+            poses = zip(traj.x[::step], traj.y[::step], traj.theta[::step])
+            rho = np.array([homogeneous_norm(Pose(x, y, th), goal) for x, y, th in poses])
             late = t > 10.0
             slope, offset = np.polyfit(t[late], np.log(rho[late]), 1)
             ax.semilogy(t, rho, color=colour, ls="--", lw=1, label="chained_form: rho")

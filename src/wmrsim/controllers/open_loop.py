@@ -9,7 +9,6 @@ is the point: nothing corrects a modelling error (seed 001's list of open-loop d
 from __future__ import annotations
 
 import bisect
-import math
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator

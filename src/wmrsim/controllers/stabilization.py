@@ -94,8 +94,8 @@ class SamsonTimeVarying(Controller):
 
     Not in the seed: v_r is clipped to the command limit +-v_max. Far from the goal g grows like
     ||e_p||^2; once the robot's command saturates, e_p grows with x_r and x_r' ~ x_r^2 escapes in
-    finite time (parking_samson's start (-0.6, 0.3, 0.5) did, with k_g = 2, k2 = 4, v_max = 0.5 m/s). The clip keeps the virtual cart
-    within reach and changes nothing near the goal.
+    finite time (parking_samson's start (-0.6, 0.3, 0.5) did, with k_g = 2, k2 = 4 and
+    v_max = 0.5 m/s). The clip keeps the virtual cart within reach and changes nothing near the goal.
 
     Signs: the seed's (and wmrsim's) e = T_e(q_r - q); all gains positive. The reference state x_r
     starts at 0 (on the goal) and is advanced between calls by the held v_r, exactly as the
@@ -121,7 +121,8 @@ class SamsonTimeVarying(Controller):
             self.x_r += v_r_prev * (t - t_prev)
         q = pose_in_frame(obs.pose, obs.goal)
         e1, e2, e3 = pose_error_in_robot_frame(q, Pose(self.x_r, 0.0, 0.0))
-        g = p.excitation_gain * (e1 * e1 + e2 * e2 + e3 * e3) ** (0.5 * p.excitation_power) * math.sin(p.excitation_frequency * t)
+        size = (e1 * e1 + e2 * e2 + e3 * e3) ** (0.5 * p.excitation_power)
+        g = p.excitation_gain * size * math.sin(p.excitation_frequency * t)
         v_max = self.context.limits.v_max
         v_r = min(max(-p.k5 * self.x_r + g, -v_max), v_max)
         self._last = (t, v_r)
@@ -163,9 +164,12 @@ class ChainedForm(Controller):
     rho(t) <= C rho(0) exp(-gamma t). The mechanism: z1 low-pass filters (z3/rho) cos t, lagging
     it by 45 degrees, so z1 u2 contains -(z3^3/rho^4)(cos t + sin t) sin t / 2 + ..., whose average
     -(z3^3/rho^4)/4 shrinks z3. Time-scaling by lambda multiplies gamma by lambda exactly (the
-    closed loop in tau = lambda t is the seed's), and gamma(lambda = 1) ~= 0.27 1/s on the unit
-    chained form (tests/test_stabilization.py fits it). The law is continuous at rho = 0 since
-    |z3| <= rho^2 gives |z3|/rho <= rho and z3^2/rho^3 <= rho; below ``rho_min`` it returns zero.
+    closed loop in tau = lambda t is the seed's), and gamma(lambda = 1) = 0.119 1/s on the unit
+    chained form, the same from every start tried (a fit of log rho over t in [20, 60] s of an RK4
+    integration; tests/test_stabilization.py fits it again on the robot). Position and heading
+    errors are of order rho (z1 ~ rho cos t), so they shrink at the same rate, oscillating.
+    The law is continuous at rho = 0 since |z3| <= rho^2 gives |z3|/rho <= rho and
+    z3^2/rho^3 <= rho; below ``rho_min`` it returns zero.
 
     The seed's eq. 52 prints eta3' = n1 v2: n1 is eta1 (a garbled eta). The seed's normalization
     (L = 1 m) mixes metres and radians in rho, as does any L; L sets which counts as "large".
