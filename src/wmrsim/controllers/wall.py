@@ -23,8 +23,8 @@ class WallFollowerParams(ControllerParams):
     def _critical_damping(cls, data: Any) -> Any:
         if isinstance(data, dict) and data.get("k1") is None:
             k2 = data.get("k2", cls.model_fields["k2"].default)
-            if isinstance(k2, (int, float)) and k2 >= 0:
-                data = {**data, "k1": math.sqrt(4.0 * k2)}
+            if isinstance(k2, (int, float)) and not isinstance(k2, bool):
+                data = {**data, "k1": math.sqrt(4.0 * max(k2, 0.0))}
         return data
 
     def violated_conditions(self) -> list[str]:
@@ -33,7 +33,7 @@ class WallFollowerParams(ControllerParams):
         if not self.k2 > 0:
             broken.append(f"k2 > 0 (got k2={self.k2})")
         if self.k1 is None or not self.k1 > 0:
-            broken.append(f"k1 > 0 (got k1={self.k1})")
+            broken.append(f"k1 > 0 (got k1={self.k1}; left out it is sqrt(4 max(k2, 0)))")
         return broken
 
     @property
