@@ -112,7 +112,11 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     model, data = world.model, world.data
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
-    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal))
+    geometry = getattr(robot, "params", None)
+    controller.reset(ControllerContext(
+        limits=limits, start=start, goal=task.goal,
+        wheel_radius=getattr(geometry, "r", None), half_track=getattr(geometry, "b", None),
+    ))
 
     kinematic = plant is Plant.kinematic
     inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
@@ -156,7 +160,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
                     f"runaway state (v={forward:.3g} m/s, omega={yaw_rate:.3g} rad/s beyond "
                     f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
         if i % every == 0:
-            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t))
+            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t, pose))
             raw_command = controller.command(obs, t)
             if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
                 traj.truncate(i)
