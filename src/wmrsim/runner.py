@@ -178,6 +178,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             data.ctrl[:] = tau
             traj.joint_rates[i] = robot.joint_rates(data)
         else:
+            twist = command  # perfect velocity tracking: the robot moves at v_c over [t, t + dt]
             traj.joint_rates[i] = (robot.velocity_map(data, pose) @ np.asarray(twist))[robot.actuator_dofs]
         traj.qpos[i] = data.qpos
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
@@ -188,7 +189,6 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             break
         if kinematic:
             pose = robot.integrate(pose, command, dt)
-            twist = command
             robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)
