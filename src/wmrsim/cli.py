@@ -146,6 +146,82 @@ def cmd_list(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from wmrsim import bench
+    from wmrsim.parallel import default_workers
+
+    workers = args.workers or default_workers()
+    if args.update_baseline:
+        if args.quick:
+            raise UsageError("--update-baseline runs the full suite; drop --quick")
+        data = bench.update_baseline(args.scenarios, baseline_path=Path(args.baseline), workers=workers)
+        n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
+        print(f"wrote {args.baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
+        return EXIT_PASS
+    tolerance_path = Path(args.tolerances) if args.tolerances else bench.TOLERANCES_PATH
+    if args.tolerances or tolerance_path.exists():
+        tolerances = bench.Tolerances.load(tolerance_path)
+    else:
+        tolerances = bench.Tolerances()
+    report = bench.bench(args.scenarios, baseline_path=Path(args.baseline), tolerances=tolerances,
+                         quick=args.quick, workers=workers)
+    for difference in report.environment_differences:
+        print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
+    if args.markdown:
+        Path(args.markdown).write_text(bench.format_markdown(report))
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+    else:
+        print(bench.format_report(report))
+    return EXIT_PASS if report.ok else EXIT_FAIL
+
+
+def _axes(items: list[str]) -> dict:
+    import yaml
+
+    axes = {}
+    for item in items:
+        path, sep, text = item.partition("=")
+        if not sep:
+            raise UsageError(f"--axis: expected key.path=VALUES, got {item!r}")
+        try:
+            axes[path] = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise UsageError(f"--axis {path}: {text!r} is not valid YAML: {exc}") from None
+    return axes
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from wmrsim import sweep
+
+    axes = _axes(args.axis)
+    if args.spec:
+        spec = sweep.load_sweep(args.spec, axes=axes, overrides=args.set, samples=args.samples, seed=args.seed,
+                                force=args.force)
+    elif args.scenario:
+        spec = sweep.make_sweep(args.scenario, axes=axes, overrides=args.set, samples=args.samples or 1,
+                                seed=args.seed or 0, force=args.force, source="--axis")
+    else:
+        raise UsageError("sweep: give a sweep file, or --scenario with --axis flags")
+    outcome = sweep.run_sweep(spec, args.output, backend=args.backend, workers=args.workers, address=args.address,
+                              resume=args.resume, progress=not args.no_progress)
+    counts = ", ".join(f"{n} {status}" for status, n in outcome.counts.items() if n) or "nothing to run"
+    skipped = f", {outcome.skipped} already done" if outcome.skipped else ""
+    print(f"{args.output}: {outcome.total} case(s){skipped}; this run: {counts}")
+    return EXIT_PASS
+
+
+def cmd_sweep_summarize(args: argparse.Namespace) -> int:
+    from wmrsim import sweep
+
+    path = Path(args.results)
+    if not path.exists():
+        raise UsageError(f"{path}: results file not found")
+    summary = sweep.summarize(sweep.read_rows(path), metric=args.metric, alpha=args.alpha, top=args.top)
+    print(json.dumps(summary, indent=2) if args.json else sweep.format_summary(summary))
+    return EXIT_PASS
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's usage errors exit 2 too
         self.print_usage(sys.stderr)
@@ -173,17 +249,81 @@ def build_parser() -> argparse.ArgumentParser:
 
     lister = sub.add_parser("list", help="bundled scenarios, controllers, inner loops, robots, tasks")
     lister.set_defaults(func=cmd_list)
+
+    bench = sub.add_parser("bench", help="regression benchmark: run the benchmark suite, compare with the baseline")
+    bench.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
+    bench.add_argument("--baseline", default="benchmarks/baseline.json", help="baseline file (default: %(default)s)")
+    bench.add_argument("--tolerances", help="tolerance YAML (default: benchmarks/tolerances.yaml if it exists)")
+    bench.add_argument("--update-baseline", action="store_true", help="run every case and rewrite the baseline")
+    bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
+    bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
+    bench.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    bench.add_argument("--markdown", metavar="FILE", help="also write a Markdown summary (for CI logs)")
+    bench.set_defaults(func=cmd_bench)
+
+    sweep = sub.add_parser("sweep", help="run a parameter sweep (`wmrsim sweep summarize RESULTS` to summarize)")
+    sweep_sub = sweep.add_subparsers(dest="sweep_command", required=True, parser_class=_Parser)
+    sweep_run = sweep_sub.add_parser("run", help="run a sweep (the default: `wmrsim sweep SPEC.yaml ...`)")
+    sweep_run.add_argument("spec", nargs="?", help="sweep YAML (scenario, set, axes, samples, seed)")
+    sweep_run.add_argument("--scenario", help="base scenario, when there is no sweep file")
+    sweep_run.add_argument("--axis", metavar="KEY.PATH=VALUES", action="append", default=[],
+                           help="an axis: a YAML list (grid), {uniform: [a, b]} or {normal: [mu, sigma]} (repeatable)")
+    sweep_run.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                           help="a fixed override of the base scenario (repeatable)")
+    sweep_run.add_argument("--samples", type=_positive, help="random draws per grid point (default 1)")
+    sweep_run.add_argument("--seed", type=int, help="seed of the random draws (default 0)")
+    sweep_run.add_argument("--force", action="store_true", help="run gains that break the controller's conditions")
+    sweep_run.add_argument("-o", "--output", required=True, metavar="RESULTS.jsonl",
+                           help="results file, one JSON line per case (pandas.read_json(..., lines=True))")
+    sweep_run.add_argument("--resume", action="store_true", help="skip the cases already in the results file")
+    sweep_run.add_argument("--backend", choices=("local", "ray"), default="local", help="where cases run")
+    sweep_run.add_argument("--workers", type=_positive, help="local: processes (default: all cores); ray: local CPUs")
+    sweep_run.add_argument("--address", help="ray: address of a running cluster (default: start one locally)")
+    sweep_run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep_run.set_defaults(func=cmd_sweep)
+    summarize = sweep_sub.add_parser("summarize", help="best/worst cases, per-axis aggregates, CVaR")
+    summarize.add_argument("results", help="results file of a sweep")
+    summarize.add_argument("--metric", help="error metric to rank by (default: the first tracking/position error)")
+    summarize.add_argument("--alpha", type=float, default=0.5, help="CVaR fraction of worst cases (default 0.5)")
+    summarize.add_argument("--top", type=_positive, default=5, help="best and worst cases to list (default 5)")
+    summarize.add_argument("--json", action="store_true", help="print the summary as JSON")
+    summarize.set_defaults(func=cmd_sweep_summarize)
     return parser
 
 
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _sweep_argv(argv: list[str]) -> list[str]:
+    """``wmrsim sweep SPEC ...`` means ``wmrsim sweep run SPEC ...``; ``sweep summarize`` stays."""
+    if argv[:1] == ["sweep"] and not (argv[1:2] and argv[1] in ("run", "summarize", "-h", "--help")):
+        return ["sweep", "run", *argv[1:]]
+    return argv
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_sweep_argv(list(sys.argv[1:] if argv is None else argv)))
     handler: Callable[[argparse.Namespace], int] = args.func
     try:
         return handler(args)
-    except (ScenarioError, UsageError) as exc:
+    except (ScenarioError, UsageError, *_input_errors()) as exc:
         print(f"wmrsim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _input_errors() -> tuple[type[Exception], ...]:
+    """Bad-input errors of the bench and sweep modules (exit 2)."""
+    from wmrsim.bench import BenchError
+    from wmrsim.sweep import SweepError
+
+    return (BenchError, SweepError)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,426 @@
+"""Regression benchmark: run the ``benchmark``-tagged scenarios and compare with a committed baseline.
+
+Every (scenario, case) pair runs as its own task on a process pool. Each metric of each case is
+compared with ``benchmarks/baseline.json``: it regresses when it is worse than the baseline by more
+than ``abs + rel * |baseline|`` (per-metric tolerances, :class:`Tolerances`), where "worse" follows
+the metric's direction (``lower_is_better``) and None (never settled) is the worst value of all.
+A case that passed its score and now fails, or ran and now diverges, regresses too. Improvements
+are reported and never fail.
+
+Quick mode runs, of each scenario, only the cases :func:`quick_cases` picks (the first and the last
+start pose). The baseline stores every case, so the quick suite compares against the same baseline.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from wmrsim.metrics import METRICS
+from wmrsim.runner import CaseResult, run_case
+from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario
+
+BASELINE_PATH = Path("benchmarks/baseline.json")
+TOLERANCES_PATH = Path("benchmarks/tolerances.yaml")
+BASELINE_FORMAT = 1
+#: cases per scenario in quick mode
+QUICK_CASES = 2
+#: tolerance used where neither benchmarks/tolerances.yaml nor the metric says otherwise
+DEFAULT_REL, DEFAULT_ABS = 0.02, 1e-9
+
+
+class BenchError(ValueError):
+    """Bad benchmark input (a missing or malformed baseline or tolerance file): exit code 2."""
+
+
+# ---------------------------------------------------------------------------------------------
+# tolerances
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """A metric may get worse by at most ``abs + rel * |baseline|`` (abs in the metric's unit)."""
+
+    rel: float
+    abs: float
+
+    def allowed(self, baseline: float) -> float:
+        return self.abs + self.rel * abs(baseline)
+
+
+class _ToleranceSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    rel: float | None = Field(None, ge=0, description="relative tolerance [-]")
+    abs: float | None = Field(None, ge=0, description="absolute tolerance [metric unit]")
+
+
+class _TolerancesFile(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    default: _ToleranceSpec = _ToleranceSpec()
+    metrics: dict[str, _ToleranceSpec] = {}
+    scenarios: dict[str, dict[str, _ToleranceSpec]] = {}
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Per-metric tolerances: built-in default <- file ``default`` <- ``metrics.M`` <- ``scenarios.S.M``.
+
+    Each level may set ``rel``, ``abs`` or both; what it leaves out comes from the level before.
+    """
+
+    default: Tolerance = Tolerance(DEFAULT_REL, DEFAULT_ABS)
+    metrics: dict[str, _ToleranceSpec] = field(default_factory=dict)
+    scenarios: dict[str, dict[str, _ToleranceSpec]] = field(default_factory=dict)
+
+    def get(self, scenario: str, metric: str) -> Tolerance:
+        tol = self.default
+        for spec in (self.metrics.get(metric), self.scenarios.get(scenario, {}).get(metric)):
+            if spec is not None:
+                tol = Tolerance(tol.rel if spec.rel is None else spec.rel, tol.abs if spec.abs is None else spec.abs)
+        return tol
+
+    @classmethod
+    def load(cls, path: Path) -> "Tolerances":
+        try:
+            raw = yaml.safe_load(path.read_text()) or {}
+        except OSError as exc:
+            raise BenchError(f"{path}: cannot read tolerance file: {exc.strerror}") from None
+        except yaml.YAMLError as exc:
+            raise BenchError(f"{path}: invalid YAML: {exc}") from None
+        try:
+            spec = _TolerancesFile(**raw) if isinstance(raw, dict) else None
+        except ValidationError as exc:
+            problems = [f"{path}: {'.'.join(str(p) for p in e['loc'])}: {e['msg']} (got {e.get('input')!r})"
+                        for e in exc.errors()]
+            raise BenchError("\n".join(problems)) from None
+        if spec is None:
+            raise BenchError(f"{path}: expected a mapping with keys default, metrics, scenarios; got {raw!r}")
+        names = [*spec.metrics, *(m for per in spec.scenarios.values() for m in per)]
+        unknown = [m for m in names if m not in METRICS]
+        if unknown:
+            raise BenchError(f"{path}: unknown metric {unknown[0]!r}; known: {', '.join(METRICS.names())}")
+        base = Tolerance(
+            DEFAULT_REL if spec.default.rel is None else spec.default.rel,
+            DEFAULT_ABS if spec.default.abs is None else spec.default.abs,
+        )
+        return cls(base, dict(spec.metrics), {s: dict(m) for s, m in spec.scenarios.items()})
+
+
+# ---------------------------------------------------------------------------------------------
+# the suite and running it
+
+
+def suite(names: Sequence[str] = ()) -> list[Scenario]:
+    """The named scenarios (paths or bundled names), or every bundled scenario tagged ``benchmark``."""
+    if names:
+        scenarios = [load_scenario(name) for name in names]
+    else:
+        scenarios = [s for s in map(load_scenario, bundled_scenarios()) if "benchmark" in s.tags]
+    seen: set[str] = set()
+    for s in scenarios:
+        if s.name in seen:
+            raise BenchError(f"two scenarios are named {s.name!r}; baseline entries are keyed by name")
+        seen.add(s.name)
+    return scenarios
+
+
+def quick_cases(n_cases: int, k: int = QUICK_CASES) -> list[int]:
+    """Indices of ``k`` cases spread evenly over ``n_cases`` (the first and the last for k = 2)."""
+    if n_cases <= k:
+        return list(range(n_cases))
+    return sorted({round(i * (n_cases - 1) / (k - 1)) for i in range(k)})
+
+
+def _run_one(scenario: Scenario, index: int) -> CaseResult:
+    case = run_case(scenario, scenario.starts[index])
+    case.trajectory = None  # workers send back the scores, not the arrays
+    return case
+
+
+def run_cases(
+    jobs: Sequence[tuple[Scenario, int]], *, workers: int
+) -> dict[tuple[str, int], CaseResult]:
+    """Run (scenario, case index) pairs, on a process pool when ``workers`` > 1."""
+    if workers == 1:
+        return {(s.name, i): _run_one(s, i) for s, i in jobs}
+    from wmrsim.parallel import process_pool
+
+    with process_pool(min(workers, max(len(jobs), 1))) as pool:
+        futures = {(s.name, i): pool.submit(_run_one, s, i) for s, i in jobs}
+        return {key: future.result() for key, future in futures.items()}
+
+
+def environment() -> dict[str, str]:
+    """What a baseline's numbers depend on: wmrsim, mujoco and Python versions, OS and CPU type."""
+    import mujoco
+
+    from wmrsim import __version__
+
+    return {
+        "wmrsim": __version__,
+        "mujoco": mujoco.__version__,
+        "python": platform.python_version(),
+        "platform": f"{platform.system()}-{platform.machine()}",
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# comparing with the baseline
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One difference from the baseline. ``kind``: regression or improvement."""
+
+    kind: str
+    scenario: str
+    case: int | None
+    metric: str
+    baseline: Any
+    now: Any
+    detail: str = ""
+
+    def describe(self) -> str:
+        where = f"{self.scenario} case {self.case}" if self.case is not None else self.scenario
+        text = f"{self.kind.upper()}: {where}: {self.metric}: baseline {_fmt(self.baseline)}, now {_fmt(self.now)}"
+        return f"{text} ({self.detail})" if self.detail else text
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return "never"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def _number(value: Any) -> float | None:
+    """None for None/NaN (no value: the worst), else the float."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return None
+    return float(value)
+
+
+def compare_metric(scenario: str, case: int, metric: str, baseline: Any, now: Any, tol: Tolerance) -> Finding | None:
+    """A regression or improvement of one metric beyond its tolerance, or None."""
+    b, n = _number(baseline), _number(now)
+    if b is None and n is None:
+        return None
+    if b is None:
+        return Finding("improvement", scenario, case, metric, baseline, now, "now has a value")
+    if n is None:
+        return Finding("regression", scenario, case, metric, baseline, now, "no value now (never reached)")
+    lower = METRICS.get(metric).lower_is_better if metric in METRICS else True
+    worse_by = (n - b) if lower else (b - n)
+    allowed = tol.allowed(b)
+    if abs(worse_by) <= allowed:
+        return None
+    direction = "lower" if lower else "higher"
+    detail = f"{direction} is better; allowed change {allowed:.3g} (rel {tol.rel:g}, abs {tol.abs:g})"
+    return Finding("regression" if worse_by > 0 else "improvement", scenario, case, metric, baseline, now, detail)
+
+
+def compare_case(scenario: str, index: int, baseline: dict[str, Any], now: dict[str, Any], tolerances: Tolerances) -> list[Finding]:
+    """Status, pass/fail and every baseline metric of one case."""
+    findings: list[Finding] = []
+    if [round(v, 9) for v in baseline["start"]] != [round(v, 9) for v in now["start"]]:
+        return [Finding("regression", scenario, index, "start", baseline["start"], now["start"],
+                        "the scenario's start poses changed; version the scenario or run --update-baseline")]
+    if baseline["status"] == "ok" and now["status"] != "ok":
+        findings.append(Finding("regression", scenario, index, "status", "ok", now["status"], now.get("reason") or ""))
+    if baseline["passed"] and not now["passed"]:
+        findings.append(Finding("regression", scenario, index, "passed", True, False,
+                                "fails its score on " + (", ".join(now["failed"]) or now["status"])))
+    elif now["passed"] and not baseline["passed"]:
+        findings.append(Finding("improvement", scenario, index, "passed", False, True, "passes its score now"))
+    for metric, value in baseline["metrics"].items():
+        if metric not in now["metrics"]:
+            findings.append(Finding("regression", scenario, index, metric, value, None, "metric no longer reported"))
+            continue
+        finding = compare_metric(scenario, index, metric, value, now["metrics"][metric], tolerances.get(scenario, metric))
+        if finding is not None:
+            findings.append(finding)
+    return findings
+
+
+@dataclass
+class ScenarioReport:
+    name: str
+    cases: list[int]
+    n_cases: int
+    passed: bool
+    findings: list[Finding]
+
+    @property
+    def regressions(self) -> list[Finding]:
+        return [f for f in self.findings if f.kind == "regression"]
+
+    @property
+    def improvements(self) -> list[Finding]:
+        return [f for f in self.findings if f.kind == "improvement"]
+
+
+@dataclass
+class BenchReport:
+    """Everything ``wmrsim bench`` found; ``ok`` is False when anything regressed."""
+
+    scenarios: list[ScenarioReport]
+    environment: dict[str, str]
+    baseline_environment: dict[str, str]
+    quick: bool
+    wall_time_s: float
+    sim_steps: int
+
+    @property
+    def ok(self) -> bool:
+        return not any(s.regressions for s in self.scenarios)
+
+    @property
+    def environment_differences(self) -> list[str]:
+        keys = sorted(set(self.environment) | set(self.baseline_environment))
+        return [f"{k}: baseline {self.baseline_environment.get(k, '?')}, here {self.environment.get(k, '?')}"
+                for k in keys if self.environment.get(k) != self.baseline_environment.get(k)]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "passed": self.ok,
+            "quick": self.quick,
+            "wall_time_s": self.wall_time_s,
+            "sim_steps": self.sim_steps,
+            "environment": self.environment,
+            "baseline_environment": self.baseline_environment,
+            "environment_differences": self.environment_differences,
+            "scenarios": [
+                {"name": s.name, "cases": s.cases, "n_cases": s.n_cases, "score_passed": s.passed,
+                 "regressions": [asdict(f) for f in s.regressions],
+                 "improvements": [asdict(f) for f in s.improvements]}
+                for s in self.scenarios
+            ],
+        }
+
+
+# ---------------------------------------------------------------------------------------------
+# the two entry points
+
+
+def read_baseline(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise BenchError(f"{path}: no baseline; create it with `wmrsim bench --update-baseline`") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise BenchError(f"{path}: cannot read the baseline: {exc}") from None
+    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or not isinstance(data.get("scenarios"), dict):
+        raise BenchError(f"{path}: not a wmrsim baseline (format {BASELINE_FORMAT}); regenerate it with --update-baseline")
+    return data
+
+
+def bench(
+    names: Sequence[str] = (),
+    *,
+    baseline_path: Path = BASELINE_PATH,
+    tolerances: Tolerances | None = None,
+    quick: bool = False,
+    workers: int = 1,
+) -> BenchReport:
+    """Run the suite (all cases, or the quick ones) and compare it with the baseline."""
+    baseline = read_baseline(baseline_path)
+    tolerances = tolerances or Tolerances()
+    scenarios = suite(names)
+    picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
+    began = time.perf_counter()
+    done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers)
+    wall = time.perf_counter() - began
+
+    reports = []
+    for s in scenarios:
+        cases = [done[(s.name, i)] for i in picks[s.name]]
+        entry = baseline["scenarios"].get(s.name)
+        findings: list[Finding] = []
+        if entry is None:
+            findings.append(Finding("regression", s.name, None, "baseline", None, None,
+                                    "scenario is not in the baseline; add it with --update-baseline"))
+        elif len(entry["cases"]) != len(s.starts):
+            findings.append(Finding("regression", s.name, None, "cases", len(entry["cases"]), len(s.starts),
+                                    "the number of cases changed; version the scenario or run --update-baseline"))
+        else:
+            for i, case in zip(picks[s.name], cases):
+                findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances))
+        reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), all(c.passed for c in cases), findings))
+    return BenchReport(
+        reports, environment(), baseline.get("environment", {}), quick, wall,
+        sum(c.sim_steps for c in done.values()),
+    )
+
+
+def update_baseline(names: Sequence[str] = (), *, baseline_path: Path = BASELINE_PATH, workers: int = 1) -> dict[str, Any]:
+    """Run every case of the suite and write the baseline (named scenarios replace only their entries)."""
+    scenarios = suite(names)
+    done = run_cases([(s, i) for s in scenarios for i in range(len(s.starts))], workers=workers)
+    entries: dict[str, Any] = {}
+    if names and baseline_path.exists():
+        entries = dict(read_baseline(baseline_path)["scenarios"])
+    for s in scenarios:
+        entries[s.name] = {
+            "source": Path(s.source).name,
+            "cases": [done[(s.name, i)].to_dict() for i in range(len(s.starts))],
+        }
+    data = {"format": BASELINE_FORMAT, "environment": environment(),
+            "scenarios": {name: entries[name] for name in sorted(entries)}}
+    baseline_path.parent.mkdir(parents=True, exist_ok=True)
+    baseline_path.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+    return data
+
+
+# ---------------------------------------------------------------------------------------------
+# output
+
+
+def format_report(report: BenchReport) -> str:
+    """A readable table (one row per scenario) followed by each regression and improvement."""
+    header = ["scenario", "cases", "score", "regressions", "improvements"]
+    rows = [[s.name, f"{len(s.cases)}/{s.n_cases}", "pass" if s.passed else "FAIL",
+             str(len(s.regressions)), str(len(s.improvements))] for s in report.scenarios]
+    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
+    line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()  # noqa: E731
+    out = [line(header), line(["-" * w for w in widths]), *map(line, rows), ""]
+    out += [f.describe() for s in report.scenarios for f in s.regressions]
+    out += [f.describe() for s in report.scenarios for f in s.improvements]
+    verdict = "PASSED: no regressions" if report.ok else "FAILED: regressions against the baseline"
+    mode = "quick suite" if report.quick else "full suite"
+    out.append(f"{verdict} ({mode}, {report.sim_steps} physics steps in {report.wall_time_s:.1f} s)")
+    return "\n".join(out)
+
+
+def format_markdown(report: BenchReport) -> str:
+    """A Markdown summary for CI logs (e.g. ``$GITHUB_STEP_SUMMARY``)."""
+    mode = "quick suite" if report.quick else "full suite"
+    out = [f"## wmrsim bench: {'passed' if report.ok else 'REGRESSED'} ({mode})", ""]
+    if report.environment_differences:
+        out += ["> **Warning:** the baseline was made on a different environment:", ">"]
+        out += [f"> - {d}" for d in report.environment_differences] + [""]
+    out += ["| scenario | cases | score | regressions | improvements |", "|---|---|---|---|---|"]
+    out += [f"| {s.name} | {len(s.cases)}/{s.n_cases} | {'pass' if s.passed else 'FAIL'} | "
+            f"{len(s.regressions)} | {len(s.improvements)} |" for s in report.scenarios]
+    findings = [f for s in report.scenarios for f in (*s.regressions, *s.improvements)]
+    if findings:
+        out += ["", "| kind | scenario | case | metric | baseline | now | note |", "|---|---|---|---|---|---|---|"]
+        out += [f"| {f.kind} | {f.scenario} | {'' if f.case is None else f.case} | {f.metric} | "
+                f"{_fmt(f.baseline)} | {_fmt(f.now)} | {f.detail} |" for f in findings]
+    out += ["", f"{report.sim_steps} physics steps in {report.wall_time_s:.1f} s."]
+    return "\n".join(out) + "\n"
+
+
+__all__ = [
+    "BenchError", "BenchReport", "Finding", "Tolerance", "Tolerances", "bench", "update_baseline",
+    "quick_cases", "suite", "environment", "format_report", "format_markdown",
+]
