@@ -97,7 +97,9 @@ def test_bad_sweep_file_exits_2_without_traceback(tmp_path: Path, capsys: pytest
 
 
 def test_sweep_file_runs_and_an_invalid_case_is_a_row(tmp_path: Path) -> None:
-    (tmp_path / "base.yaml").write_text((Path(sweep.__file__).parents[2] / "scenarios" / "parking.yaml").read_text())
+    from wmrsim.resources import scenario_dir
+
+    (tmp_path / "base.yaml").write_text((scenario_dir() / "parking.yaml").read_text())
     spec = tmp_path / "s.yaml"
     spec.write_text(yaml.safe_dump({
         "scenario": "base.yaml",  # relative to the sweep file
@@ -135,6 +137,9 @@ def test_resume_drops_a_row_cut_short_by_a_kill(tmp_path: Path) -> None:
     sweep.run_sweep(spec, out, workers=1, progress=False)
     first, second = out.read_text().splitlines()
     out.write_text(first + "\n" + second[: len(second) // 2])  # killed while writing case 1
+    assert sweep.run_sweep(spec, out, workers=1, progress=False, resume=True).skipped == 1
+    assert out.read_text().splitlines() == [first, second]
+    out.write_text(first + "\n" + second)  # killed after the row, before its newline: the row is redone
     assert sweep.run_sweep(spec, out, workers=1, progress=False, resume=True).skipped == 1
     assert out.read_text().splitlines() == [first, second]
 

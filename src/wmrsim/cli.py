@@ -195,6 +195,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from wmrsim import sweep
 
     axes = _axes(args.axis)
+    if args.spec and args.scenario:
+        raise UsageError("sweep: give a sweep file or --scenario, not both (the file names its scenario)")
     if args.spec:
         spec = sweep.load_sweep(args.spec, axes=axes, overrides=args.set, samples=args.samples, seed=args.seed,
                                 force=args.force)

@@ -312,15 +312,15 @@ def _prepare(path: Path, sweep_id: str, resume: bool) -> set[int]:
         return set()
     if not resume:
         raise SweepError(f"{path}: results file exists; pass --resume to continue it, or choose another file")
+    text = path.read_text()
+    if not text.endswith("\n"):  # drop the row a kill cut short, so appending starts a fresh line
+        with path.open("r+") as f:
+            f.truncate(len(text[: text.rfind("\n") + 1].encode()))
     rows = read_rows(path)
     other = [r for r in rows if r.get("sweep") != sweep_id]
     if other:
         raise SweepError(f"{path}: rows of another sweep (fingerprint {other[0].get('sweep')!r}, this one is "
                          f"{sweep_id!r}); the sweep or its base scenario changed, so start a new results file")
-    text = path.read_text()
-    if text and not text.endswith("\n"):  # drop the row a kill cut short, so appending starts a fresh line
-        with path.open("r+") as f:
-            f.truncate(text.rfind("\n") + 1)
     return {r["case"] for r in rows}
 
 
