@@ -242,3 +242,25 @@ def test_summarize_bins_a_random_axis() -> None:
     groups = sweep.summarize(rows, bins=4)["axes"]["controller.k_rho"]
     assert [g["n"] for g in groups] == [5, 5, 5, 5]
     assert groups[0]["mean"] == pytest.approx(2.0) and groups[-1]["mean"] == pytest.approx(17.0)
+
+
+def test_a_worker_that_dies_is_a_crashed_row_and_the_sweep_carries_on(tmp_path: Path) -> None:
+    import importlib
+
+    from wmrsim.controllers import CONTROLLERS
+
+    importlib.import_module("crash_controller")  # the workers import it again when they unpickle a case
+    try:
+        spec = sweep.make_sweep("parking", axes={"controller.crash": [False, True, False]},
+                                overrides=FAST + ["controller={type: test_crash}", "start=[1.8, 0, 0]"])
+        out = tmp_path / "r.jsonl"
+        run = sweep.run_sweep(spec, out, workers=2, progress=False)
+        rows = _rows(out)
+        assert [r["status"] for r in rows] == ["ok", "crashed", "ok"]
+        assert "worker process died" in rows[1]["error"]
+        assert run.counts == {"ok": 2, "diverged": 0, "error": 0, "crashed": 1}
+        # the robot was told to stand still: it only settles on its wheels (well under a millimetre)
+        assert rows[0]["path_length"] < 1e-3
+    finally:
+        CONTROLLERS._items.pop("test_crash", None)
+        sys.modules.pop("crash_controller", None)
