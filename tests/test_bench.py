@@ -145,3 +145,18 @@ def test_quick_cases_are_first_and_last() -> None:
     assert bench.quick_cases(8) == [0, 7]
     assert bench.quick_cases(1) == [0]
     assert bench.quick_cases(9, k=3) == [0, 4, 8]
+
+
+def test_scenario_missing_from_baseline_fails(tree: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    data = json.loads((tree / "baseline.json").read_text())
+    data["scenarios"]["parking-v0"] = data["scenarios"].pop("parking")
+    other = tmp_path / "baseline.json"
+    other.write_text(json.dumps(data))
+    assert main(["bench", str(tree / "parking_short.yaml"), "--baseline", str(other), "--quick",
+                 "--workers", "1"]) == 1
+    assert "REGRESSION: parking: scenario is not in the baseline" in capsys.readouterr().out
+
+
+def test_update_baseline_with_quick_is_refused(tree: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--update-baseline", "--quick", "--baseline", str(tree / "x.json")]) == 2
+    assert "full suite" in capsys.readouterr().err and not (tree / "x.json").exists()

@@ -191,6 +191,8 @@ class Finding:
 
     def describe(self) -> str:
         where = f"{self.scenario} case {self.case}" if self.case is not None else self.scenario
+        if self.metric == "baseline":  # no entry to compare with
+            return f"{self.kind.upper()}: {where}: {self.detail}"
         text = f"{self.kind.upper()}: {where}: {self.metric}: baseline {_fmt(self.baseline)}, now {_fmt(self.now)}"
         return f"{text} ({self.detail})" if self.detail else text
 
