@@ -2,7 +2,8 @@
 
 The sweep is the bundled ``parking`` scenario's 8 start poses at its full 12 s. Each timing is the
 wall time of ``wmrsim.sweep.run_sweep`` from the call to the last row written, pool start-up
-included; the best of ``--repeats`` runs is kept. The rows of all runs must be identical.
+included; the best of ``--repeats`` runs is kept, and each run's own ratio (1 worker, then 2 workers,
+back to back) is printed too. The rows of all runs must be identical.
 
     python scripts/sweep_speedup.py [--workers 2] [--repeats 1] [--duration 12]
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -40,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     n_cases = len(sweep.cases(spec))
     print(f"{n_cases}-case sweep (parking, {args.duration:g} s per case), {os.cpu_count()} CPUs, "
           f"load average {os.getloadavg()[0]:.2f}")
-    best = {1: float("inf"), args.workers: float("inf")}
+    times: dict[int, list[float]] = {1: [], args.workers: []}
     reference = None
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(args.repeats):
@@ -50,11 +52,14 @@ def main(argv: list[str] | None = None) -> int:
                 if rows != reference:
                     print("rows differ between runs: the sweep is not deterministic", file=sys.stderr)
                     return 1
-                best[workers] = min(best[workers], elapsed)
-                print(f"  {workers} worker(s): {elapsed:.2f} s")
-    speedup = best[1] / best[args.workers]
-    print(f"1 worker {best[1]:.2f} s, {args.workers} workers {best[args.workers]:.2f} s: "
-          f"speedup {speedup:.2f}x (load average now {os.getloadavg()[0]:.2f})")
+                times[workers].append(elapsed)
+            print(f"  run {repeat + 1}: 1 worker {times[1][-1]:.2f} s, {args.workers} workers "
+                  f"{times[args.workers][-1]:.2f} s: {times[1][-1] / times[args.workers][-1]:.2f}x")
+    serial, parallel = min(times[1]), min(times[args.workers])
+    pairs = [a / b for a, b in zip(times[1], times[args.workers])]
+    print(f"best of {args.repeats}: 1 worker {serial:.2f} s, {args.workers} workers {parallel:.2f} s: "
+          f"speedup {serial / parallel:.2f}x (median of the runs' own ratios {statistics.median(pairs):.2f}x; "
+          f"load average now {os.getloadavg()[0]:.2f})")
     return 0
 
 
