@@ -115,6 +115,13 @@ class Tolerances:
         return cls(base, dict(spec.metrics), {s: dict(m) for s, m in spec.scenarios.items()})
 
 
+def load_tolerances(path: Path | None = None) -> Tolerances:
+    """Tolerances from ``path``; without one, from benchmarks/tolerances.yaml if it exists, else the defaults."""
+    if path is None:
+        return Tolerances.load(TOLERANCES_PATH) if TOLERANCES_PATH.exists() else Tolerances()
+    return Tolerances.load(path)
+
+
 # ---------------------------------------------------------------------------------------------
 # the suite and running it
 
@@ -423,6 +430,6 @@ def format_markdown(report: BenchReport) -> str:
 
 
 __all__ = [
-    "BenchError", "BenchReport", "Finding", "Tolerance", "Tolerances", "bench", "update_baseline",
+    "BenchError", "BenchReport", "Finding", "Tolerance", "Tolerances", "bench", "update_baseline", "load_tolerances",
     "quick_cases", "suite", "environment", "format_report", "format_markdown",
 ]

@@ -158,11 +158,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
         print(f"wrote {args.baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
         return EXIT_PASS
-    tolerance_path = Path(args.tolerances) if args.tolerances else bench.TOLERANCES_PATH
-    if args.tolerances or tolerance_path.exists():
-        tolerances = bench.Tolerances.load(tolerance_path)
-    else:
-        tolerances = bench.Tolerances()
+    tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
     report = bench.bench(args.scenarios, baseline_path=Path(args.baseline), tolerances=tolerances,
                          quick=args.quick, workers=workers)
     for difference in report.environment_differences:
