@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from wmrsim.metrics import METRICS
 from wmrsim.runner import CaseResult, run_case
 from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario
-from wmrsim.scenario import _pydantic_problems  # the same error wording as scenario files
+from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 
 BASELINE_PATH = Path("benchmarks/baseline.json")
 TOLERANCES_PATH = Path("benchmarks/tolerances.yaml")
@@ -100,7 +100,7 @@ class Tolerances:
         try:
             spec = _TolerancesFile(**raw) if isinstance(raw, dict) else None
         except ValidationError as exc:
-            problems = _pydantic_problems(exc, "", _TolerancesFile)
+            problems = pydantic_problems(exc, "", _TolerancesFile)
             raise BenchError("\n".join(f"{path}: {key}: {msg}" for key, msg in problems)) from None
         if spec is None:
             raise BenchError(f"{path}: expected a mapping with keys default, metrics, scenarios; got {raw!r}")

@@ -140,7 +140,8 @@ def _describe(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _pydantic_problems(exc: ValidationError, prefix: str, model: type[BaseModel]) -> list[tuple[str, str]]:
+def pydantic_problems(exc: ValidationError, prefix: str, model: type[BaseModel]) -> list[tuple[str, str]]:
+    """(key path, message) pairs for a pydantic error, with "did you mean" for unknown keys."""
     problems = []
     for err in exc.errors():
         loc = [str(p) for p in err["loc"]]
@@ -180,7 +181,7 @@ def _component(section: dict[str, Any], key: str, registry: Any, problems: list[
     try:
         params = params_cls(**{k: v for k, v in section.items() if k != "type"})
     except ValidationError as exc:
-        problems.extend(_pydantic_problems(exc, key, params_cls))
+        problems.extend(pydantic_problems(exc, key, params_cls))
         return None
     return Component(kind, params)
 
@@ -215,7 +216,7 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> d
         try:
             _set_path(raw, path, value)
         except (KeyError, IndexError, ValueError):
-            raise ScenarioError(source, [(path, f"--set cannot set this path in the scenario")]) from None
+            raise ScenarioError(source, [(path, "--set cannot set this path in the scenario")]) from None
     return raw
 
 
@@ -274,7 +275,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
     try:
         top = _Top(**raw)
     except ValidationError as exc:
-        raise ScenarioError(origin, _pydantic_problems(exc, "", _Top)) from None
+        raise ScenarioError(origin, pydantic_problems(exc, "", _Top)) from None
     except TypeError as exc:
         raise ScenarioError(origin, [("", str(exc))]) from None
 
@@ -292,7 +293,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
     if controller is not None and not (force or top.force):
         for condition in controller.params.violated_conditions():
             problems.append(
-                (f"controller", f"gains break the condition {condition} of {controller.type}; "
+                ("controller", f"gains break the condition {condition} of {controller.type}; "
                  "fix the gains, or pass --force (force: true) to run them anyway")
             )
     if inner_loop is not None:
@@ -315,7 +316,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
         )
         wheel_torque = spec.wheel_torque
     except ValidationError as exc:
-        problems.extend(_pydantic_problems(exc, "limits", _Limits))
+        problems.extend(pydantic_problems(exc, "limits", _Limits))
 
     score: dict[str, Threshold] = {}
     task_metrics = TASKS.get(task.type).metrics if task is not None else None
@@ -333,7 +334,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
         try:
             b = _Bound(**bound)
         except ValidationError as exc:
-            problems.extend(_pydantic_problems(exc, key, _Bound))
+            problems.extend(pydantic_problems(exc, key, _Bound))
             continue
         if b.max is None and b.min is None:
             problems.append((key, "expected {max: X} or {min: X}, got an empty mapping"))

@@ -35,7 +35,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from wmrsim.kinematics import Pose
 from wmrsim.metrics import METRICS
 from wmrsim.scenario import Scenario, ScenarioError, apply_overrides, read_yaml, resolve_path, validate
-from wmrsim.scenario import _pydantic_problems  # the same error wording as scenario files
+from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 from wmrsim.tasks import TASKS, parse_pose
 
 #: row columns that are neither axes nor metrics
@@ -188,7 +188,7 @@ def load_sweep(path: str | Path, *, axes: dict[str, Any] | None = None, override
     try:
         spec = _SweepFile(**raw)
     except ValidationError as exc:
-        raise SweepError("\n".join(f"{path}: {key}: {msg}" for key, msg in _pydantic_problems(exc, "", _SweepFile))) from None
+        raise SweepError("\n".join(f"{path}: {key}: {msg}" for key, msg in pydantic_problems(exc, "", _SweepFile))) from None
     fixed = [f"{k}={_yaml_text(v)}" for k, v in spec.set.items()] + list(overrides)
     return make_sweep(
         spec.scenario, axes={**spec.axes, **(axes or {})}, overrides=fixed,
