@@ -76,3 +76,29 @@ class Trajectory:
         cols = self.columns()
         table = np.column_stack(list(cols.values()))
         np.savetxt(path, table, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+
+    def write_npz(self, path: Path) -> None:
+        """Every array, the input names and limits and dt, in one ``numpy.savez_compressed`` file.
+
+        ``qpos`` makes the file a full replay of the case (``render.py``); :meth:`read_npz` reads it.
+        """
+        arrays = {name: getattr(self, name) for name in (*BASE_COLUMNS, "inputs", "joint_rates", "saturated", "qpos")}
+        arrays.update({f"extra_{k}": v for k, v in self.extra.items()})
+        if self.kinematic is not None:
+            arrays["kinematic"] = self.kinematic
+        np.savez_compressed(path, input_names=np.array(self.input_names, dtype=str),
+                            input_limits=self.input_limits, dt=np.array(self.dt), **arrays)
+
+    @classmethod
+    def read_npz(cls, path: Path) -> "Trajectory":
+        """The trajectory that :meth:`write_npz` wrote (raises KeyError naming a missing array)."""
+        with np.load(path, allow_pickle=False) as f:
+            fields = {name: f[name] for name in (*BASE_COLUMNS, "inputs", "joint_rates", "saturated", "qpos")}
+            return cls(
+                **fields,
+                input_names=tuple(str(n) for n in f["input_names"]),
+                input_limits=f["input_limits"],
+                dt=float(f["dt"]),
+                kinematic=f["kinematic"] if "kinematic" in f.files else None,
+                extra={k.removeprefix("extra_"): f[k] for k in f.files if k.startswith("extra_")},
+            )

@@ -9,6 +9,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from wmrsim.kinematics import Pose
+from wmrsim.overlays import Arrow, Shape
 from wmrsim.registry import Registry
 
 TASKS: Registry[type["Task"]] = Registry("task")
@@ -61,6 +62,15 @@ class Task(ABC):
 
     def decorate(self, arena: Any) -> None:
         """Add the task's markers and objects to the arena (a dm_control.mjcf root) before compiling."""
+
+    def overlays(self, t: float) -> list[Shape]:
+        """Floor shapes to draw over the run at time t [s] (video and XY plot; ``wmrsim.overlays``).
+
+        The default is the goal pose as an arrow, for tasks that have a goal. Tracking tasks add
+        their reference (a ``Polyline``, and an ``Arrow`` at the reference pose of time t); the
+        goalkeeper adds its ``Arc``. Plots draw ``overlays(0.0)``.
+        """
+        return [Arrow(self.goal)] if self.goal is not None else []
 
     def cross_track_errors(self, traj: Any) -> np.ndarray:
         """Signed distance [m] of P from the task's path at every sample (path and tracking tasks)."""

@@ -1,0 +1,432 @@
+"""Offscreen video of one recorded case, made after the run by replaying its recorded states.
+
+The world is rebuilt from the scenario (``world.build_world`` with the task's ``decorate``), and the
+recorded ``qpos`` is replayed with ``mj_forward``: rendering never runs inside the control loop.
+Frames are resampled from the recorded times at the requested fps: frame k shows the last sample
+at or before t0 + k/fps, for k = 0 .. floor(duration * fps), so the final state is always shown.
+
+Overlays are user geoms added to the ``mjvScene`` after ``update_scene``: the robot's trail, and
+the task's floor shapes from ``Task.overlays(t)`` (goal arrow, reference, goalkeeper arc; see
+``wmrsim.overlays``). A text block (scenario, case, time, the main error signal and metric) is
+drawn into the frame with Pillow, which imageio already depends on.
+
+GL backend: ``import wmrsim`` sets MUJOCO_GL=egl unless it is set. mujoco fixes its backend when it
+is imported, so when the backend fails :func:`render_or_fallback` probes the others (EGL, OSMesa) in
+child processes and reruns the render in one that works, after a one-line notice; with none it
+raises :class:`RenderError` saying what to install (exit 2 in the CLI).
+
+Encoding: MP4 (H.264) through imageio's FFMPEG plugin (``pip install 'wmrsim[video]'``, which
+brings imageio-ffmpeg and tqdm) or GIF through Pillow. Long renders show a tqdm progress bar.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+import time
+import os
+import subprocess
+import sys
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from wmrsim.kinematics import Pose
+from wmrsim.overlays import Arc, Arrow, Polyline, Shape
+from wmrsim.robots import ROBOTS
+from wmrsim.scenario import Scenario
+from wmrsim.signals import error_signals
+from wmrsim.tasks import TASKS, Task
+from wmrsim.trajectory import Trajectory
+from wmrsim.world import build_world
+
+CAMERAS = ("top_down", "tracking", "free")
+VIDEO_SUFFIXES = (".mp4", ".gif")
+GL_BACKENDS = ("egl", "osmesa")
+#: renders with at least this many frames show a progress bar (on a terminal)
+LONG_RENDER_FRAMES = 60
+#: set in a fallback child so that it does not fall back again
+_CHILD_ENV = "WMRSIM_RENDER_FALLBACK_CHILD"
+INSTALL_HINT = (
+    "offscreen rendering needs EGL or OSMesa. Install one of them: EGL with a GPU driver, or Mesa's "
+    "software EGL (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri), or OSMesa "
+    "(apt-get install libosmesa6); then run again (MUJOCO_GL=egl or MUJOCO_GL=osmesa picks one)"
+)
+TRAIL_RGBA = (0.1, 0.35, 0.9, 1.0)
+#: height [m] of floor overlays above the floor plane (clear of z-fighting, under the robot)
+OVERLAY_Z = 0.004
+
+
+class RenderError(Exception):
+    """A render that cannot be done as asked (bad option, missing extra, no GL). CLI exit 2."""
+
+
+class BackendUnavailable(RenderError):
+    """The GL backend of this process cannot open an offscreen context."""
+
+    def __init__(self, backend: str, reason: str) -> None:
+        self.backend, self.reason = backend, reason
+        super().__init__(f"the {backend} GL backend is not available ({reason})")
+
+
+@dataclass(frozen=True)
+class VideoOptions:
+    """What a video looks like.
+
+    ``camera``: ``top_down`` (the arena's fixed camera), ``tracking`` (the robot's camera, which
+    follows it) or ``free`` (orbit camera: ``azimuth`` and ``elevation`` [deg], ``distance`` [m]
+    from ``lookat`` (x, y) [m]; unset distance and lookat frame the whole path).
+    ``width`` x ``height`` [px] at most the model's offscreen buffer (1280 x 960); ``fps`` [1/s].
+    ``progress``: None shows a bar for long renders on a terminal.
+    """
+
+    camera: str = "top_down"
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    azimuth: float = 90.0
+    elevation: float = -50.0
+    distance: float | None = None
+    lookat: tuple[float, float] | None = None
+    trail: bool = True
+    text: bool = True
+    progress: bool | None = None
+
+    def __post_init__(self) -> None:
+        if self.camera not in CAMERAS:
+            raise RenderError(f"camera {self.camera!r}: expected one of {', '.join(CAMERAS)}")
+        if self.width < 16 or self.height < 16:
+            raise RenderError(f"resolution {self.width}x{self.height}: expected at least 16x16 pixels")
+        if not (math.isfinite(self.fps) and self.fps > 0):
+            raise RenderError(f"fps {self.fps}: expected a positive number of frames per second")
+        if self.distance is not None and not self.distance > 0:
+            raise RenderError(f"distance {self.distance}: expected a positive distance [m]")
+
+
+@dataclass(frozen=True)
+class RenderInfo:
+    """What :func:`render_case` wrote: ``frames`` frames of ``width`` x ``height`` at ``fps``."""
+
+    path: Path
+    frames: int
+    width: int
+    height: int
+    fps: float
+    seconds: float
+
+
+# ----- frames from a recorded trajectory -------------------------------------------------------
+def frame_samples(t: np.ndarray, fps: float) -> np.ndarray:
+    """Index of the recorded sample shown in each frame: the last one at or before t0 + k/fps.
+
+    k runs over 0 .. floor((t_end - t0) * fps), so a video of a run of duration T has
+    floor(T * fps) + 1 frames and ends on the final state.
+    """
+    if len(t) == 0:
+        raise RenderError("the trajectory is empty: nothing to render")
+    n = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    times = t[0] + np.arange(n) / fps
+    return np.clip(np.searchsorted(t, times + 1e-9, side="right") - 1, 0, len(t) - 1)
+
+
+def make_task(scenario: Scenario) -> Task:
+    return TASKS.get(scenario.task.type)(scenario.task.params)
+
+
+class Replay:
+    """The scenario's world rebuilt for one case, set to recorded states by ``show(i)``."""
+
+    def __init__(self, scenario: Scenario, traj: Trajectory, start: Pose) -> None:
+        self.task = make_task(scenario)
+        self.robot = ROBOTS.get(scenario.robot)()
+        world = build_world(self.robot, start, timestep=scenario.timestep, decorate=self.task.decorate)
+        self.model, self.data, self.traj = world.model, world.data, traj
+        if traj.qpos.ndim != 2 or traj.qpos.shape[1] != self.model.nq:
+            raise RenderError(
+                f"the recorded qpos has shape {traj.qpos.shape}, the rebuilt world has nq={self.model.nq}: "
+                "the scenario or the model changed since the run; run it again")
+
+    def show(self, i: int) -> None:
+        """Put the world in the recorded state of sample i (positions only; velocities zero)."""
+        self.data.qpos[:] = self.traj.qpos[i]
+        self.data.qvel[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+
+def _camera(replay: Replay, options: VideoOptions) -> str | mujoco.MjvCamera:
+    model = replay.model
+    if options.camera == "free":
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        xy = np.column_stack([replay.traj.x, replay.traj.y])
+        low, high = xy.min(axis=0), xy.max(axis=0)
+        center = (low + high) / 2.0 if options.lookat is None else np.asarray(options.lookat, dtype=float)
+        half = max(0.5, float(np.max(high - low)) / 2.0 + 0.4)
+        fovy = math.radians(model.vis.global_.fovy)
+        cam.lookat[:] = [center[0], center[1], 0.0]
+        cam.distance = options.distance if options.distance is not None else 1.5 * half / math.tan(fovy / 2.0)
+        cam.azimuth, cam.elevation = options.azimuth, options.elevation
+        return cam
+    name = f"{replay.robot.prefix}tracking" if options.camera == "tracking" else options.camera
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
+        cameras = [model.camera(i).name for i in range(model.ncam)]
+        raise RenderError(f"camera {options.camera!r}: the world has no camera {name!r} (cameras: {', '.join(cameras)})")
+    return name
+
+
+# ----- overlays: user geoms in the scene -------------------------------------------------------
+def _new_geom(scene: mujoco.MjvScene, kind: int, rgba: Sequence[float]) -> mujoco.MjvGeom | None:
+    if scene.ngeom >= scene.maxgeom:
+        warnings.warn("the scene is full: some overlay geoms are not drawn", RuntimeWarning, stacklevel=3)
+        return None
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(geom, kind, np.zeros(3), np.zeros(3), np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+    scene.ngeom += 1
+    return geom
+
+
+def add_polyline(scene: mujoco.MjvScene, xy: np.ndarray, rgba: Sequence[float], *, width_px: float) -> None:
+    """Line segments through the (n, 2) points ``xy`` [m], just above the floor."""
+    for a, b in zip(xy[:-1], xy[1:]):
+        geom = _new_geom(scene, mujoco.mjtGeom.mjGEOM_LINE, rgba)
+        if geom is None:
+            return
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, width_px,
+                             np.array([a[0], a[1], OVERLAY_Z]), np.array([b[0], b[1], OVERLAY_Z]))
+
+
+def add_arrow(scene: mujoco.MjvScene, arrow: Arrow) -> None:
+    """An arrow geom from the pose along its heading, raised a little above the floor."""
+    geom = _new_geom(scene, mujoco.mjtGeom.mjGEOM_ARROW, arrow.rgba)
+    if geom is None:
+        return
+    x, y, _ = arrow.pose
+    tx, ty = arrow.tip()
+    z = 0.03
+    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.1 * arrow.length,
+                         np.array([x, y, z]), np.array([tx, ty, z]))
+
+
+def add_shape(scene: mujoco.MjvScene, shape: Shape, *, width_px: float) -> None:
+    if isinstance(shape, Arrow):
+        add_arrow(scene, shape)
+    elif isinstance(shape, (Polyline, Arc)):
+        add_polyline(scene, shape.xy(), shape.rgba, width_px=width_px)
+    else:
+        raise TypeError(f"unknown overlay shape {shape!r}")
+
+
+# ----- text ------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=8)
+def _font(size: int) -> Any:
+    from PIL import ImageFont
+
+    return ImageFont.load_default(size=size)
+
+
+def draw_text(frame: np.ndarray, lines: Sequence[str]) -> np.ndarray:
+    """``lines`` in white on a dark box in the frame's top-left corner; font scales with height."""
+    from PIL import Image, ImageDraw
+
+    height = frame.shape[0]
+    size = max(8, round(height / 30))
+    pad = max(2, size // 3)
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image, "RGBA")
+    text = "\n".join(lines)
+    left, top, right, bottom = draw.multiline_textbbox((2 * pad, 2 * pad), text, font=_font(size))
+    draw.rectangle((pad, pad, right + pad, bottom + pad), fill=(0, 0, 0, 150))
+    draw.multiline_text((2 * pad, 2 * pad), text, font=_font(size), fill=(255, 255, 255, 255))
+    return np.asarray(image)
+
+
+def case_caption(scenario: Scenario, case: dict[str, Any]) -> str:
+    """The case's main metric and verdict: the first scored metric, else the task's first metric."""
+    names = list(scenario.score) or list(make_task(scenario).metrics)
+    name = names[0]
+    value = case["metrics"].get(name)
+    from wmrsim.metrics import METRICS
+
+    shown = "never" if value is None else f"{value:.4g} {METRICS.get(name).unit}"
+    verdict = "PASS" if case["passed"] else ("DIVERGED" if case["status"] != "ok" else "FAIL")
+    return f"{name} {shown}  {verdict}"
+
+
+# ----- GL --------------------------------------------------------------------------------------
+def current_backend() -> str:
+    return os.environ.get("MUJOCO_GL", "").strip().lower() or "glfw"
+
+
+def open_renderer(model: mujoco.MjModel, *, width: int, height: int, max_geom: int = 10000) -> mujoco.Renderer:
+    """A ``mujoco.Renderer`` (use it as a context manager). Raises :class:`BackendUnavailable`."""
+    offwidth, offheight = model.vis.global_.offwidth, model.vis.global_.offheight
+    if width > offwidth or height > offheight:
+        raise RenderError(f"resolution {width}x{height} is larger than the offscreen buffer {offwidth}x{offheight} "
+                          "of models/arena.xml (<visual><global offwidth=.. offheight=..>)")
+    try:
+        return mujoco.Renderer(model, height=height, width=width, max_geom=max_geom)
+    except Exception as exc:  # the GL layers raise ImportError, RuntimeError, GLError, AttributeError...
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise BackendUnavailable(current_backend(), reason) from None
+
+
+def probe_backend(backend: str, *, timeout: float = 120.0) -> str | None:
+    """None if a child process can open an offscreen context with ``backend``, else why not."""
+    env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
+    code = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free()"
+    try:
+        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return f"no context within {timeout:g} s"
+    if proc.returncode == 0:
+        return None
+    lines = [line for line in proc.stderr.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else f"exit code {proc.returncode}"
+
+
+def fallback_backend(failed: BackendUnavailable, *, probe: Callable[[str], str | None] = probe_backend) -> str:
+    """The first other backend (EGL, then OSMesa) that works; RenderError with the install hint if none."""
+    reasons = [f"{failed.backend}: {failed.reason}"]
+    for backend in GL_BACKENDS:
+        if backend == failed.backend:
+            continue
+        reason = probe(backend)
+        if reason is None:
+            return backend
+        reasons.append(f"{backend}: {reason}")
+    raise RenderError(f"no GL backend works ({'; '.join(reasons)}). {INSTALL_HINT}")
+
+
+def render_or_fallback(render_here: Callable[[], RenderInfo], child_argv: Callable[[], list[str]]) -> RenderInfo | None:
+    """``render_here()``; if this process's GL fails, ``wmrsim <child_argv()>`` under a backend that works.
+
+    Prints a one-line notice on stderr before falling back. Returns None after a fallback (the
+    child wrote the file). ``child_argv`` is only called on a fallback (it may write a replay dir).
+    """
+    try:
+        return render_here()
+    except BackendUnavailable as exc:
+        if os.environ.get(_CHILD_ENV):
+            raise RenderError(f"{exc}. {INSTALL_HINT}") from None
+        backend = fallback_backend(exc)
+        print(f"wmrsim: {exc.backend} rendering is not available ({exc.reason}); falling back to {backend}",
+              file=sys.stderr)
+        env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend, **{_CHILD_ENV: "1"})
+        proc = subprocess.run([sys.executable, "-m", "wmrsim.cli", *child_argv()], env=env)
+        if proc.returncode != 0:
+            raise RenderError(f"rendering with {backend} failed (exit code {proc.returncode})") from None
+        return None
+
+
+# ----- frames and files ------------------------------------------------------------------------
+def render_frames(
+    scenario: Scenario,
+    traj: Trajectory,
+    *,
+    start: Pose,
+    options: VideoOptions = VideoOptions(),
+    title: str = "",
+    caption: str | None = None,
+) -> Iterator[np.ndarray]:
+    """Frames (height, width, 3) uint8 of one case, one per :func:`frame_samples` index.
+
+    ``title`` and ``caption`` are the first and last lines of the text block (with the time and
+    the main error signal between them).
+    """
+    replay = Replay(scenario, traj, start)
+    samples = frame_samples(traj.t, options.fps)
+    camera = _camera(replay, options)
+    signal = next(iter(error_signals(traj, replay.task)), None) if options.text else None
+    trail = np.column_stack([traj.x[samples], traj.y[samples]])
+    width_px = max(1.0, options.height / 200.0)
+    max_geom = replay.model.ngeom + len(samples) + 10000
+    with open_renderer(replay.model, width=options.width, height=options.height, max_geom=max_geom) as renderer:
+        for k, i in enumerate(samples):
+            replay.show(int(i))
+            renderer.update_scene(replay.data, camera=camera)
+            scene = renderer.scene
+            for shape in replay.task.overlays(float(traj.t[i])):
+                add_shape(scene, shape, width_px=width_px)
+            if options.trail and k > 0:
+                add_polyline(scene, np.vstack([trail[:k], [traj.x[i], traj.y[i]]]), TRAIL_RGBA, width_px=width_px)
+            frame = renderer.render()
+            if options.text:
+                lines = [title] if title else []
+                lines.append(f"t = {traj.t[i]:6.2f} s")
+                if signal is not None:
+                    lines[-1] += f"   {signal.name} {signal.values[i]:.3f} {signal.unit}"
+                if caption:
+                    lines.append(caption)
+                frame = draw_text(frame, lines)
+            yield frame
+
+
+def _writer(path: Path, fps: float) -> Any:
+    suffix = path.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise RenderError(f"video {str(path)!r}: expected a file name ending in {' or '.join(VIDEO_SUFFIXES)}")
+    import imageio.v2 as imageio
+
+    if suffix == ".gif":
+        return imageio.get_writer(path, mode="I", duration=1000.0 / fps, loop=0)
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise RenderError("MP4 video needs imageio-ffmpeg: pip install 'wmrsim[video]' (or write a .gif)") from None
+    return imageio.get_writer(path, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
+                              macro_block_size=2, quality=8, ffmpeg_log_level="error")
+
+
+def _progress(total: int, show: bool | None, label: str) -> Any:
+    if show is False or (show is None and total < LONG_RENDER_FRAMES):
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        if show:
+            raise RenderError("the progress bar needs tqdm: pip install 'wmrsim[video]'") from None
+        return None
+    return tqdm(total=total, unit="frame", desc=label, disable=None if show is None else False, leave=False)
+
+
+def render_case(
+    scenario: Scenario,
+    traj: Trajectory,
+    path: str | Path,
+    *,
+    start: Pose,
+    options: VideoOptions = VideoOptions(),
+    title: str = "",
+    caption: str | None = None,
+) -> RenderInfo:
+    """Render one recorded case to ``path`` (.mp4 or .gif); see :func:`render_frames`."""
+    path = Path(path)
+    if path.suffix.lower() == ".mp4" and (options.width % 2 or options.height % 2):
+        raise RenderError(f"resolution {options.width}x{options.height}: MP4 (yuv420p) needs an even width and height")
+    n_frames = len(frame_samples(traj.t, options.fps))
+    began = time.perf_counter()
+    frames = render_frames(scenario, traj, start=start, options=options, title=title, caption=caption)
+    first = next(frames)  # opens GL before any file is created
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer = _writer(path, options.fps)
+    bar = _progress(n_frames, options.progress, path.name)
+    count = 0
+    try:
+        for frame in itertools.chain([first], frames):
+            writer.append_data(frame)
+            count += 1
+            if bar is not None:
+                bar.update()
+    finally:
+        writer.close()
+        frames.close()
+        if bar is not None:
+            bar.close()
+    return RenderInfo(path, count, options.width, options.height, options.fps, time.perf_counter() - began)
+

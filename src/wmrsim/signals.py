@@ -1,0 +1,41 @@
+"""Error signals over time for one recorded case: what the video's text and the error plot show.
+
+The metrics of ``metrics.py`` reduce these signals to numbers (final value, RMS, max); here they
+stay arrays, one value per recorded sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wmrsim.metrics import heading_errors, position_errors
+from wmrsim.tasks import Task
+from wmrsim.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named error signal: ``values[i]`` [unit] at ``traj.t[i]``."""
+
+    name: str
+    unit: str
+    values: np.ndarray
+
+
+def error_signals(traj: Trajectory, task: Task) -> list[Signal]:
+    """The task's error signals, the main one first.
+
+    Tasks with a goal: distance to the goal position [m] and |heading error| [rad]. Tasks with a
+    path: the signed cross-track error [m]. Empty for a task that has neither.
+    """
+    signals = []
+    try:
+        signals.append(Signal("cross-track error", "m", np.asarray(task.cross_track_errors(traj))))
+    except NotImplementedError:
+        pass
+    if task.goal is not None:
+        signals.append(Signal("position error", "m", position_errors(traj, task)))
+        signals.append(Signal("heading error", "rad", heading_errors(traj, task)))
+    return signals
