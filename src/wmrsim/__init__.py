@@ -11,6 +11,27 @@ import os
 # on headless machines and keeps dm_control from printing a GLFW warning.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+
+def _import_mjcf_without_gl() -> None:
+    """Import dm_control (used here only to compose MJCF) with its own rendering switched off.
+
+    Imported under MUJOCO_GL=egl, dm_control opens an EGL display at once, and its import fails
+    where EGL is missing, taking every wmrsim command down with it. wmrsim renders through
+    ``mujoco.Renderer`` (render.py), whose backend mujoco picks from MUJOCO_GL when it is imported,
+    before this.
+    """
+    import mujoco  # noqa: F401  (picks its GL backend from MUJOCO_GL now)
+
+    chosen = os.environ["MUJOCO_GL"]
+    os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import dm_control.mjcf  # noqa: F401
+    finally:
+        os.environ["MUJOCO_GL"] = chosen
+
+
+_import_mjcf_without_gl()
+
 __version__ = "0.1.0"
 
 from wmrsim.runner import Result, run  # noqa: E402

@@ -12,6 +12,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from wmrsim import cli_media
 from wmrsim.scenario import ScenarioError
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
@@ -76,23 +77,34 @@ def _summary(result: dict) -> str:
     return "\n".join(lines)
 
 
-def write_output(result, directory: Path) -> None:
-    """``DIR/result.json`` and one trajectory CSV per case (``DIR/case_<i>.csv``)."""
+def write_output(result, directory: Path, *, scenario=None) -> None:
+    """``DIR/result.json`` and one trajectory CSV per case (``DIR/case_<i>.csv``).
+
+    With the ``scenario``, also ``DIR/scenario.yaml`` and ``DIR/case_<i>.npz`` (``recorded.py``),
+    from which ``wmrsim render``, ``plot`` and ``report`` work later.
+    """
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "result.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
     for i, case in enumerate(result.cases):
         if case.trajectory is not None:
             case.trajectory.write_csv(directory / f"case_{i}.csv")
+    if scenario is not None:
+        from wmrsim.recorded import write_replay
+
+        write_replay(scenario, result, directory)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     import wmrsim
 
     scenario = wmrsim.load_scenario(args.scenario, overrides=args.set, force=args.force)
+    media = cli_media.check_run_options(args, scenario)
     result = wmrsim.run(scenario)
     data = result.to_dict()
     if args.output:
-        write_output(result, Path(args.output))
+        write_output(result, Path(args.output), scenario=scenario)
+    if media:
+        cli_media.after_run(args, scenario, result)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
@@ -160,11 +172,15 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario (a YAML path or a bundled name) and score it")
     run.add_argument("scenario", help="scenario file, or the name of a bundled scenario (e.g. parking)")
     run.add_argument("--json", action="store_true", help="print the result JSON alone on stdout")
-    run.add_argument("--output", metavar="DIR", help="write DIR/result.json and DIR/case_<i>.csv")
+    run.add_argument("--output", metavar="DIR",
+                     help="write DIR/result.json, DIR/case_<i>.csv, and DIR/scenario.yaml + DIR/case_<i>.npz for replay")
     run.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
                      help="override a scenario field; VALUE is parsed as YAML (repeatable)")
     run.add_argument("--force", action="store_true", help="run gains that break the controller's conditions")
+    cli_media.add_run_options(run)
     run.set_defaults(func=cmd_run)
+
+    cli_media.add_commands(sub)
 
     validate = sub.add_parser("validate", help="check scenario files without running them")
     validate.add_argument("files", nargs="+")
@@ -181,7 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler: Callable[[argparse.Namespace], int] = args.func
     try:
         return handler(args)
-    except (ScenarioError, UsageError) as exc:
+    except (ScenarioError, UsageError, cli_media.MediaError) as exc:
         print(f"wmrsim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

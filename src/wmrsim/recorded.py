@@ -50,6 +50,13 @@ def write_replay(scenario: Scenario, result: Any, directory: Path) -> None:
             case.trajectory.write_npz(directory / case_file(i, ".npz"))
 
 
+def write_run(scenario: Scenario, result: Any, directory: Path) -> None:
+    """``result.json`` and the replay files (no CSV): what :func:`read_run` needs."""
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / RESULT_FILE).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    write_replay(scenario, result, directory)
+
+
 @dataclass
 class RecordedRun:
     """A run read back from DIR: the result JSON, the scenario and one trajectory per case."""

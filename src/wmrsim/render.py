@@ -318,7 +318,8 @@ def render_or_fallback(render_here: Callable[[], RenderInfo], child_argv: Callab
         print(f"wmrsim: {exc.backend} rendering is not available ({exc.reason}); falling back to {backend}",
               file=sys.stderr)
         env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend, **{_CHILD_ENV: "1"})
-        proc = subprocess.run([sys.executable, "-m", "wmrsim.cli", *child_argv()], env=env)
+        code = "import sys; from wmrsim.cli import main; sys.exit(main(sys.argv[1:]))"
+        proc = subprocess.run([sys.executable, "-c", code, *child_argv()], env=env)
         if proc.returncode != 0:
             raise RenderError(f"rendering with {backend} failed (exit code {proc.returncode})") from None
         return None

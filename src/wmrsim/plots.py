@@ -1,0 +1,197 @@
+"""PNG plots of a scenario's recorded cases (matplotlib, the ``plots`` extra; imported lazily).
+
+Four figures, all cases of one scenario on each (case i has the i-th colour everywhere):
+
+- ``xy.png``: the path of P against the task's shapes (goal arrow, reference, arc) from
+  ``Task.overlays(0)``, with the kinematic plant's path of the same case dashed;
+- ``errors.png``: the task's error signals over time (``signals.error_signals``);
+- ``velocities.png``: commanded (dashed) against measured (solid) v and omega: the inner loop;
+- ``torques.png``: the wheel torques with their limits.
+
+Figures are built with ``matplotlib.figure.Figure`` (no pyplot, no global state, any backend) and
+saved at ``FIGSIZE`` x ``DPI`` = 800 x 600 pixels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmrsim.kinematics import Pose
+from wmrsim.overlays import Arc, Arrow, Polyline
+from wmrsim.scenario import Plant, Scenario
+from wmrsim.signals import error_signals
+from wmrsim.tasks import TASKS
+from wmrsim.trajectory import Trajectory
+
+FIGSIZE = (8.0, 6.0)  # inches
+DPI = 100
+PLOT_FILES = ("xy.png", "errors.png", "velocities.png", "torques.png")
+
+
+class PlotError(Exception):
+    """Plots that cannot be made (matplotlib missing, nothing recorded). CLI exit 2."""
+
+
+def _figure(rows: int = 1) -> tuple[Any, list[Any]]:
+    try:
+        from matplotlib.figure import Figure
+    except ImportError:
+        raise PlotError("plots need matplotlib: pip install 'wmrsim[plots]'") from None
+    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
+    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    return fig, list(axes)
+
+
+def _color(i: int) -> Any:
+    from matplotlib import colormaps
+
+    return colormaps["tab10"](i % 10)
+
+
+def _case_label(i: int, case: dict[str, Any] | None) -> str:
+    verdict = ""
+    if case is not None:
+        verdict = " pass" if case["passed"] else (" diverged" if case["status"] != "ok" else " FAIL")
+    return f"case {i}{verdict}"
+
+
+def _legend(ax: Any) -> None:
+    """The legend outside the axes, on the right, so that it never hides data."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path:
+    """Paths of P (solid), kinematic plant (dashed), starts (circle + heading), ends, task shapes."""
+    fig, (ax,) = _figure()
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    for shape in task.overlays(0.0):
+        if isinstance(shape, Arrow):
+            x, y, _ = shape.pose
+            tx, ty = shape.tip()
+            ax.annotate("", xy=(tx, ty), xytext=(x, y), arrowprops=dict(arrowstyle="-|>", lw=2.5, color=shape.rgba))
+            ax.plot([x], [y], "o", ms=9, color=shape.rgba, label=shape.label, zorder=4)
+        elif isinstance(shape, (Polyline, Arc)):
+            xy = shape.xy()
+            ax.plot(xy[:, 0], xy[:, 1], "-", lw=2.5, color=shape.rgba, alpha=0.6, label=shape.label, zorder=1)
+    for i, start, traj, case in cases:
+        color = _color(i)
+        ax.plot(traj.x, traj.y, "-", lw=1.6, color=color, label=_case_label(i, case), zorder=3)
+        if traj.kinematic is not None:
+            ax.plot(traj.kinematic[:, 0], traj.kinematic[:, 1], "--", lw=0.9, color=color, alpha=0.7, zorder=2)
+        ax.plot([start.x], [start.y], "o", ms=6, mfc="white", mec=color, mew=1.5, zorder=5)
+        ax.annotate("", xy=(start.x + 0.2 * np.cos(start.theta), start.y + 0.2 * np.sin(start.theta)),
+                    xytext=(start.x, start.y), arrowprops=dict(arrowstyle="->", lw=1.2, color=color))
+        diverged = case is not None and case["status"] != "ok"
+        ax.plot([traj.x[-1]], [traj.y[-1]], "X" if diverged else "s", ms=8 if diverged else 5,
+                color="red" if diverged else color, zorder=5)
+    if any(traj.kinematic is not None for _, _, traj, _ in cases):
+        ax.plot([], [], "--", lw=0.9, color="grey", label="kinematic plant")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.4)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{scenario.name}: path of P ({len(cases)} case(s); o start, square end)")
+    _legend(ax)
+    return _save(fig, path)
+
+
+def plot_errors(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path | None:
+    """One panel per error signal of the task, all cases; None when the task has no error signal."""
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    signals = [error_signals(traj, task) for _, _, traj, _ in cases]
+    if not signals or not signals[0]:
+        return None
+    fig, axes = _figure(len(signals[0]))
+    for (i, start, traj, case), case_signals in zip(cases, signals):
+        for ax, signal in zip(axes, case_signals):
+            ax.plot(traj.t, signal.values, lw=1.3, color=_color(i), label=_case_label(i, case))
+    for ax, signal in zip(axes, signals[0]):
+        ax.set_ylabel(f"{signal.name} [{signal.unit}]")
+        ax.grid(True, alpha=0.4)
+    axes[0].set_title(f"{scenario.name}: errors over time")
+    _legend(axes[0])
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def plot_velocities(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path:
+    """v and omega: commanded (dashed) against measured (solid), all cases."""
+    fig, (ax_v, ax_w) = _figure(2)
+    for i, start, traj, case in cases:
+        color = _color(i)
+        ax_v.plot(traj.t, traj.v_cmd, "--", lw=1.0, color=color)
+        ax_v.plot(traj.t, traj.v, "-", lw=1.3, color=color, label=_case_label(i, case))
+        ax_w.plot(traj.t, traj.omega_cmd, "--", lw=1.0, color=color)
+        ax_w.plot(traj.t, traj.omega, "-", lw=1.3, color=color)
+    ax_v.plot([], [], "k--", lw=1.0, label="commanded")
+    ax_v.plot([], [], "k-", lw=1.3, label="measured")
+    ax_v.set_ylabel("v [m/s]")
+    ax_w.set_ylabel("omega [rad/s]")
+    ax_w.set_xlabel("t [s]")
+    for ax in (ax_v, ax_w):
+        ax.grid(True, alpha=0.4)
+    ax_v.set_title(f"{scenario.name}: commanded (dashed) vs measured (solid), {scenario.inner_loop.type} inner loop")
+    _legend(ax_v)
+    return _save(fig, path)
+
+
+def plot_torques(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path:
+    """One panel per actuator input (wheel torque [N m]), all cases, the input limits dashed."""
+    names = cases[0][2].input_names
+    limits = cases[0][2].input_limits
+    fig, axes = _figure(len(names))
+    for i, start, traj, case in cases:
+        for j, ax in enumerate(axes):
+            ax.plot(traj.t, traj.inputs[:, j], lw=0.8, color=_color(i), label=_case_label(i, case))
+    for j, (ax, name) in enumerate(zip(axes, names)):
+        low, high = limits[j]
+        ax.axhline(high, color="black", ls="--", lw=1.0, label="limit" if j == 0 else None)
+        ax.axhline(low, color="black", ls="--", lw=1.0)
+        ax.set_ylim(1.15 * low, 1.15 * high)
+        ax.set_ylabel(f"{name} [N m]")
+        ax.grid(True, alpha=0.4)
+    title = f"{scenario.name}: actuator inputs and their limits"
+    if scenario.plant is Plant.kinematic:
+        title += " (kinematic plant: no torques)"
+    axes[0].set_title(title)
+    _legend(axes[0])
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def write_plots(
+    scenario: Scenario,
+    trajectories: Sequence[Trajectory | None],
+    directory: str | Path,
+    *,
+    cases: Sequence[dict[str, Any]] | None = None,
+) -> list[Path]:
+    """Write the plots of ``PLOT_FILES`` into ``directory``; returns the paths written.
+
+    ``trajectories[i]`` is case i (None: not recorded, left out); ``cases`` are the result JSON's
+    case entries, for the pass/fail labels.
+    """
+    directory = Path(directory)
+    recorded = [
+        (i, scenario.starts[i], traj, cases[i] if cases is not None else None)
+        for i, traj in enumerate(trajectories) if traj is not None and len(traj) > 0
+    ]
+    if not recorded:
+        raise PlotError("nothing to plot: no case has a recorded trajectory")
+    directory.mkdir(parents=True, exist_ok=True)
+    written = [plot_xy(scenario, recorded, directory / "xy.png")]
+    errors = plot_errors(scenario, recorded, directory / "errors.png")
+    if errors is not None:
+        written.append(errors)
+    written.append(plot_velocities(scenario, recorded, directory / "velocities.png"))
+    written.append(plot_torques(scenario, recorded, directory / "torques.png"))
+    return written
