@@ -1,0 +1,205 @@
+"""Offscreen video: frames replayed from the recorded qpos through real EGL (CPU here), small size.
+
+No golden pixels: frame counts, shapes, "not blank", frames that change exactly when the robot
+moves, the overlay geometry, and files that read back.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from dataclasses import replace
+
+import imageio.v3 as iio
+import mujoco
+import numpy as np
+import pytest
+
+from wmrsim import render
+from wmrsim.kinematics import Pose
+from wmrsim.overlays import Arc, Arrow
+
+SMALL = dict(width=64, height=48)
+
+
+def _case(short_run):
+    scenario, result = short_run
+    return scenario, result.cases[0].trajectory, scenario.starts[0]
+
+
+@pytest.mark.parametrize("duration, dt, fps", [(1.0, 0.002, 10.0), (2.5, 0.001, 30.0), (1.0, 0.01, 7.5), (0.3, 0.001, 1.0)])
+def test_frame_samples_resample_the_recorded_times(duration, dt, fps):
+    t = np.arange(round(duration / dt) + 1) * dt
+    idx = render.frame_samples(t, fps)
+    assert len(idx) == math.floor(duration * fps + 1e-9) + 1
+    assert abs(len(idx) - duration * fps) <= 1.0
+    frame_t = np.arange(len(idx)) / fps
+    # each frame shows the last sample at or before its time, never a later one
+    assert np.all(t[idx] <= frame_t + 1e-9) and np.all(frame_t - t[idx] < dt - 1e-9)
+    assert idx[-1] == len(t) - 1 or frame_t[-1] < t[-1]
+
+
+def test_frames_count_shape_and_not_blank(short_run):
+    scenario, traj, start = _case(short_run)
+    fps = 10.0
+    frames = list(render.render_frames(scenario, traj, start=start, options=render.VideoOptions(fps=fps, **SMALL)))
+    duration = traj.t[-1] - traj.t[0]
+    assert abs(len(frames) - duration * fps) <= 1
+    assert len(frames) == 11
+    for frame in frames:
+        assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+        assert frame.std() > 5.0  # not one flat colour
+        assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 10
+        assert 20 < frame.mean() < 245  # neither black nor white
+
+
+def test_consecutive_frames_differ_exactly_while_the_robot_moves(short_run):
+    """Close free camera, no text or trail: a frame changes iff P moved (>= 1 px) since the last."""
+    scenario, traj, start = _case(short_run)
+    options = render.VideoOptions(camera="free", elevation=-90.0, distance=1.0, lookat=(0.7, 0.35), fps=10.0,
+                                  text=False, trail=False, **SMALL)
+    frames = np.array(list(render.render_frames(scenario, traj, start=start, options=options)), dtype=float)
+    idx = render.frame_samples(traj.t, options.fps)
+    moved = np.hypot(np.diff(traj.x[idx]), np.diff(traj.y[idx])) + np.abs(np.diff(np.unwrap(traj.theta[idx]))) * 0.2
+    change = np.abs(np.diff(frames, axis=0)).mean(axis=(1, 2, 3))
+    assert np.count_nonzero(moved > 0.02) >= 4, "the robot should move in this run"
+    assert np.all(change[moved > 0.02] > 0.0)
+
+    still = replace(traj, qpos=np.repeat(traj.qpos[:1], len(traj), axis=0),
+                    x=np.full(len(traj), traj.x[0]), y=np.full(len(traj), traj.y[0]))
+    frames = np.array(list(render.render_frames(scenario, still, start=start, options=options)), dtype=float)
+    assert np.abs(np.diff(frames, axis=0)).max() == 0.0, "a robot that does not move gives identical frames"
+
+
+def test_mp4_reads_back_with_imageio(short_run, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    scenario, traj, start = _case(short_run)
+    info = render.render_case(scenario, traj, tmp_path / "case.mp4", start=start,
+                              options=render.VideoOptions(fps=5.0, progress=False, **SMALL), title="t")
+    frames = iio.imread(tmp_path / "case.mp4", index=None, plugin="FFMPEG")
+    assert info.frames == 6 == len(frames)
+    assert frames.shape[1:] == (48, 64, 3)
+    assert frames.std() > 5.0
+    assert iio.immeta(tmp_path / "case.mp4", plugin="FFMPEG")["fps"] == pytest.approx(5.0)
+
+
+def test_gif_option_reads_back(short_run, tmp_path):
+    scenario, traj, start = _case(short_run)
+    info = render.render_case(scenario, traj, tmp_path / "case.gif", start=start,
+                              options=render.VideoOptions(camera="tracking", fps=4.0, **SMALL))
+    frames = iio.imread(tmp_path / "case.gif", index=None)
+    assert info.frames == 5 == len(frames)
+    assert frames.shape[1:3] == (48, 64)
+
+
+def _scene(short_run):
+    scenario, traj, start = _case(short_run)
+    replay = render.Replay(scenario, traj, start)
+    scene = mujoco.MjvScene(replay.model, maxgeom=1000)
+    mujoco.mjv_updateScene(replay.model, replay.data, mujoco.MjvOption(), mujoco.MjvPerturb(), mujoco.MjvCamera(),
+                           mujoco.mjtCatBit.mjCAT_ALL, scene)
+    return replay, scene
+
+
+def _ends(geom) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end of a connector geom: pos, and pos + length along its z axis."""
+    start = np.array(geom.pos)
+    return start, start + np.array(geom.mat).reshape(3, 3)[:, 2] * geom.size[2]
+
+
+def test_overlay_geoms_sit_where_the_shapes_say(short_run):
+    replay, scene = _scene(short_run)
+    n0 = scene.ngeom
+    goal = Arrow(Pose(0.5, -0.2, 2.0), length=0.3)
+    render.add_shape(scene, goal, width_px=2.0)
+    assert scene.ngeom == n0 + 1
+    arrow = scene.geoms[n0]
+    assert arrow.type == mujoco.mjtGeom.mjGEOM_ARROW
+    a, b = _ends(arrow)
+    np.testing.assert_allclose(a[:2], [0.5, -0.2], atol=1e-6)  # mjvGeom stores float32
+    np.testing.assert_allclose(b[:2], [0.5 + 0.3 * math.cos(2.0), -0.2 + 0.3 * math.sin(2.0)], atol=1e-6)
+
+    xy = np.column_stack([replay.traj.x[::100], replay.traj.y[::100]])
+    render.add_polyline(scene, xy, render.TRAIL_RGBA, width_px=2.0)
+    assert scene.ngeom == n0 + 1 + len(xy) - 1
+    for k in range(len(xy) - 1):
+        geom = scene.geoms[n0 + 1 + k]
+        assert geom.type == mujoco.mjtGeom.mjGEOM_LINE
+        a, b = _ends(geom)
+        np.testing.assert_allclose(a, [*xy[k], render.OVERLAY_Z], atol=1e-6)
+        np.testing.assert_allclose(b, [*xy[k + 1], render.OVERLAY_Z], atol=1e-6)
+
+
+def test_a_full_scene_drops_overlays_with_a_warning(short_run):
+    replay, scene = _scene(short_run)
+    room = scene.maxgeom - scene.ngeom
+    with pytest.warns(RuntimeWarning, match="full"):
+        render.add_polyline(scene, np.zeros((room + 5, 2)), render.TRAIL_RGBA, width_px=1.0)
+    assert scene.ngeom == scene.maxgeom
+
+
+def test_task_overlays_and_arc_points(short_run):
+    scenario, _, _ = _case(short_run)
+    shapes = render.make_task(scenario).overlays(0.0)
+    assert shapes == [Arrow(Pose(0.0, 0.0, 0.0))]
+    arc = Arc(center=(1.0, -2.0), radius=0.5, start=-math.pi / 2, end=math.pi / 2)
+    pts = arc.xy()
+    np.testing.assert_allclose(np.hypot(pts[:, 0] - 1.0, pts[:, 1] + 2.0), 0.5, atol=1e-12)
+    np.testing.assert_allclose(pts[[0, -1]], [[1.0, -2.5], [1.0, -1.5]], atol=1e-12)
+    assert np.max(np.hypot(*np.diff(pts, axis=0).T)) <= 0.02 + 1e-12
+
+
+def test_text_is_drawn_in_the_top_left_corner_only():
+    frame = np.full((240, 320, 3), 128, dtype=np.uint8)
+    out = render.draw_text(frame, ["t =   1.00 s   position error 0.123 m"])
+    changed = np.any(out != frame, axis=2)
+    rows, cols = np.nonzero(changed)
+    assert changed.any() and (out > 220).all(axis=2).any()  # white glyphs
+    assert rows.max() < 240 // 3 and cols.min() < 20  # a box at the top left
+    assert not changed[-40:, :].any()
+
+
+def test_bad_options_are_refused_with_the_expected_values(short_run, tmp_path):
+    scenario, traj, start = _case(short_run)
+    with pytest.raises(render.RenderError, match="top_down, tracking, free"):
+        render.VideoOptions(camera="side")
+    with pytest.raises(render.RenderError, match="positive"):
+        render.VideoOptions(fps=0.0)
+    with pytest.raises(render.RenderError, match=r"\.mp4 or \.gif"):
+        render.render_case(scenario, traj, tmp_path / "a.avi", start=start, options=render.VideoOptions(**SMALL))
+    with pytest.raises(render.RenderError, match="even"):
+        render.render_case(scenario, traj, tmp_path / "a.mp4", start=start,
+                           options=render.VideoOptions(width=65, height=48))
+    with pytest.raises(render.RenderError, match="offscreen buffer 1280x960"):
+        render.render_case(scenario, traj, tmp_path / "a.mp4", start=start,
+                           options=render.VideoOptions(width=1920, height=1080))
+    assert not list(tmp_path.iterdir()), "no file is created for a refused render"
+
+
+def test_fallback_picks_a_working_backend_or_says_what_to_install():
+    failed = render.BackendUnavailable("egl", "no EGL device")
+    assert render.fallback_backend(failed, probe=lambda b: None) == "osmesa"
+    with pytest.raises(render.RenderError) as err:
+        render.fallback_backend(failed, probe=lambda b: "libOSMesa.so not found")
+    message = str(err.value)
+    assert "egl: no EGL device" in message and "osmesa: libOSMesa.so not found" in message
+    assert "apt-get install" in message and "libosmesa6" in message
+
+
+def test_without_egl_the_cli_falls_back_or_exits_2(recorded_dir, tmp_path):
+    """EGL broken on purpose (glvnd finds no vendor library): OSMesa, or exit 2 saying what to install."""
+    env = dict(os.environ, __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "no-vendor.json"), MUJOCO_GL="egl")
+    env.pop("PYOPENGL_PLATFORM", None)
+    video = tmp_path / "v.gif"
+    proc = subprocess.run(
+        [sys.executable, "-m", "wmrsim.cli", "render", str(recorded_dir), "--video", str(video), "--size", "32x24",
+         "--fps", "2"], env=env, capture_output=True, text=True, timeout=300)
+    assert "Traceback" not in proc.stderr
+    if proc.returncode == 0:  # a machine with OSMesa
+        assert "falling back to osmesa" in proc.stderr and video.is_file()
+    else:
+        assert proc.returncode == 2, proc.stderr
+        assert "no GL backend works" in proc.stderr and "apt-get install" in proc.stderr
+        assert not video.exists()
