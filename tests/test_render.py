@@ -203,3 +203,15 @@ def test_without_egl_the_cli_falls_back_or_exits_2(recorded_dir, tmp_path):
         assert proc.returncode == 2, proc.stderr
         assert "no GL backend works" in proc.stderr and "apt-get install" in proc.stderr
         assert not video.exists()
+
+
+def test_trail_follows_the_recorded_path_one_point_per_centimetre(short_run):
+    _, traj, _ = _case(short_run)
+    idx = render.trail_samples(traj, spacing=0.01)
+    assert idx[0] == 0 and np.all(np.diff(idx) > 0) and idx[-1] < len(traj)
+    gaps = np.hypot(np.diff(traj.x[idx]), np.diff(traj.y[idx]))
+    step = np.max(np.hypot(np.diff(traj.x), np.diff(traj.y)))  # largest move in one physics step
+    assert np.all(gaps <= 0.01 + step + 1e-12) and np.all(gaps[1:] >= 0.01 - step - 1e-12)
+    length = np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y)))
+    assert len(idx) == pytest.approx(length / 0.01, abs=2)
+    assert len(render.trail_samples(traj, spacing=1e-6, max_points=50)) <= 51

@@ -115,32 +115,54 @@ def plot_errors(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory,
         for ax, signal in zip(axes, case_signals):
             ax.plot(traj.t, signal.values, lw=1.3, color=_color(i), label=_case_label(i, case))
     for ax, signal in zip(axes, signals[0]):
+        bound = scenario.score.get(signal.metric)
+        for value in (bound.max, bound.min) if bound is not None else ():
+            if value is not None:
+                for sign in (1.0, -1.0) if np.any(signal.values < 0) else (1.0,):
+                    ax.axhline(sign * value, color="black", ls="--", lw=1.0)
+                ax.plot([], [], "k--", lw=1.0, label=f"score bound of {signal.metric}")
+        # symlog: linear near zero, logarithmic beyond, so both the approach and the final mm show
+        ax.set_yscale("symlog", linthresh=1e-3)
         ax.set_ylabel(f"{signal.name} [{signal.unit}]")
         ax.grid(True, alpha=0.4)
-    axes[0].set_title(f"{scenario.name}: errors over time")
-    _legend(axes[0])
+    axes[0].set_title(f"{scenario.name}: errors over time (symmetric log scale)")
+    labelled = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            labelled.setdefault(label, handle)
+    fig.legend(list(labelled.values()), list(labelled), loc="outside right upper", fontsize="small", frameon=False)
     axes[-1].set_xlabel("t [s]")
     return _save(fig, path)
 
 
 def plot_velocities(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path:
-    """v and omega: commanded (dashed) against measured (solid), all cases."""
-    fig, (ax_v, ax_w) = _figure(2)
+    """Left: v and omega, commanded (dashed) against measured (solid). Right: commanded - measured."""
+    fig, _ = _figure()
+    fig.clear()
+    axes = fig.subplots(2, 2, sharex=True)
+    (ax_v, ax_ev), (ax_w, ax_ew) = axes
     for i, start, traj, case in cases:
         color = _color(i)
         ax_v.plot(traj.t, traj.v_cmd, "--", lw=1.0, color=color)
         ax_v.plot(traj.t, traj.v, "-", lw=1.3, color=color, label=_case_label(i, case))
         ax_w.plot(traj.t, traj.omega_cmd, "--", lw=1.0, color=color)
         ax_w.plot(traj.t, traj.omega, "-", lw=1.3, color=color)
+        ax_ev.plot(traj.t, traj.v_cmd - traj.v, "-", lw=1.0, color=color)
+        ax_ew.plot(traj.t, traj.omega_cmd - traj.omega, "-", lw=1.0, color=color)
     ax_v.plot([], [], "k--", lw=1.0, label="commanded")
     ax_v.plot([], [], "k-", lw=1.3, label="measured")
     ax_v.set_ylabel("v [m/s]")
     ax_w.set_ylabel("omega [rad/s]")
-    ax_w.set_xlabel("t [s]")
-    for ax in (ax_v, ax_w):
+    ax_ev.set_ylabel("v_cmd - v [m/s]")
+    ax_ew.set_ylabel("omega_cmd - omega [rad/s]")
+    for ax in axes.ravel():
         ax.grid(True, alpha=0.4)
-    ax_v.set_title(f"{scenario.name}: commanded (dashed) vs measured (solid), {scenario.inner_loop.type} inner loop")
-    _legend(ax_v)
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    ax_v.set_title("commanded (dashed), measured (solid)", fontsize="medium")
+    ax_ev.set_title("commanded - measured", fontsize="medium")
+    fig.suptitle(f"{scenario.name}: velocity tracking of the {scenario.inner_loop.type} inner loop")
+    fig.legend(*ax_v.get_legend_handles_labels(), loc="outside right upper", fontsize="small", frameon=False)
     return _save(fig, path)
 
 

@@ -135,6 +135,15 @@ def frame_samples(t: np.ndarray, fps: float) -> np.ndarray:
     return np.clip(np.searchsorted(t, times + 1e-9, side="right") - 1, 0, len(t) - 1)
 
 
+def trail_samples(traj: Trajectory, *, spacing: float = 0.01, max_points: int = 2000) -> np.ndarray:
+    """Indices of the recorded samples that draw the trail: one per ``spacing`` [m] of path (coarser
+    if the path would need more than ``max_points``), so the trail follows the recorded path at any fps."""
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(traj.x), np.diff(traj.y)))])
+    step = max(spacing, arc[-1] / max_points)
+    idx = np.searchsorted(arc, np.arange(0.0, arc[-1], step))
+    return np.unique(np.concatenate([[0], idx]))
+
+
 def make_task(scenario: Scenario) -> Task:
     return TASKS.get(scenario.task.type)(scenario.task.params)
 
@@ -344,24 +353,26 @@ def render_frames(
     samples = frame_samples(traj.t, options.fps)
     camera = _camera(replay, options)
     signal = next(iter(error_signals(traj, replay.task)), None) if options.text else None
-    trail = np.column_stack([traj.x[samples], traj.y[samples]])
+    trail = trail_samples(traj)
     width_px = max(1.0, options.height / 200.0)
-    max_geom = replay.model.ngeom + len(samples) + 10000
+    max_geom = replay.model.ngeom + len(trail) + 10000
     with open_renderer(replay.model, width=options.width, height=options.height, max_geom=max_geom) as renderer:
-        for k, i in enumerate(samples):
+        for i in samples:
             replay.show(int(i))
             renderer.update_scene(replay.data, camera=camera)
             scene = renderer.scene
             for shape in replay.task.overlays(float(traj.t[i])):
                 add_shape(scene, shape, width_px=width_px)
-            if options.trail and k > 0:
-                add_polyline(scene, np.vstack([trail[:k], [traj.x[i], traj.y[i]]]), TRAIL_RGBA, width_px=width_px)
+            if options.trail and i > 0:
+                past = trail[: np.searchsorted(trail, i)]
+                add_polyline(scene, np.column_stack([traj.x[[*past, i]], traj.y[[*past, i]]]), TRAIL_RGBA,
+                             width_px=width_px)
             frame = renderer.render()
             if options.text:
                 lines = [title] if title else []
                 lines.append(f"t = {traj.t[i]:6.2f} s")
                 if signal is not None:
-                    lines[-1] += f"   {signal.name} {signal.values[i]:.3f} {signal.unit}"
+                    lines[-1] += f"   {signal.name} {signal.values[i]:.4f} {signal.unit}"
                 if caption:
                     lines.append(caption)
                 frame = draw_text(frame, lines)

@@ -17,11 +17,13 @@ from wmrsim.trajectory import Trajectory
 
 @dataclass(frozen=True)
 class Signal:
-    """A named error signal: ``values[i]`` [unit] at ``traj.t[i]``."""
+    """A named error signal: ``values[i]`` [unit] at ``traj.t[i]``; ``metric`` is the metric whose
+    score bound applies to it (drawn on the error plot)."""
 
     name: str
     unit: str
     values: np.ndarray
+    metric: str | None = None
 
 
 def error_signals(traj: Trajectory, task: Task) -> list[Signal]:
@@ -32,10 +34,11 @@ def error_signals(traj: Trajectory, task: Task) -> list[Signal]:
     """
     signals = []
     try:
-        signals.append(Signal("cross-track error", "m", np.asarray(task.cross_track_errors(traj))))
+        signals.append(Signal("cross-track error", "m", np.asarray(task.cross_track_errors(traj)),
+                              "max_cross_track_error"))
     except NotImplementedError:
         pass
     if task.goal is not None:
-        signals.append(Signal("position error", "m", position_errors(traj, task)))
-        signals.append(Signal("heading error", "rad", heading_errors(traj, task)))
+        signals.append(Signal("position error", "m", position_errors(traj, task), "final_position_error"))
+        signals.append(Signal("heading error", "rad", heading_errors(traj, task), "final_heading_error"))
     return signals
