@@ -58,3 +58,19 @@ def test_nothing_recorded_is_refused(short_run, tmp_path):
     scenario, _ = short_run
     with pytest.raises(plots.PlotError, match="no case has a recorded trajectory"):
         plots.write_plots(scenario, [None], tmp_path)
+
+
+def test_task_shapes_from_the_overlays_hook_are_drawn(short_run, tmp_path, monkeypatch):
+    """A task's Arc (the goalkeeper's) and Polyline (a reference) appear on the XY plot."""
+    from wmrsim.overlays import ARC_RGBA, REFERENCE_RGBA, Arc, Polyline
+    from wmrsim.tasks.pose import PoseTask
+
+    shapes = [Arc(center=(0.0, 0.0), radius=0.5, start=-1.5, end=1.5),
+              Polyline(np.array([[-0.5, -0.5], [0.8, -0.5], [0.8, 0.6]]))]
+    monkeypatch.setattr(PoseTask, "overlays", lambda self, t: shapes)
+    scenario, result = short_run
+    plots.write_plots(scenario, [result.cases[0].trajectory], tmp_path)
+    image = iio.imread(tmp_path / "xy.png")
+    blend = lambda rgba: tuple(0.6 * np.array(rgba[:3]) + 0.4) + (1.0,)  # noqa: E731  (alpha 0.6 on white)
+    assert _has_colour(image, blend(ARC_RGBA)) and _has_colour(image, blend(REFERENCE_RGBA))
+    assert not _has_colour(image, GOAL_RGBA), "the hook replaced the goal arrow"

@@ -132,6 +132,17 @@ def test_overlay_geoms_sit_where_the_shapes_say(short_run):
         np.testing.assert_allclose(b, [*xy[k + 1], render.OVERLAY_Z], atol=1e-6)
 
 
+def test_an_arc_becomes_line_segments_on_the_circle(short_run):
+    replay, scene = _scene(short_run)
+    n0 = scene.ngeom
+    arc = Arc(center=(0.3, 0.1), radius=0.8, start=0.0, end=math.pi)
+    render.add_shape(scene, arc, width_px=2.0)
+    assert scene.ngeom - n0 == len(arc.xy()) - 1
+    for k in range(n0, scene.ngeom):
+        for end in _ends(scene.geoms[k]):
+            assert math.hypot(end[0] - 0.3, end[1] - 0.1) == pytest.approx(0.8, abs=1e-6)
+
+
 def test_a_full_scene_drops_overlays_with_a_warning(short_run):
     replay, scene = _scene(short_run)
     room = scene.maxgeom - scene.ngeom
