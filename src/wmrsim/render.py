@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from wmrsim.kinematics import Pose
+from wmrsim.metrics import METRICS
 from wmrsim.overlays import Arc, Arrow, Polyline, Shape
 from wmrsim.robots import ROBOTS
 from wmrsim.scenario import Scenario
@@ -260,8 +261,6 @@ def case_caption(scenario: Scenario, case: dict[str, Any]) -> str:
     names = list(scenario.score) or list(make_task(scenario).metrics)
     name = names[0]
     value = case["metrics"].get(name)
-    from wmrsim.metrics import METRICS
-
     shown = "never" if value is None else f"{value:.4g} {METRICS.get(name).unit}"
     verdict = "PASS" if case["passed"] else ("DIVERGED" if case["status"] != "ok" else "FAIL")
     return f"{name} {shown}  {verdict}"
