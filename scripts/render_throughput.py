@@ -1,9 +1,13 @@
 """Rendering cost per frame (frames/s) at 640x480 through the GL backend of MUJOCO_GL (EGL default).
 
 Replays a short recorded parking run and times, per camera:
-  gl        mujoco only: set qpos + mj_forward + update_scene + render (the GL floor);
+  gl        mujoco only: set qpos + mj_forward + update_scene + render (the GL floor), at the
+            model's quality (4096 shadow map, 4x multisampling: MuJoCo's defaults);
+  gl_low    the same as rendered with VideoOptions(fast=True) / --fast: a 1024 shadow map and no
+            multisampling, to show what those cost on a CPU;
   frames    wmrsim.render.render_frames: the above plus overlays (trail, goal arrow) and the text;
-  mp4       wmrsim.render.render_case: frames plus H.264 encoding to a file (needs wmrsim[video]).
+  mp4       wmrsim.render.render_case: frames plus H.264 encoding to a file (needs wmrsim[video]);
+  mp4_fast  the same with --fast.
 
     python scripts/render_throughput.py                     # prints a table, writes the JSON below
     python scripts/render_throughput.py --frames 60 --size 640x480 --json benchmarks/render_throughput_cpu.json
@@ -20,6 +24,7 @@ import os
 import platform
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import wmrsim  # first: it sets MUJOCO_GL=egl before mujoco picks its GL backend
@@ -38,7 +43,19 @@ def _gl_strings(model: mujoco.MjModel) -> dict[str, str]:
                 (("vendor", GL.GL_VENDOR), ("renderer", GL.GL_RENDERER), ("version", GL.GL_VERSION))}
 
 
-def _gl_only(replay: render.Replay, samples: np.ndarray, camera: str, width: int, height: int) -> float:
+def _gl_only(replay: render.Replay, samples: np.ndarray, camera: str, width: int, height: int, *,
+             shadowsize: int | None = None, offsamples: int | None = None) -> float:
+    model = replay.model
+    saved = model.vis.quality.shadowsize, model.vis.quality.offsamples
+    if shadowsize is not None:
+        model.vis.quality.shadowsize, model.vis.quality.offsamples = shadowsize, offsamples
+    try:
+        return _time_frames(replay, samples, camera, width, height)
+    finally:
+        model.vis.quality.shadowsize, model.vis.quality.offsamples = saved
+
+
+def _time_frames(replay: render.Replay, samples: np.ndarray, camera: str, width: int, height: int) -> float:
     with mujoco.Renderer(replay.model, height, width) as renderer:
         replay.show(int(samples[0]))  # warm-up frame, not timed
         renderer.update_scene(replay.data, camera=camera)
@@ -81,15 +98,22 @@ def main() -> None:
         gl_camera = f"{replay.robot.prefix}tracking" if camera == "tracking" else camera
         options = render.VideoOptions(camera=camera, width=width, height=height, fps=fps, progress=False)
         gl = _gl_only(replay, samples, gl_camera, width, height)
+        gl_low = _gl_only(replay, samples, gl_camera, width, height, shadowsize=render.FAST_SHADOWSIZE, offsamples=0)
         began = time.perf_counter()
         n = sum(1 for _ in render.render_frames(scenario, traj, start=start, options=options, title="throughput"))
         frames = n / (time.perf_counter() - began)
         with tempfile.TemporaryDirectory() as tmp:
             done = render.render_case(scenario, traj, Path(tmp) / "t.mp4", start=start, options=options)
         mp4 = done.frames / done.seconds
-        info["frames_per_second"][camera] = {"gl": round(gl, 2), "frames": round(frames, 2), "mp4": round(mp4, 2)}
-        print(f"{camera:>9}: gl {gl:7.2f} frames/s ({1000 / gl:6.1f} ms/frame)   with overlays+text {frames:7.2f} "
-              f"frames/s   to MP4 {mp4:7.2f} frames/s")
+        with tempfile.TemporaryDirectory() as tmp:
+            done = render.render_case(scenario, traj, Path(tmp) / "t.mp4", start=start,
+                                      options=replace(options, fast=True))
+        mp4_fast = done.frames / done.seconds
+        info["frames_per_second"][camera] = {"gl": round(gl, 2), "gl_low": round(gl_low, 2),
+                                             "frames": round(frames, 2), "mp4": round(mp4, 2),
+                                             "mp4_fast": round(mp4_fast, 2)}
+        print(f"{camera:>9}: gl {gl:6.2f} frames/s ({1000 / gl:5.0f} ms/frame), gl_low {gl_low:6.2f}, "
+              f"with overlays+text {frames:6.2f}, to MP4 {mp4:6.2f} (--fast: {mp4_fast:6.2f}) frames/s")
     print(f"GL: {info['gl']['renderer']} ({info['gl']['vendor']}), MUJOCO_GL={info['mujoco_gl']}, "
           f"{info['cpu_count']} CPUs, load {info['load_average_1min']:.2f}")
     out = Path(args.json)

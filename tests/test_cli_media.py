@@ -42,6 +42,23 @@ def test_run_writes_replay_plots_video_and_report(scenario_file, tmp_path, capsy
     assert "2 of 2 scenarios passed" in (tmp_path / "both.html").read_text()
 
 
+def test_a_gl_fallback_child_renders_with_the_same_options(tmp_path):
+    """The ``wmrsim render`` argv of a fallback parses back to the very same VideoOptions."""
+    from wmrsim import cli_media
+    from wmrsim.cli import build_parser
+
+    parser = build_parser()
+    args = parser.parse_args(["run", "parking", "--video", "v.gif", "--case", "3", "--camera", "free", "--size",
+                              "320x240", "--fps", "12.5", "--azimuth", "30", "--elevation", "-20", "--distance",
+                              "2.5", "--lookat", "0.1,-0.2", "--no-trail", "--no-text", "--no-progress", "--fast"])
+    child = parser.parse_args(cli_media._video_argv(args, tmp_path, tmp_path / "v.gif"))
+    assert child.command == "render" and child.result_dir == str(tmp_path) and child.case == 3
+    assert cli_media._video_options(child) == cli_media._video_options(args)
+    plain = parser.parse_args(["run", "parking", "--video", "v.mp4"])
+    assert cli_media._video_options(parser.parse_args(cli_media._video_argv(plain, tmp_path, tmp_path / "v.mp4"))) \
+        == cli_media._video_options(plain)
+
+
 def _exit_code(argv: list[str]) -> int:
     """main's return value, or the code of the SystemExit that argparse raises for a usage error."""
     try:

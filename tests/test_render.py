@@ -41,10 +41,12 @@ def test_frame_samples_resample_the_recorded_times(duration, dt, fps):
     assert idx[-1] == len(t) - 1 or frame_t[-1] < t[-1]
 
 
-def test_frames_count_shape_and_not_blank(short_run):
+@pytest.mark.parametrize("fast", [False, True])
+def test_frames_count_shape_and_not_blank(short_run, fast):
     scenario, traj, start = _case(short_run)
     fps = 10.0
-    frames = list(render.render_frames(scenario, traj, start=start, options=render.VideoOptions(fps=fps, **SMALL)))
+    options = render.VideoOptions(fps=fps, fast=fast, **SMALL)
+    frames = list(render.render_frames(scenario, traj, start=start, options=options))
     duration = traj.t[-1] - traj.t[0]
     assert abs(len(frames) - duration * fps) <= 1
     assert len(frames) == 11

@@ -48,6 +48,8 @@ def add_video_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-trail", action="store_true", help="do not draw the robot's trail")
     group.add_argument("--no-text", action="store_true", help="do not draw the time and metric text")
     group.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    group.add_argument("--fast", action="store_true",
+                       help="small shadow map, no multisampling: about 3x quicker on a CPU, a little rougher")
 
 
 def add_run_options(run: argparse.ArgumentParser) -> None:
@@ -85,7 +87,8 @@ def _video_options(args: argparse.Namespace) -> Any:
         return VideoOptions(
             camera=args.camera.replace("-", "_"), width=args.size[0], height=args.size[1], fps=args.fps,
             azimuth=args.azimuth, elevation=args.elevation, distance=args.distance, lookat=args.lookat,
-            trail=not args.no_trail, text=not args.no_text, progress=False if args.no_progress else None)
+            trail=not args.no_trail, text=not args.no_text, progress=False if args.no_progress else None,
+            fast=args.fast)
     except RenderError as exc:
         raise MediaError(str(exc)) from None
 
@@ -100,7 +103,7 @@ def _video_argv(args: argparse.Namespace, directory: Path, video: Path) -> list[
     if args.lookat is not None:
         argv += ["--lookat", f"{args.lookat[0]!r},{args.lookat[1]!r}"]
     argv += [flag for flag, on in (("--no-trail", args.no_trail), ("--no-text", args.no_text),
-                                   ("--no-progress", args.no_progress)) if on]
+                                   ("--no-progress", args.no_progress), ("--fast", args.fast)) if on]
     return argv
 
 

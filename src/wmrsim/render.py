@@ -60,6 +60,8 @@ INSTALL_HINT = (
     "(apt-get install libosmesa6); then run again (MUJOCO_GL=egl or MUJOCO_GL=osmesa picks one)"
 )
 TRAIL_RGBA = (0.1, 0.35, 0.9, 1.0)
+#: shadow map size [px] of ``VideoOptions.fast``
+FAST_SHADOWSIZE = 1024
 #: height [m] of floor overlays above the floor plane (clear of z-fighting, under the robot)
 OVERLAY_Z = 0.004
 
@@ -84,7 +86,8 @@ class VideoOptions:
     follows it) or ``free`` (orbit camera: ``azimuth`` and ``elevation`` [deg], ``distance`` [m]
     from ``lookat`` (x, y) [m]; unset distance and lookat frame the whole path).
     ``width`` x ``height`` [px] at most the model's offscreen buffer (1280 x 960); ``fps`` [1/s].
-    ``progress``: None shows a bar for long renders on a terminal.
+    ``progress``: None shows a bar for long renders on a terminal. ``fast``: a 1024 shadow map and
+    no multisampling instead of MuJoCo's 4096 and 4x, about three times quicker on a CPU (llvmpipe).
     """
 
     camera: str = "top_down"
@@ -98,6 +101,7 @@ class VideoOptions:
     trail: bool = True
     text: bool = True
     progress: bool | None = None
+    fast: bool = False
 
     def __post_init__(self) -> None:
         if self.camera not in CAMERAS:
@@ -355,6 +359,8 @@ def render_frames(
     trail = trail_samples(traj)
     width_px = max(1.0, options.height / 200.0)
     max_geom = replay.model.ngeom + len(trail) + 10000
+    if options.fast:
+        replay.model.vis.quality.shadowsize, replay.model.vis.quality.offsamples = FAST_SHADOWSIZE, 0
     with open_renderer(replay.model, width=options.width, height=options.height, max_geom=max_geom) as renderer:
         for i in samples:
             replay.show(int(i))
