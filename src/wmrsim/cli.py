@@ -103,8 +103,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     data = result.to_dict()
     if args.output:
         write_output(result, Path(args.output), scenario=scenario)
-    if media:
-        cli_media.after_run(args, scenario, result)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
@@ -112,6 +110,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(_summary(data))
         if args.output:
             print(f"wrote {Path(args.output) / 'result.json'}")
+    if media:
+        sys.stdout.flush()
+        cli_media.after_run(args, scenario, result)
     return EXIT_PASS if result.passed else EXIT_FAIL
 
 
