@@ -107,7 +107,7 @@ def _metrics_table(entry: ReportEntry) -> str:
                 cls = " class=pass" if _passes(value, entry.score[name]) else " class=fail"
             cells.append(f"<td{cls}>{_fmt(value)}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
-    worst = [f"<td colspan=3>worst case</td>", _verdict(result["passed"])]
+    worst = ["<td colspan=3>worst case</td>", _verdict(result["passed"])]
     worst += [f"<td>{_fmt(result['metrics'].get(name))}</td>" for name in names]
     rows.append("<tr class=worst>" + "".join(worst) + "</tr>")
     return ("<table class=metrics><thead><tr>" + "".join(head) + "</tr></thead><tbody>"
