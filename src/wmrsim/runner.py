@@ -139,7 +139,8 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
 
     pose, twist = start, Twist(0.0, 0.0)
     lateral = 0.0
-    command = target = Twist(0.0, 0.0)
+    command = ramp_from = target = Twist(0.0, 0.0)
+    ramp_step = 0
     tau = np.zeros(model.nu)
     for i in range(n_steps + 1):
         t = i * dt
@@ -166,7 +167,16 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
                 traj.truncate(i)
                 return traj, Diverged(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
             target = limits.saturate(raw_command)
-        previous, command = command, limits.rate_limit(target, command, dt)
+            ramp_from, ramp_step = command, 0
+        # first-order hold: move to the new target over one control period, so v_c is continuous and
+        # its derivative (the inner loop's feedforward) has no spike at each controller update
+        ramp_step += 1
+        fraction = ramp_step / every
+        desired = target if fraction >= 1.0 else Twist(
+            ramp_from.v + fraction * (target.v - ramp_from.v),
+            ramp_from.omega + fraction * (target.omega - ramp_from.omega),
+        )
+        previous, command = command, limits.rate_limit(desired, command, dt)
         rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)
         if not kinematic:
             raw = inner.inputs(command, rate, twist, pose)
