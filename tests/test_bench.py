@@ -160,3 +160,16 @@ def test_scenario_missing_from_baseline_fails(tree: Path, tmp_path: Path, capsys
 def test_update_baseline_with_quick_is_refused(tree: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--update-baseline", "--quick", "--baseline", str(tree / "x.json")]) == 2
     assert "full suite" in capsys.readouterr().err and not (tree / "x.json").exists()
+
+
+def test_html_report_shows_each_scenario_with_its_findings_and_plots(tree: Path, tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    regressed = _scenario_copy(tmp_path, controller__k_rho=1.0)
+    out = tmp_path / "report"
+    assert _bench(tree, regressed, "--workers", "1", "--report", str(out)) == 1
+    page = (out / "report.html").read_text()
+    assert "wmrsim bench" in page and "final_position_error" in page
+    assert "regression" in page.lower()  # the finding is on the page, not only on stdout
+    for name in ("xy.png", "errors.png", "velocities.png", "torques.png"):
+        assert (out / "parking" / name).stat().st_size > 1000
+        assert f"parking/{name}" in page

@@ -147,22 +147,23 @@ def quick_cases(n_cases: int, k: int = QUICK_CASES) -> list[int]:
     return sorted({round(i * (n_cases - 1) / (k - 1)) for i in range(k)})
 
 
-def _run_one(scenario: Scenario, index: int) -> CaseResult:
+def _run_one(scenario: Scenario, index: int, keep_trajectory: bool = False) -> CaseResult:
     case = run_case(scenario, scenario.starts[index])
-    case.trajectory = None  # workers send back the scores, not the arrays
+    if not keep_trajectory:
+        case.trajectory = None  # workers send back the scores, not the arrays
     return case
 
 
 def run_cases(
-    jobs: Sequence[tuple[Scenario, int]], *, workers: int
+    jobs: Sequence[tuple[Scenario, int]], *, workers: int, keep_trajectories: bool = False
 ) -> dict[tuple[str, int], CaseResult]:
     """Run (scenario, case index) pairs, on a process pool when ``workers`` > 1."""
     if workers == 1:
-        return {(s.name, i): _run_one(s, i) for s, i in jobs}
+        return {(s.name, i): _run_one(s, i, keep_trajectories) for s, i in jobs}
     from wmrsim.parallel import process_pool
 
     with process_pool(min(workers, max(len(jobs), 1))) as pool:
-        futures = {(s.name, i): pool.submit(_run_one, s, i) for s, i in jobs}
+        futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories) for s, i in jobs}
         return {key: future.result() for key, future in futures.items()}
 
 
@@ -268,6 +269,8 @@ class ScenarioReport:
     n_cases: int
     passed: bool
     findings: list[Finding]
+    scenario: Scenario | None = field(default=None, repr=False)
+    results: list[CaseResult] = field(default_factory=list, repr=False)
 
     @property
     def regressions(self) -> list[Finding]:
@@ -340,14 +343,19 @@ def bench(
     tolerances: Tolerances | None = None,
     quick: bool = False,
     workers: int = 1,
+    keep_trajectories: bool = False,
 ) -> BenchReport:
-    """Run the suite (all cases, or the quick ones) and compare it with the baseline."""
+    """Run the suite (all cases, or the quick ones) and compare it with the baseline.
+
+    ``keep_trajectories`` keeps each case's recorded arrays (for plots and the HTML report).
+    """
     baseline = read_baseline(baseline_path)
     tolerances = tolerances or Tolerances()
     scenarios = suite(names)
     picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
     began = time.perf_counter()
-    done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers)
+    done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
+                     keep_trajectories=keep_trajectories)
     wall = time.perf_counter() - began
 
     reports = []
@@ -364,7 +372,8 @@ def bench(
         else:
             for i, case in zip(picks[s.name], cases):
                 findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances))
-        reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), all(c.passed for c in cases), findings))
+        reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), all(c.passed for c in cases), findings,
+                                      scenario=s, results=cases))
     return BenchReport(
         reports, environment(), baseline.get("environment", {}), quick, wall,
         sum(c.sim_steps for c in done.values()),
@@ -433,3 +442,27 @@ __all__ = [
     "BenchError", "BenchReport", "Finding", "Tolerance", "Tolerances", "bench", "update_baseline", "load_tolerances",
     "quick_cases", "suite", "environment", "format_report", "format_markdown",
 ]
+
+
+def write_html(report: BenchReport, directory: Path) -> Path:
+    """``directory/report.html``: per scenario its metrics table, pass/fail, findings and plots.
+
+    Needs the report's trajectories (``bench(..., keep_trajectories=True)``) and the ``plots`` extra.
+    """
+    from wmrsim.plots import write_plots
+    from wmrsim.report import ReportEntry, write_report
+    from wmrsim.runner import aggregate
+
+    entries = []
+    for s in report.scenarios:
+        result = aggregate(s.scenario, s.results, wall_time_s=0.0).to_dict()
+        plot_dir = directory / s.name
+        plots = write_plots(s.scenario, [c.trajectory for c in s.results], plot_dir, cases=result["cases"])
+        notes = "; ".join(f.describe() for f in s.findings) or "no change against the baseline"
+        score = {name: {k: v for k, v in (("max", b.max), ("min", b.min)) if v is not None}
+                 for name, b in s.scenario.score.items()}
+        entries.append(ReportEntry(result=result, score=score, plots=plots,
+                                   description=f"{s.scenario.description.strip()} Benchmark: {notes}."))
+    title = "wmrsim bench" + (" (quick suite)" if report.quick else "")
+    return write_report(entries, directory, title=title)
+

@@ -172,7 +172,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return EXIT_PASS
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
     report = bench.bench(args.scenarios, baseline_path=Path(args.baseline), tolerances=tolerances,
-                         quick=args.quick, workers=workers)
+                         quick=args.quick, workers=workers, keep_trajectories=bool(args.report))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
     if args.markdown:
@@ -181,6 +181,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(json.dumps(report.to_dict(), indent=2))
     else:
         print(bench.format_report(report))
+    if args.report:
+        page = bench.write_html(report, Path(args.report))
+        print(f"wrote {page}", file=sys.stderr if args.json else sys.stdout)
     return EXIT_PASS if report.ok else EXIT_FAIL
 
 
@@ -273,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the comparison as JSON")
     bench.add_argument("--markdown", metavar="FILE", help="also write a Markdown summary (for CI logs)")
+    bench.add_argument("--report", metavar="DIR", help="also write DIR/report.html with tables and plots (plots extra)")
     bench.set_defaults(func=cmd_bench)
 
     sweep = sub.add_parser("sweep", help="run a parameter sweep (`wmrsim sweep summarize RESULTS` to summarize)")

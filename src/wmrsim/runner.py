@@ -228,8 +228,13 @@ def run(scenario: Scenario) -> Result:
     """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
     began = time.perf_counter()
     cases = [run_case(scenario, start) for start in scenario.starts]
+    return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began)
+
+
+def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float) -> Result:
+    """The scenario's Result from its cases: pass if all pass, each metric the worst over cases."""
     names = list(cases[0].metrics)
-    aggregate = {name: metric_fns.worst(name, [c.metrics.get(name) for c in cases]) for name in names}
+    worst = {name: metric_fns.worst(name, [c.metrics.get(name) for c in cases]) for name in names}
     return Result(
         scenario=scenario.name,
         robot=scenario.robot,
@@ -237,7 +242,7 @@ def run(scenario: Scenario) -> Result:
         controller=scenario.controller.type,
         passed=all(c.passed for c in cases),
         sim_steps=sum(c.sim_steps for c in cases),
-        wall_time_s=time.perf_counter() - began,
-        metrics=aggregate,
+        wall_time_s=wall_time_s,
+        metrics=worst,
         cases=cases,
     )
