@@ -24,6 +24,7 @@ __all__ = [
     "integrate_unicycle",
     "polar_pose",
     "pose_error_in_robot_frame",
+    "sinc",
 ]
 
 
@@ -58,6 +59,13 @@ def wrap_angle(angle: float) -> float:
     """Wrap an angle [rad] to (-pi, pi]; -pi itself maps to +pi."""
     wrapped = math.remainder(angle, 2.0 * math.pi)  # in [-pi, pi]
     return math.pi if wrapped <= -math.pi else wrapped
+
+
+def sinc(x: float) -> float:
+    """sin(x) / x, with its limit 1 at x = 0 (a Taylor series below |x| = 1e-4, exact to rounding)."""
+    if abs(x) < 1e-4:
+        return 1.0 - x * x / 6.0
+    return math.sin(x) / x
 
 
 def wheels_to_twist(w_left: float, w_right: float, *, r: float, b: float) -> Twist:

@@ -102,6 +102,19 @@ def max_cross_track_error(traj: Trajectory, task: Task) -> float:
     return float(np.max(np.abs(task.cross_track_errors(traj)[mask])))
 
 
+@metric("time_to_track", "s")
+def time_to_track(traj: Trajectory, task: Task) -> float | None:
+    """First time after which |cross-track error| stays within the task's track_tolerance (2 cm default).
+
+    Path and tracking tasks. None (JSON null, counted as worst) when the last sample is outside the band.
+    """
+    inside = np.abs(task.cross_track_errors(traj)) <= task.params.track_tolerance
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(traj.t[outside[-1] + 1] if len(outside) else traj.t[0])
+
+
 @metric("rms_v_tracking_error", "m/s")
 def rms_v_tracking_error(traj: Trajectory, task: Task) -> float:
     """RMS of v_cmd - v after the task's transient: how well the inner loop tracks speed."""

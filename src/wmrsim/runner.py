@@ -150,7 +150,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
                     f"runaway state (v={forward:.3g} m/s, omega={yaw_rate:.3g} rad/s beyond "
                     f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
         if i % every == 0:
-            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t))
+            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t, pose))
             target = limits.saturate(controller.command(obs, t))
         previous, command = command, limits.rate_limit(target, command, dt)
         rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)

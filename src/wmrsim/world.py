@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
 from dm_control import mjcf
 
 from wmrsim.kinematics import Pose
@@ -42,6 +43,15 @@ def add_goal_marker(arena: mjcf.RootElement, goal: Pose, *, name: str = "goal") 
              rgba=[0.1, 0.7, 0.2, 0.5], **visual)
     body.add("geom", name=f"{name}_arrow", type="capsule", fromto=[0, 0, 0.004, 0.25, 0, 0.004],
              size=[0.012], rgba=[0.1, 0.7, 0.2, 0.9], **visual)
+
+
+def add_path_marker(arena: mjcf.RootElement, points: np.ndarray, *, name: str = "reference") -> None:
+    """A thin line on the floor through ``points`` ((n, 2) [m]): one capsule per piece, no collision."""
+    body = arena.worldbody.add("body", name=name)
+    for i in range(len(points) - 1):
+        (x0, y0), (x1, y1) = points[i], points[i + 1]
+        body.add("geom", name=f"{name}_{i}", type="capsule", fromto=[x0, y0, 0.002, x1, y1, 0.002],
+                 size=[0.006], rgba=[0.15, 0.35, 0.9, 0.8], contype=0, conaffinity=0, group=2)
 
 
 def build_world(

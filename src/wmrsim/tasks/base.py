@@ -56,8 +56,11 @@ class Task(ABC):
         return None
 
     @abstractmethod
-    def observe(self, t: float) -> dict[str, Any]:
-        """Task fields of the Observation at time t [s] (``goal``, ``reference``)."""
+    def observe(self, t: float, pose: Pose) -> dict[str, Any]:
+        """Task fields of the Observation at time t [s] (``goal``, ``reference``).
+
+        ``pose`` is the robot's pose estimate, for relative measurements (e.g. the closest point of a path).
+        """
 
     def decorate(self, arena: Any) -> None:
         """Add the task's markers and objects to the arena (a dm_control.mjcf root) before compiling."""

@@ -35,7 +35,7 @@ class PoseTask(Task):
     def goal(self) -> Pose:
         return self.params.goal
 
-    def observe(self, t: float) -> dict[str, Any]:
+    def observe(self, t: float, pose: Pose) -> dict[str, Any]:
         return {"goal": self.params.goal}
 
     def decorate(self, arena: Any) -> None:

@@ -1,0 +1,753 @@
+"""Reference trajectories and geometric paths for tracking and path following.
+
+Two kinds, each with its own registry of typed specifications picked by ``type`` in a scenario:
+
+- :data:`PATHS` -- geometric paths (seed 003 "Path Following"): ``line``, ``circle`` and
+  ``polyline`` (waypoints joined by tangent arcs). A path answers, for any point, the closest point
+  D, the signed distance b, the path heading and the curvature mu(s).
+- :data:`TRAJECTORIES` -- time-parametrized references (seed 003 eq. 27): the same three paths
+  travelled under a timing law s(t) (constant speed, a cubic polynomial or LSPB, seed 000
+  "Trajectory generation"), and ``figure_eight`` (a lemniscate of Gerono). A trajectory gives
+  x_r, y_r, theta_r, v_r, omega_r and their time derivatives analytically.
+
+Conventions (DESIGN.md): SI units, angles in rad from +x counter-clockwise. Arc length s [m]
+increases along the path's direction. The signed distance b [m] of a point is positive when the
+point lies to the LEFT of the path (seen along its direction); the curvature mu [1/m] is positive
+where the path turns left (counter-clockwise). With these signs the path-following error model of
+seed 003 eq. 42 reads b' = v sin(e_theta), e_theta' = omega - v cos(e_theta) mu / (1 - mu b), with
+e_theta = theta - path heading.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Annotated, Any, ClassVar, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from wmrsim.kinematics import Pose, Twist, wrap_angle
+from wmrsim.registry import Registry, UnknownNameError
+
+__all__ = [
+    "PathPoint",
+    "ReferenceSample",
+    "Path",
+    "LinePath",
+    "CirclePath",
+    "PolylinePath",
+    "TimingLaw",
+    "ReferenceTrajectory",
+    "PathTrajectory",
+    "FigureEightTrajectory",
+    "FigureEightPath",
+    "PATHS",
+    "TRAJECTORIES",
+    "PathSpec",
+    "TrajectorySpec",
+    "parse_spec",
+]
+
+Point = tuple[float, float]
+
+
+# ----------------------------------------------------------------------------------------------
+# samples
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PathPoint:
+    """A point of a geometric path: arc length s [m], position (x, y) [m], heading [rad], curvature [1/m]."""
+
+    s: float
+    x: float
+    y: float
+    heading: float
+    curvature: float
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """The reference unicycle of seed 003 eq. 27 at time t [s].
+
+    Pose (x, y, theta) [m, m, rad], velocities v [m/s], omega [rad/s] and their time derivatives
+    dv [m/s^2], domega [rad/s^2]. The position derivatives follow from x' = v cos(theta),
+    y' = v sin(theta) (see :meth:`velocity` and :meth:`acceleration`).
+    """
+
+    t: float
+    x: float
+    y: float
+    theta: float
+    v: float
+    omega: float
+    dv: float
+    domega: float
+
+    @property
+    def pose(self) -> Pose:
+        return Pose(self.x, self.y, self.theta)
+
+    @property
+    def twist(self) -> Twist:
+        return Twist(self.v, self.omega)
+
+    def velocity(self) -> np.ndarray:
+        """(x_r', y_r') [m/s]."""
+        return self.v * np.array([math.cos(self.theta), math.sin(self.theta)])
+
+    def acceleration(self) -> np.ndarray:
+        """(x_r'', y_r'') [m/s^2] = v' (cos, sin) + v omega (-sin, cos)."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return self.dv * np.array([c, s]) + self.v * self.omega * np.array([-s, c])
+
+
+# ----------------------------------------------------------------------------------------------
+# geometric paths
+# ----------------------------------------------------------------------------------------------
+class Path(ABC):
+    """A planar path parametrized by arc length s [m]."""
+
+    #: total arc length [m] (math.inf for an unbounded line)
+    length: float
+    #: True when s wraps around (a circle)
+    closed: bool = False
+
+    @abstractmethod
+    def at(self, s: float) -> PathPoint:
+        """The path point at arc length s. Open paths continue straight beyond their ends."""
+
+    @abstractmethod
+    def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(b, s) for arrays of points: signed distance b [m] (+ left) and arc length s of D."""
+
+    def project(self, x: float, y: float) -> tuple[PathPoint, float]:
+        """Closest path point D of (x, y) and the signed distance b [m] (+ when (x, y) is left of the path)."""
+        b, s = self.signed_distances(np.array([x], dtype=float), np.array([y], dtype=float))
+        return self.at(float(s[0])), float(b[0])
+
+    def polyline(self, *, spacing: float = 0.05, extent: tuple[float, float] = (-5.0, 15.0)) -> np.ndarray:
+        """(n, 2) points along the path for drawing; ``extent`` bounds s on an unbounded line."""
+        lo, hi = (0.0, self.length) if math.isfinite(self.length) else extent
+        n = max(2, int(math.ceil((hi - lo) / spacing)) + 1)
+        return np.array([[p.x, p.y] for p in (self.at(s) for s in np.linspace(lo, hi, n))])
+
+
+class LinePath(Path):
+    """The unbounded straight line through ``start`` with direction ``heading`` [rad]; s = 0 at start."""
+
+    closed = False
+    length = math.inf
+
+    def __init__(self, start: Point, heading: float) -> None:
+        self.start = np.asarray(start, dtype=float)
+        self.heading = wrap_angle(heading)
+        self.direction = np.array([math.cos(heading), math.sin(heading)])
+        self.normal = np.array([-self.direction[1], self.direction[0]])  # left
+
+    def at(self, s: float) -> PathPoint:
+        x, y = self.start + s * self.direction
+        return PathPoint(s, float(x), float(y), self.heading, 0.0)
+
+    def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        dx, dy = x - self.start[0], y - self.start[1]
+        return dx * self.normal[0] + dy * self.normal[1], dx * self.direction[0] + dy * self.direction[1]
+
+    def polyline(self, *, spacing: float = 0.05, extent: tuple[float, float] = (-5.0, 15.0)) -> np.ndarray:
+        return np.array([[p.x, p.y] for p in (self.at(extent[0]), self.at(extent[1]))])
+
+
+class CirclePath(Path):
+    """A circle of ``radius`` [m] about ``center``, run counter-clockwise (direction +1) or clockwise (-1).
+
+    s = 0 at the polar angle ``start_angle`` [rad] seen from the centre. Curvature mu = direction / R,
+    b = direction (R - distance to the centre), so 1 - mu b = distance / R > 0 everywhere but the centre.
+    """
+
+    closed = True
+
+    def __init__(self, center: Point, radius: float, *, direction: int = 1, start_angle: float = 0.0) -> None:
+        if radius <= 0:
+            raise ValueError(f"circle radius must be > 0 m, got {radius}")
+        if direction not in (1, -1):
+            raise ValueError(f"circle direction must be +1 (ccw) or -1 (cw), got {direction}")
+        self.center = np.asarray(center, dtype=float)
+        self.radius = float(radius)
+        self.direction = direction
+        self.start_angle = float(start_angle)
+        self.length = 2.0 * math.pi * self.radius
+
+    def at(self, s: float) -> PathPoint:
+        phi = self.start_angle + self.direction * s / self.radius
+        x = self.center[0] + self.radius * math.cos(phi)
+        y = self.center[1] + self.radius * math.sin(phi)
+        heading = wrap_angle(phi + self.direction * 0.5 * math.pi)
+        return PathPoint(s % self.length, float(x), float(y), heading, self.direction / self.radius)
+
+    def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        dx, dy = x - self.center[0], y - self.center[1]
+        rho = np.hypot(dx, dy)
+        phi = np.arctan2(dy, dx)
+        s = np.mod(self.direction * (phi - self.start_angle), 2.0 * math.pi) * self.radius
+        return self.direction * (self.radius - rho), s
+
+
+@dataclass(frozen=True)
+class _Segment:
+    """A straight piece (curvature 0) or a circular arc of a polyline, starting at arc length s0."""
+
+    s0: float
+    length: float
+    start: tuple[float, float]
+    heading: float
+    curvature: float
+
+    def at(self, u: float) -> tuple[float, float, float]:
+        """Position and heading at local arc length u (straight pieces extrapolate)."""
+        h, k = self.heading, self.curvature
+        if k == 0.0:
+            return self.start[0] + u * math.cos(h), self.start[1] + u * math.sin(h), h
+        x = self.start[0] + (math.sin(h + k * u) - math.sin(h)) / k
+        y = self.start[1] - (math.cos(h + k * u) - math.cos(h)) / k
+        return x, y, h + k * u
+
+    def arc_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distance to the closest point of this arc, signed b, local u) for point arrays."""
+        h, k = self.heading, self.curvature
+        radius, sign = 1.0 / abs(k), math.copysign(1.0, k)
+        # the centre lies to the left (k > 0) or right (k < 0) of the start tangent
+        cx = self.start[0] - sign * radius * math.sin(h)
+        cy = self.start[1] + sign * radius * math.cos(h)
+        phi0 = math.atan2(self.start[1] - cy, self.start[0] - cx)
+        sweep = self.length / radius
+        # angle travelled from the start, wrapped to within pi of the arc's middle, then clamped
+        rel = np.mod(sign * (np.arctan2(y - cy, x - cx) - phi0) - 0.5 * sweep + math.pi, 2.0 * math.pi)
+        rel = np.clip(rel - math.pi + 0.5 * sweep, 0.0, sweep)
+        ex = x - (cx + radius * np.cos(phi0 + sign * rel))
+        ey = y - (cy + radius * np.sin(phi0 + sign * rel))
+        tangent = h + sign * rel
+        return np.hypot(ex, ey), -np.sin(tangent) * ex + np.cos(tangent) * ey, rel * radius
+
+
+class PolylinePath(Path):
+    """Waypoints joined by straight lines, each interior corner rounded by a tangent arc of ``radius`` [m].
+
+    ``radius = 0`` keeps sharp corners (the heading jumps there). An open polyline continues
+    straight beyond its first and last waypoints, so every point has a perpendicular foot and a
+    sign; a ``closed`` one (last waypoint equal to the first, corners there left sharp) does not.
+    The curvature is piecewise constant: 0 on the lines, +-1/radius on the arcs.
+    """
+
+    #: points per block in the vectorized distance computation (bounds memory to ~block x segments)
+    _BLOCK = 2048
+
+    def __init__(self, waypoints: list[Point] | np.ndarray, radius: float = 0.0, *, closed: bool = False) -> None:
+        pts = np.asarray(waypoints, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+            raise ValueError("a polyline needs at least two waypoints [x, y]")
+        if closed and np.hypot(*(pts[-1] - pts[0])) > 1e-9:
+            raise ValueError("a closed polyline must end at its first waypoint")
+        legs = np.diff(pts, axis=0)
+        lengths = np.hypot(legs[:, 0], legs[:, 1])
+        if np.any(lengths <= 0):
+            raise ValueError("polyline waypoints must be distinct (a leg has zero length)")
+        headings = np.arctan2(legs[:, 1], legs[:, 0])
+        # tangent-arc set-back at each interior corner: t = radius tan(|turn| / 2)
+        turns = [wrap_angle(headings[i + 1] - headings[i]) for i in range(len(headings) - 1)]
+        setback = [radius * math.tan(0.5 * abs(a)) for a in turns]
+        for i, leg_len in enumerate(lengths):
+            needed = (setback[i - 1] if i > 0 else 0.0) + (setback[i] if i < len(setback) else 0.0)
+            if needed > leg_len + 1e-12:
+                raise ValueError(
+                    f"polyline leg {i} ({leg_len:.3g} m) is too short for corner arcs of radius {radius} m "
+                    f"(they need {needed:.3g} m); use a smaller radius"
+                )
+        segments: list[_Segment] = []
+        s = 0.0
+        for i, leg_len in enumerate(lengths):
+            direction = np.array([math.cos(headings[i]), math.sin(headings[i])])
+            back_in = setback[i - 1] if i > 0 else 0.0
+            back_out = setback[i] if i < len(setback) else 0.0
+            straight = leg_len - back_in - back_out
+            if straight > 0.0:
+                start = pts[i] + back_in * direction
+                segments.append(_Segment(s, straight, (float(start[0]), float(start[1])), float(headings[i]), 0.0))
+                s += straight
+            if back_out > 0.0:
+                arc_start = pts[i + 1] - back_out * direction
+                arc_len = abs(turns[i]) * radius
+                segments.append(_Segment(s, arc_len, (float(arc_start[0]), float(arc_start[1])),
+                                         float(headings[i]), math.copysign(1.0 / radius, turns[i])))
+                s += arc_len
+        self.waypoints, self.radius, self.closed = pts, float(radius), closed
+        self.segments = segments
+        self.length = s
+        self._starts_s = np.array([seg.s0 for seg in segments])
+        lines = [seg for seg in segments if seg.curvature == 0.0]
+        self._line_s0 = np.array([seg.s0 for seg in lines])
+        self._line_len = np.array([seg.length for seg in lines])
+        self._line_start = np.array([seg.start for seg in lines]).reshape(-1, 2)
+        self._line_dir = np.array([[math.cos(seg.heading), math.sin(seg.heading)] for seg in lines]).reshape(-1, 2)
+        self._arcs = [seg for seg in segments if seg.curvature != 0.0]
+        # open ends extrapolate: the first piece has no lower clamp, the last no upper clamp
+        self._low = np.where(self._line_s0 == 0.0, -np.inf, 0.0) if not closed else np.zeros(len(lines))
+        last = np.isclose(self._line_s0 + self._line_len, s)
+        self._high = np.where(last & (not closed), np.inf, self._line_len)
+
+    def at(self, s: float) -> PathPoint:
+        if self.closed:
+            s = s % self.length
+        i = int(np.searchsorted(self._starts_s, s, side="right")) - 1
+        seg = self.segments[min(max(i, 0), len(self.segments) - 1)]
+        u = s - seg.s0
+        if seg.curvature != 0.0:
+            u = min(max(u, 0.0), seg.length)
+        x, y, heading = seg.at(u)
+        return PathPoint(s, float(x), float(y), wrap_angle(heading), seg.curvature)
+
+    def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        best = np.full(x.shape, np.inf)
+        b = np.zeros(x.shape)
+        s = np.zeros(x.shape)
+        if len(self._line_s0):
+            for lo in range(0, len(x), self._BLOCK):
+                sl = slice(lo, lo + self._BLOCK)
+                dx = x[sl, None] - self._line_start[None, :, 0]
+                dy = y[sl, None] - self._line_start[None, :, 1]
+                u = np.clip(dx * self._line_dir[:, 0] + dy * self._line_dir[:, 1], self._low, self._high)
+                ex, ey = dx - u * self._line_dir[:, 0], dy - u * self._line_dir[:, 1]
+                dist = np.hypot(ex, ey)
+                j = np.argmin(dist, axis=1)
+                rows = np.arange(len(j))
+                best[sl] = dist[rows, j]
+                b[sl] = -self._line_dir[j, 1] * ex[rows, j] + self._line_dir[j, 0] * ey[rows, j]
+                s[sl] = self._line_s0[j] + u[rows, j]
+        for arc in self._arcs:
+            dist, signed, u = arc.arc_distances(x, y)
+            closer = dist < best
+            best = np.where(closer, dist, best)
+            b = np.where(closer, signed, b)
+            s = np.where(closer, arc.s0 + u, s)
+        return b, s
+
+
+# ----------------------------------------------------------------------------------------------
+# timing laws s(t) (seed 000 "Trajectory generation")
+# ----------------------------------------------------------------------------------------------
+class TimingLaw(ABC):
+    """A scalar timing law s(t) [m]: returns (s, s', s'') at time t [s]."""
+
+    @abstractmethod
+    def __call__(self, t: float) -> tuple[float, float, float]: ...
+
+
+class ConstantSpeed(TimingLaw):
+    """s = s0 + speed t."""
+
+    def __init__(self, speed: float, s0: float = 0.0) -> None:
+        self.speed, self.s0 = speed, s0
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        return self.s0 + self.speed * t, self.speed, 0.0
+
+
+class CubicTiming(TimingLaw):
+    """Cubic polynomial from rest to rest: s = s0 + D (3 tau^2 - 2 tau^3), tau = t / T (seed 000).
+
+    The cubic with s(0) = s0, s(T) = s0 + D and s'(0) = s'(T) = 0. Holds s0 before 0 and s0 + D after T.
+    """
+
+    def __init__(self, distance: float, duration: float, s0: float = 0.0) -> None:
+        self.distance, self.duration, self.s0 = distance, duration, s0
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        D, T = self.distance, self.duration
+        tau = min(max(t / T, 0.0), 1.0)
+        inside = 0.0 < t < T
+        s = self.s0 + D * (3.0 * tau**2 - 2.0 * tau**3)
+        ds = D * (6.0 * tau - 6.0 * tau**2) / T if inside else 0.0
+        dds = D * (6.0 - 12.0 * tau) / T**2 if inside else 0.0
+        return s, ds, dds
+
+
+class LSPBTiming(TimingLaw):
+    """Linear segment with parabolic blends, rest to rest (seed 000).
+
+    Accelerate at a = V / t_b for t_b = T - D / V, cruise at V, decelerate at -a. Needs
+    D / T < V <= 2 D / T (V = 2 D / T is the bang-bang profile with no cruise).
+    """
+
+    def __init__(self, distance: float, duration: float, cruise_speed: float, s0: float = 0.0) -> None:
+        D, T, V = distance, duration, cruise_speed
+        if not (abs(D) / T < abs(V) <= 2.0 * abs(D) / T + 1e-12) or D * V < 0:
+            raise ValueError(
+                f"LSPB needs distance/duration < cruise_speed <= 2 distance/duration with the sign of the "
+                f"distance: got distance={D} m, duration={T} s, cruise_speed={V} m/s "
+                f"(allowed ({abs(D) / T:.4g}, {2 * abs(D) / T:.4g}] m/s)"
+            )
+        self.distance, self.duration, self.cruise_speed, self.s0 = D, T, V, s0
+        self.blend = T - D / V
+        self.accel = V / self.blend
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        D, T, V, tb, a = self.distance, self.duration, self.cruise_speed, self.blend, self.accel
+        if t <= 0.0:
+            return self.s0, 0.0, 0.0
+        if t < tb:
+            return self.s0 + 0.5 * a * t * t, a * t, a
+        if t <= T - tb:
+            return self.s0 + 0.5 * a * tb * tb + V * (t - tb), V, 0.0
+        if t < T:
+            rest = T - t
+            return self.s0 + D - 0.5 * a * rest * rest, a * rest, -a
+        return self.s0 + D, 0.0, 0.0
+
+
+# ----------------------------------------------------------------------------------------------
+# time-parametrized references
+# ----------------------------------------------------------------------------------------------
+class ReferenceTrajectory(ABC):
+    """A reference unicycle q_r(t), v_r(t) (seed 003 eq. 27)."""
+
+    @abstractmethod
+    def sample(self, t: float) -> ReferenceSample:
+        """The reference at time t [s]."""
+
+    @abstractmethod
+    def trace(self) -> Path:
+        """The geometric path the reference runs along (for cross-track errors and drawing)."""
+
+
+class PathTrajectory(ReferenceTrajectory):
+    """A geometric path run under a timing law: q_r(t) = path(s(t)).
+
+    theta_r = path heading, v_r = s', omega_r = mu s', v_r' = s'', omega_r' = mu s''
+    (the curvature is piecewise constant on lines and arcs, so mu' = 0 between joints).
+    """
+
+    def __init__(self, path: Path, timing: TimingLaw) -> None:
+        self.path, self.timing = path, timing
+
+    def sample(self, t: float) -> ReferenceSample:
+        s, ds, dds = self.timing(t)
+        p = self.path.at(s)
+        return ReferenceSample(t, p.x, p.y, p.heading, ds, p.curvature * ds, dds, p.curvature * dds)
+
+    def trace(self) -> Path:
+        return self.path
+
+
+class FigureEightPath(Path):
+    """Lemniscate of Gerono p(phi) = c + (A sin(phi), (A/2) sin(2 phi)), phi in [0, 2 pi), as a closed path.
+
+    Arc length comes from a fine table of s(phi); the closest point of a query point q is found
+    from the nearest of 256 samples on each lobe, refined by Newton's method on
+    (p(phi) - q) . p'(phi) = 0; the nearer of the two results wins, so distances are exact to rounding. Curvature mu = (x' y'' - y' x'') / |p'|^3.
+    """
+
+    closed = True
+    _TABLE = 4097
+    _COARSE = 512
+
+    def __init__(self, center: Point, size: float) -> None:
+        self.center = np.asarray(center, dtype=float)
+        self.size = float(size)
+        phi = np.linspace(0.0, 2.0 * math.pi, self._TABLE)
+        speed = np.hypot(*self.d1(phi))
+        self._phi = phi
+        self._s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(phi))])
+        self.length = float(self._s[-1])
+        coarse = np.linspace(0.0, 2.0 * math.pi, self._COARSE, endpoint=False)
+        self._coarse_phi = coarse
+        self._coarse_p = np.column_stack(self.p(coarse))
+
+    def p(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        A = self.size
+        return self.center[0] + A * np.sin(phi), self.center[1] + 0.5 * A * np.sin(2.0 * phi)
+
+    def d1(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        A = self.size
+        return A * np.cos(phi), A * np.cos(2.0 * phi)
+
+    def d2(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        A = self.size
+        return -A * np.sin(phi), -2.0 * A * np.sin(2.0 * phi)
+
+    def at(self, s: float) -> PathPoint:
+        s = s % self.length
+        phi = float(np.interp(s, self._s, self._phi))
+        x, y = self.p(phi)
+        dx, dy = self.d1(phi)
+        ddx, ddy = self.d2(phi)
+        curvature = (dx * ddy - dy * ddx) / math.hypot(dx, dy) ** 3
+        return PathPoint(s, float(x), float(y), math.atan2(dy, dx), float(curvature))
+
+    def _refine(self, phi: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Newton steps on (p(phi) - q) . p'(phi) = 0 from the starting parameters ``phi``."""
+        for _ in range(6):
+            px, py = self.p(phi)
+            dx, dy = self.d1(phi)
+            ddx, ddy = self.d2(phi)
+            ex, ey = px - x, py - y
+            hess = dx * dx + dy * dy + ex * ddx + ey * ddy
+            phi = phi - (ex * dx + ey * dy) / np.where(hess > 1e-12, hess, 1e-12)
+        return phi
+
+    def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        # one start per lobe (right: phi in [-pi/2, pi/2), left: the rest): both branches pass
+        # through the crossing, and a single nearest sample there may lie on the wrong one
+        lobe = np.cos(self._coarse_phi) >= 0.0
+        best_phi, best_d2 = np.zeros(x.shape), np.full(x.shape, np.inf)
+        for part in (lobe, ~lobe):
+            phi0 = np.empty(x.shape)
+            coarse_phi, coarse_p = self._coarse_phi[part], self._coarse_p[part]
+            for lo in range(0, len(x), 2048):
+                sl = slice(lo, lo + 2048)
+                d2 = (x[sl, None] - coarse_p[:, 0]) ** 2 + (y[sl, None] - coarse_p[:, 1]) ** 2
+                phi0[sl] = coarse_phi[np.argmin(d2, axis=1)]
+            phi = self._refine(phi0, x, y)
+            px, py = self.p(phi)
+            d2 = (px - x) ** 2 + (py - y) ** 2
+            closer = d2 < best_d2
+            best_phi, best_d2 = np.where(closer, phi, best_phi), np.where(closer, d2, best_d2)
+        px, py = self.p(best_phi)
+        dx, dy = self.d1(best_phi)
+        b = (dx * (y - py) - dy * (x - px)) / np.hypot(dx, dy)
+        s = np.interp(np.mod(best_phi, 2.0 * math.pi), self._phi, self._s)
+        return b, s
+
+
+class FigureEightTrajectory(ReferenceTrajectory):
+    """Lemniscate of Gerono: x = cx + A sin(phi), y = cy + (A/2) sin(2 phi), phi = 2 pi t / T + phase.
+
+    It starts (phase 0) at the centre heading 45 degrees and runs the right lobe clockwise first.
+    Its speed v = A Omega sqrt(cos^2 phi + cos^2 2phi) (Omega = 2 pi / T) never vanishes: it lies
+    in [A Omega, sqrt(2) A Omega]. Its tightest turns have radius 0.209 A (curvature 4.79 / A).
+    From the analytic derivatives of (x, y):
+      theta = atan2(y', x'), v = |(x', y')|, omega = (x' y'' - y' x'') / v^2,
+      v' = (x' x'' + y' y'') / v, omega' = (x' y''' - y' x''') / v^2 - 2 omega v' / v.
+    """
+
+    def __init__(self, center: Point, size: float, period: float, phase: float = 0.0) -> None:
+        self.center = np.asarray(center, dtype=float)
+        self.size, self.period, self.phase = float(size), float(period), float(phase)
+        self.rate = 2.0 * math.pi / self.period
+
+    def derivatives(self, t: float) -> tuple[np.ndarray, ...]:
+        """(p, p', p'', p''') of the position [m, m/s, m/s^2, m/s^3]."""
+        A, W = self.size, self.rate
+        phi = W * t + self.phase
+        s1, c1, s2, c2 = math.sin(phi), math.cos(phi), math.sin(2 * phi), math.cos(2 * phi)
+        p = self.center + np.array([A * s1, 0.5 * A * s2])
+        d1 = np.array([A * W * c1, A * W * c2])
+        d2 = np.array([-A * W**2 * s1, -2.0 * A * W**2 * s2])
+        d3 = np.array([-A * W**3 * c1, -4.0 * A * W**3 * c2])
+        return p, d1, d2, d3
+
+    def sample(self, t: float) -> ReferenceSample:
+        p, d1, d2, d3 = self.derivatives(t)
+        v = math.hypot(d1[0], d1[1])
+        omega = (d1[0] * d2[1] - d1[1] * d2[0]) / v**2
+        dv = (d1[0] * d2[0] + d1[1] * d2[1]) / v
+        domega = (d1[0] * d3[1] - d1[1] * d3[0]) / v**2 - 2.0 * omega * dv / v
+        return ReferenceSample(t, float(p[0]), float(p[1]), math.atan2(d1[1], d1[0]), v, omega, dv, domega)
+
+    def trace(self) -> Path:
+        return FigureEightPath(self.center, self.size)
+
+
+# ----------------------------------------------------------------------------------------------
+# typed specifications (scenario YAML) and registries
+# ----------------------------------------------------------------------------------------------
+class _Spec(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+def _point(value: Any) -> Point:
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != 2
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    ):
+        raise ValueError(f"expected a point [x, y] (m), got {value!r}")
+    return float(value[0]), float(value[1])
+
+
+class ConstantSpeedSpec(_Spec):
+    type: Literal["constant"] = "constant"
+    speed: float = Field(0.3, description="path speed v_r [m/s] (negative runs the path backward)")
+    s0: float = Field(0.0, description="arc length [m] at t = 0")
+
+    def build(self) -> TimingLaw:
+        return ConstantSpeed(self.speed, self.s0)
+
+
+class CubicSpec(_Spec):
+    type: Literal["cubic"] = "cubic"
+    distance: float = Field(description="arc length [m] travelled from rest to rest")
+    duration: float = Field(gt=0, description="time [s] the move takes")
+    s0: float = Field(0.0, description="arc length [m] at t = 0")
+
+    def build(self) -> TimingLaw:
+        return CubicTiming(self.distance, self.duration, self.s0)
+
+
+class LSPBSpec(_Spec):
+    type: Literal["lspb"] = "lspb"
+    distance: float = Field(description="arc length [m] travelled from rest to rest")
+    duration: float = Field(gt=0, description="time [s] the move takes")
+    cruise_speed: float = Field(description="speed [m/s] of the linear segment, in (D/T, 2D/T]")
+    s0: float = Field(0.0, description="arc length [m] at t = 0")
+
+    @model_validator(mode="after")
+    def _feasible(self) -> "LSPBSpec":
+        LSPBTiming(self.distance, self.duration, self.cruise_speed)  # raises with the allowed range
+        return self
+
+    def build(self) -> TimingLaw:
+        return LSPBTiming(self.distance, self.duration, self.cruise_speed, self.s0)
+
+
+TimingSpec = Annotated[Union[ConstantSpeedSpec, CubicSpec, LSPBSpec], Field(discriminator="type")]
+
+
+class PathSpec(_Spec):
+    """Base of the geometric-path specifications (registry :data:`PATHS`)."""
+
+    def build_path(self) -> Path:
+        raise NotImplementedError
+
+
+class TrajectorySpec(_Spec):
+    """Base of the trajectory specifications (registry :data:`TRAJECTORIES`)."""
+
+    def build(self) -> ReferenceTrajectory:
+        raise NotImplementedError
+
+
+PATHS: Registry[type[PathSpec]] = Registry("path")
+TRAJECTORIES: Registry[type[TrajectorySpec]] = Registry("reference trajectory")
+
+
+class LineSpec(PathSpec):
+    start: Point = Field((0.0, 0.0), description="a point [x, y] on the line (s = 0) [m]")
+    heading: float = Field(0.0, description="direction of the line [rad]")
+
+    @field_validator("start", mode="before")
+    @classmethod
+    def _start(cls, value: Any) -> Point:
+        return _point(value)
+
+    def build_path(self) -> Path:
+        return LinePath(self.start, self.heading)
+
+
+class CircleSpec(PathSpec):
+    center: Point = Field((0.0, 0.0), description="centre [x, y] [m]")
+    radius: float = Field(1.0, gt=0, description="radius [m]")
+    direction: Literal["ccw", "cw"] = Field("ccw", description="counter-clockwise or clockwise")
+    start_angle: float = Field(-0.5 * math.pi, description="polar angle [rad] of s = 0 seen from the centre")
+
+    @field_validator("center", mode="before")
+    @classmethod
+    def _center(cls, value: Any) -> Point:
+        return _point(value)
+
+    def build_path(self) -> Path:
+        return CirclePath(self.center, self.radius, direction=1 if self.direction == "ccw" else -1,
+                          start_angle=self.start_angle)
+
+
+class PolylineSpec(PathSpec):
+    waypoints: tuple[Point, ...] = Field(min_length=2, description="waypoints [[x, y], ...] [m]")
+    radius: float = Field(0.0, ge=0, description="radius [m] of the tangent arcs at interior corners")
+
+    @field_validator("waypoints", mode="before")
+    @classmethod
+    def _points(cls, value: Any) -> tuple[Point, ...]:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"expected a list of points [[x, y], ...], got {value!r}")
+        return tuple(_point(v) for v in value)
+
+    @model_validator(mode="after")
+    def _buildable(self) -> "PolylineSpec":
+        PolylinePath(list(self.waypoints), self.radius)  # raises on short legs / duplicate points
+        return self
+
+    def build_path(self) -> Path:
+        return PolylinePath(list(self.waypoints), self.radius)
+
+
+class _Timed(TrajectorySpec):
+    timing: TimingSpec = Field(default_factory=ConstantSpeedSpec, description="timing law s(t)")
+
+    def build(self) -> ReferenceTrajectory:
+        return PathTrajectory(self.build_path(), self.timing.build())  # type: ignore[attr-defined]
+
+
+PATHS.register("line")(LineSpec)
+PATHS.register("circle")(CircleSpec)
+PATHS.register("polyline")(PolylineSpec)
+
+
+@TRAJECTORIES.register("line")
+class LineTrajectorySpec(_Timed, LineSpec):
+    """The line run under a timing law."""
+
+
+@TRAJECTORIES.register("circle")
+class CircleTrajectorySpec(_Timed, CircleSpec):
+    """The circle run under a timing law."""
+
+
+@TRAJECTORIES.register("polyline")
+class PolylineTrajectorySpec(_Timed, PolylineSpec):
+    """The polyline with arcs run under a timing law."""
+
+
+@TRAJECTORIES.register("figure_eight")
+class FigureEightSpec(TrajectorySpec):
+    center: Point = Field((0.0, 0.0), description="centre (crossing point) [x, y] [m]")
+    size: float = Field(1.5, gt=0, description="half-width A [m]; the tightest turns have radius 0.209 A")
+    period: float = Field(40.0, gt=0, description="time [s] for one full figure eight")
+    phase: float = Field(0.0, description="phase [rad] at t = 0")
+
+    @field_validator("center", mode="before")
+    @classmethod
+    def _center(cls, value: Any) -> Point:
+        return _point(value)
+
+    def build(self) -> ReferenceTrajectory:
+        return FigureEightTrajectory(self.center, self.size, self.period, self.phase)
+
+    def build_path(self) -> Path:
+        return self.build().trace()
+
+
+def parse_spec(registry: Registry[Any], value: Any) -> Any:
+    """Validate ``{type: NAME, ...}`` against the spec registered as NAME.
+
+    Raises ValueError with the nested key path of every problem (the scenario loader prefixes the
+    outer key path and the file).
+    """
+    if isinstance(value, BaseModel):
+        return value
+    if not isinstance(value, dict) or "type" not in value:
+        raise ValueError(f"expected a mapping with a 'type' (one of: {', '.join(registry.names())}), got {value!r}")
+    try:
+        cls = registry.get(value["type"])
+    except UnknownNameError as exc:
+        raise ValueError(str(exc)) from None
+    try:
+        return cls(**{k: v for k, v in value.items() if k != "type"})
+    except ValidationError as exc:
+        problems = []
+        for err in exc.errors():
+            loc = ".".join(str(p) for p in err["loc"] if p not in ("constant", "cubic", "lspb"))
+            msg = err["msg"].removeprefix("Value error, ")
+            given = f" (got {err['input']!r})" if err["type"] not in ("missing", "value_error") and "input" in err else ""
+            problems.append(f"{loc + ': ' if loc else ''}{msg}{given}")
+        raise ValueError(f"{value['type']}: " + "; ".join(problems)) from None

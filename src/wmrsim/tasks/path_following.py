@@ -1,0 +1,73 @@
+"""Path following: stay on a geometric path at a speed of the controller's choosing (seed 003 eqs. 42-45).
+
+At each control step the task projects P orthogonally onto the path (the point D of seed 003) and
+puts a :class:`PathSample` in ``Observation.reference``: the signed distance b (+ when P is left of
+the path), the heading error e_theta = theta - path heading, the curvature mu(s) at D and s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from wmrsim.kinematics import Pose, wrap_angle
+from wmrsim.references import PATHS, PathSpec, parse_spec
+from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
+
+
+@dataclass(frozen=True)
+class PathSample:
+    """The closest point D of the path to P and the errors of seed 003 eq. 42.
+
+    s [m] arc length of D; (x, y) [m] position of D; heading [rad] of the path at D; curvature
+    mu [1/m] at D (+ turning left); b [m] signed distance of P (+ left of the path);
+    heading_error e_theta [rad] = wrap(theta - heading).
+    """
+
+    s: float
+    x: float
+    y: float
+    heading: float
+    curvature: float
+    b: float
+    heading_error: float
+
+
+class PathFollowingTaskParams(TaskParams):
+    path: PathSpec = Field(description="geometric path {type: line|circle|polyline, ...} (wmrsim.references)")
+    track_tolerance: float = Field(0.02, gt=0, description="band [m] on |cross-track error| for time_to_track")
+
+    @field_validator("path", mode="before")
+    @classmethod
+    def _path(cls, value: Any) -> PathSpec:
+        return parse_spec(PATHS, value)
+
+
+@TASKS.register("path_following")
+class PathFollowingTask(Task):
+    """Converge to and stay on a geometric path: b -> 0 and e_theta -> 0 (seed 003 Fig. 2)."""
+
+    Params = PathFollowingTaskParams
+    description = "follow a geometric path (line, circle, polyline with arcs); observes b, e_theta, mu"
+    metrics = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
+
+    def __init__(self, params: PathFollowingTaskParams) -> None:
+        super().__init__(params)
+        self.path = params.path.build_path()
+
+    def observe(self, t: float, pose: Pose) -> dict[str, Any]:
+        point, b = self.path.project(pose.x, pose.y)
+        sample = PathSample(point.s, point.x, point.y, point.heading, point.curvature, b,
+                            wrap_angle(pose.theta - point.heading))
+        return {"reference": sample}
+
+    def decorate(self, arena: Any) -> None:
+        from wmrsim.world import add_path_marker
+
+        add_path_marker(arena, self.path.polyline(spacing=0.1))
+
+    def cross_track_errors(self, traj: Any) -> np.ndarray:
+        return self.path.signed_distances(traj.x, traj.y)[0]

@@ -1,0 +1,54 @@
+"""Trajectory tracking: follow a time-parametrized reference unicycle (seed 003 eq. 27, seed 004).
+
+The controller observes the reference sample q_r(t), v_r(t) and its derivatives
+(:class:`wmrsim.references.ReferenceSample`) in ``Observation.reference``. The cross-track error
+is the signed distance of P from the reference's geometric trace (+ left of it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from wmrsim.kinematics import Pose
+from wmrsim.references import TRAJECTORIES, TrajectorySpec, parse_spec
+from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
+
+
+class TrackingTaskParams(TaskParams):
+    reference: TrajectorySpec = Field(
+        description="reference trajectory {type: line|circle|polyline|figure_eight, ...} (wmrsim.references)"
+    )
+    track_tolerance: float = Field(0.02, gt=0, description="band [m] on |cross-track error| for time_to_track")
+
+    @field_validator("reference", mode="before")
+    @classmethod
+    def _reference(cls, value: Any) -> TrajectorySpec:
+        return parse_spec(TRAJECTORIES, value)
+
+
+@TASKS.register("tracking")
+class TrackingTask(Task):
+    """Track a reference trajectory q_r(t) (seed 003 eq. 27): the pose error (eq. 28) should vanish."""
+
+    Params = TrackingTaskParams
+    description = "track a time-parametrized reference (line, circle, polyline, figure eight)"
+    metrics = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
+
+    def __init__(self, params: TrackingTaskParams) -> None:
+        super().__init__(params)
+        self.trajectory = params.reference.build()
+        self.path = self.trajectory.trace()
+
+    def observe(self, t: float, pose: Pose) -> dict[str, Any]:
+        return {"reference": self.trajectory.sample(t)}
+
+    def decorate(self, arena: Any) -> None:
+        from wmrsim.world import add_path_marker
+
+        add_path_marker(arena, self.path.polyline(spacing=0.1))
+
+    def cross_track_errors(self, traj: Any) -> np.ndarray:
+        return self.path.signed_distances(traj.x, traj.y)[0]
