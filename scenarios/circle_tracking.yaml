@@ -1,0 +1,47 @@
+name: circle_tracking
+description: >
+  Track a reference unicycle running counter-clockwise at 0.3 m/s around a 1 m circle about the
+  origin (omega_r = 0.3 rad/s), starting at (0, -1) heading +x; the robot starts 0.5 m outside
+  it at (0, -1.5, 0). Kanayama's law (seed 003 eq. 29) through computed torque.
+tags: [benchmark, tracking]
+robot: diffdrive
+plant: mujoco
+duration: 18.0
+timestep: 0.001
+control_period: 0.01
+start: [0.0, -1.5, 0.0]
+task:
+  type: tracking
+  transient: 6.0
+  track_tolerance: 0.02
+  reference:
+    type: circle
+    center: [0.0, 0.0]
+    radius: 1.0
+    direction: ccw
+    start_angle: -1.5707963267948966   # s = 0 at (0, -1)
+    timing: {type: constant, speed: 0.3}
+controller:
+  type: kanayama
+  k1: 1.5
+  k2: 10.0
+  k3: 6.0
+inner_loop:
+  type: computed_torque
+limits:
+  v_max: 0.6
+  omega_max: 2.0
+  a_max: 0.6
+  alpha_max: 2.0
+# Defaults: RMS after 6 s 1.3 mm (kinematic plant 0.3 mm, the end of the transient). On the
+# MuJoCo plant a steady 1.46 mm offset outward remains (below 0.02 mm on the kinematic plant):
+# the tyres creep outward at 0.82 mm/s under the 0.8 N centripetal load (MuJoCo's soft friction
+# contact; a slip angle of 2.7 mrad), and Kanayama's law settles where
+# e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_slip / v_r, i.e. 1.47 mm.
+# See README "Tracking and path following".
+score:
+  rms_cross_track_error: {max: 0.02}
+  max_cross_track_error: {max: 0.02}
+  time_to_track: {max: 6.0}
+  kinematic_deviation: {max: 0.02}
+  saturation_fraction: {max: 0.0}

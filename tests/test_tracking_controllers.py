@@ -1,0 +1,242 @@
+"""Control-theoretic properties of the tracking and path-following controllers.
+
+Kinematic plant (exact unicycle integration, command limits out of the way): Lyapunov functions
+do not increase, path following drives b and e_theta to zero, and the input-output linearized
+error obeys the chosen PD dynamics. MuJoCo plant through computed torque: the accuracy the
+benchmark scenarios promise, and the physical cause of the steady offset on the circle.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+import wmrsim
+from wmrsim import metrics
+from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
+from wmrsim.kinematics import Pose, Twist, pose_error_in_robot_frame
+from wmrsim.limits import CommandLimits
+from wmrsim.runner import simulate
+from wmrsim.scenario import Plant
+from wmrsim.tasks import TASKS
+from wmrsim.tasks.path_following import PathSample
+
+#: limits far outside anything these runs ask for, so the command is the control law itself
+FREE = {"v_max": 100.0, "omega_max": 100.0, "a_max": 1e6, "alpha_max": 1e6}
+LINE_45 = {"type": "line", "start": [0.0, 0.0], "heading": math.pi / 4}
+CIRCLE = {"type": "circle", "center": [0.0, 0.0], "radius": 1.0, "direction": "ccw", "start_angle": -math.pi / 2}
+
+
+def _kinematic(task: dict, controller: dict, *, duration: float, start: list[float], dt: float = 0.001):
+    scenario = wmrsim.load_scenario({
+        "name": "test", "plant": "kinematic", "duration": duration, "timestep": dt, "control_period": dt,
+        "start": start, "task": task, "controller": controller, "limits": FREE,
+    })
+    traj, diverged = simulate(scenario, scenario.starts[0])
+    assert diverged is None
+    return scenario, traj, TASKS.get(scenario.task.type)(scenario.task.params)
+
+
+def _pose_errors(traj, task) -> np.ndarray:
+    refs = [task.trajectory.sample(t) for t in traj.t]
+    return np.array([pose_error_in_robot_frame(Pose(x, y, th), r.pose)
+                     for x, y, th, r in zip(traj.x, traj.y, traj.theta, refs)])
+
+
+# ----------------------------------------------------------------------------------------------
+# Lyapunov functions on the kinematic plant
+# ----------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("reference, start", [
+    ({**LINE_45, "timing": {"type": "constant", "speed": 0.3, "s0": 2.0 * math.sqrt(2.0)}}, [3.0, 1.0, 0.0]),
+    ({**CIRCLE, "timing": {"type": "constant", "speed": 0.3}}, [0.0, -1.5, 0.0]),
+    ({**CIRCLE, "timing": {"type": "constant", "speed": 0.3}}, [0.4, -0.2, 2.5]),
+    ({"type": "figure_eight", "size": 1.5, "period": 30.0}, [0.0, -0.3, 0.0]),
+])
+@pytest.mark.parametrize("controller", ["kanayama", "lyapunov_tracking"])
+def test_lyapunov_function_never_increases(reference: dict, start: list[float], controller: str) -> None:
+    """Seed 003 eq. 33 (kanayama) and seed 004's V (lyapunov_tracking) along closed-loop runs."""
+    scenario, traj, task = _kinematic({"type": "tracking", "reference": reference}, {"type": controller},
+                                      duration=12.0, start=start)
+    params = scenario.controller.params
+    V = np.array([params.lyapunov(*e) for e in _pose_errors(traj, task)])
+    # exact in continuous time; the sampled (1 ms zero-order-hold) loop may add O(dt^2) per step
+    assert np.max(np.diff(V)) <= 1e-7 * V[0]
+    assert V[-1] < 1e-3 * V[0]
+
+
+def test_kanayama_lyapunov_rate_matches_the_closed_form() -> None:
+    """dV/dt = -2 k1 (k1 e1^2 + (k3/k2) v_r sin^2 e3) (seed 003 eq. 33 along eq. 29)."""
+    scenario, traj, task = _kinematic(
+        {"type": "tracking", "reference": {**CIRCLE, "timing": {"type": "constant", "speed": 0.3}}},
+        {"type": "kanayama"}, duration=4.0, start=[0.0, -1.5, 0.0])
+    p = scenario.controller.params
+    e = _pose_errors(traj, task)
+    V = np.array([p.lyapunov(*row) for row in e])
+    rate = np.gradient(V, traj.t)
+    predicted = -2.0 * p.k1 * (p.k1 * e[:, 0] ** 2 + p.k3 / p.k2 * 0.3 * np.sin(e[:, 2]) ** 2)
+    np.testing.assert_allclose(rate[5:-5], predicted[5:-5], atol=2e-3 * np.max(np.abs(predicted)))
+
+
+def test_lyapunov_tracking_sinc_is_continuous_at_zero_heading_error() -> None:
+    ctrl = CONTROLLERS.get("lyapunov_tracking")()
+    ctrl.reset(ControllerContext(limits=CommandLimits(), start=Pose(0, 0, 0)))
+    from wmrsim.references import ReferenceSample
+
+    def omega(e3: float) -> float:
+        ref = ReferenceSample(0.0, 0.1, 0.2, e3, 0.3, 0.1, 0.0, 0.0)
+        return ctrl.command(Observation(0.0, Pose(0, 0, 0), Twist(0, 0), reference=ref), 0.0).omega
+
+    assert math.isfinite(omega(0.0))
+    assert omega(1e-9) == pytest.approx(omega(0.0), abs=1e-8)
+    assert omega(-1e-5) == pytest.approx(omega(0.0), abs=1e-4)
+
+
+# ----------------------------------------------------------------------------------------------
+# path following
+# ----------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("path, start", [
+    (LINE_45, [3.0, 1.0, 0.0]),          # seed 003 Fig. 5: b = -1.41 m, e_theta = -45 degrees
+    (CIRCLE, [0.0, -0.6, 0.3]),          # inside the circle, 1 - mu b = 0.6
+    (CIRCLE, [1.6, 0.0, 3.0]),           # outside, heading the wrong way round
+])
+def test_path_following_drives_b_and_heading_error_to_zero(path: dict, start: list[float]) -> None:
+    scenario, traj, task = _kinematic({"type": "path_following", "path": path}, {"type": "path_following"},
+                                      duration=25.0, start=start, dt=0.002)
+    samples = [task.observe(t, Pose(x, y, th))["reference"] for t, x, y, th in zip(traj.t, traj.x, traj.y, traj.theta)]
+    b = np.array([s.b for s in samples])
+    e = np.array([s.heading_error for s in samples])
+    assert abs(b[0]) > 0.3
+    assert abs(b[-1]) < 1e-4 and abs(e[-1]) < 1e-4
+    if path["type"] == "line":  # mu = 0: V = b^2/2 + v_L e^2/(2 k1) is a Lyapunov function
+        V = np.array([scenario.controller.params.lyapunov(bi, ei) for bi, ei in zip(b, e)])
+        assert np.max(np.diff(V)) <= 1e-7 * V[0]
+
+
+def test_path_following_clamps_the_curvature_singularity() -> None:
+    """At or beyond the centre of curvature (1 - mu b <= 0) the denominator is clamped, not inverted."""
+    ctrl = CONTROLLERS.get("path_following")()
+    p = ctrl.params
+    for b in (1.0, 1.3):  # mu b = 1 (the centre) and past it
+        sample = PathSample(0.0, 0.0, 0.0, 0.0, curvature=1.0, b=b, heading_error=0.2)
+        omega = ctrl.command(Observation(0.0, Pose(0, 0, 0), Twist(0, 0), reference=sample), 0.0).omega
+        expected = p.v_L * math.cos(0.2) / p.min_denominator - p.k1 * b * math.sin(0.2) / 0.2 - p.k2 * 0.2
+        assert omega == pytest.approx(expected)
+
+
+def test_path_sample_signs() -> None:
+    task = TASKS.get("path_following")(TASKS.get("path_following").Params(path=LINE_45))
+    sample = task.observe(0.0, Pose(0.0, 1.0, math.pi / 2))["reference"]  # left of the line, turned left
+    assert sample.b == pytest.approx(math.sqrt(0.5))
+    assert sample.heading_error == pytest.approx(math.pi / 4)
+    assert (sample.x, sample.y) == pytest.approx((0.5, 0.5))
+
+
+# ----------------------------------------------------------------------------------------------
+# input-output linearization
+# ----------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("k_p, k_v", [(1.0, 2.5), (4.0, 2.0)])  # real poles -0.5, -2; complex -1 +- 1.73i
+def test_io_linearization_error_obeys_the_pd_dynamics(k_p: float, k_v: float) -> None:
+    """e = y - y_d satisfies e'' + K_v e' + K_p e = 0 (seed 003 eqs. 40-41)."""
+    reference = {"type": "circle", "radius": 1.5, "timing": {"type": "constant", "speed": 0.3}}
+    scenario, traj, task = _kinematic({"type": "tracking", "reference": reference},
+                                      {"type": "io_linearization", "k_p": k_p, "k_v": k_v, "x_m": 0.2},
+                                      duration=6.0, start=[0.3, -1.8, 0.4])
+    ctrl = CONTROLLERS.get("io_linearization")(scenario.controller.params)
+    e = np.array([ctrl.point(x, y, th) - ctrl.desired(task.trajectory.sample(t))[0]
+                  for t, x, y, th in zip(traj.t, traj.x, traj.y, traj.theta)])
+    de0 = -ctrl.desired(task.trajectory.sample(0.0))[1]  # the robot starts at rest: y' = 0
+    A = np.array([[0.0, 1.0], [-k_p, -k_v]])
+    lam, vecs = np.linalg.eig(A)
+    expected = np.empty_like(e)
+    for axis in range(2):
+        coeff = np.linalg.solve(vecs, np.array([e[0, axis], de0[axis]]))
+        expected[:, axis] = np.real((vecs[0] * coeff) @ np.exp(np.outer(lam, traj.t)))
+    scale = np.max(np.abs(expected))
+    assert scale > 0.2
+    np.testing.assert_allclose(e, expected, atol=5e-3 * scale)
+
+
+def test_io_linearization_refuses_a_point_on_the_wheel_axis() -> None:
+    raw = wmrsim.scenario.read_yaml(wmrsim.scenario.resolve_path("line_tracking_io_linearization"))
+    raw["controller"]["x_m"] = 0.0
+    with pytest.raises(wmrsim.ScenarioError, match=r"controller.x_m: .*wheel axis.*singular"):
+        wmrsim.load_scenario(raw)
+    raw["controller"]["x_m"] = -0.1  # off the axis but behind it: breaks a condition (needs --force)
+    with pytest.raises(wmrsim.ScenarioError, match=r"x_m > 0"):
+        wmrsim.load_scenario(raw)
+    assert wmrsim.load_scenario(raw, force=True).controller.params.x_m == -0.1
+
+
+def test_gain_conditions_are_enforced() -> None:
+    raw = wmrsim.scenario.read_yaml(wmrsim.scenario.resolve_path("line_tracking"))
+    raw["controller"]["k2"] = -1.0
+    with pytest.raises(wmrsim.ScenarioError, match=r"k2 > 0 \(got k2=-1.0\)"):
+        wmrsim.load_scenario(raw)
+
+
+# ----------------------------------------------------------------------------------------------
+# MuJoCo plant through computed torque
+# ----------------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=None)
+def _bundled(name: str, plant: str = "mujoco"):
+    scenario = wmrsim.load_scenario(name, overrides=[f"plant={plant}"])
+    traj, diverged = simulate(scenario, scenario.starts[0])
+    assert diverged is None
+    return scenario, traj, TASKS.get(scenario.task.type)(scenario.task.params)
+
+
+def _rms_after_transient(name: str) -> float:
+    scenario, traj, task = _bundled(name)
+    return metrics.compute(("rms_cross_track_error",), traj, task)["rms_cross_track_error"]
+
+
+@pytest.mark.parametrize("name", ["line_tracking", "line_tracking_path_following"])
+def test_line_tracking_reaches_2mm_after_10s(name: str) -> None:
+    scenario, _, _ = _bundled(name)
+    assert scenario.plant is Plant.mujoco and scenario.task.params.transient == 10.0
+    assert tuple(scenario.starts[0]) == (3.0, 1.0, 0.0)
+    assert _rms_after_transient(name) <= 0.002
+
+
+@pytest.mark.parametrize("name", ["circle_tracking", "circle_tracking_lyapunov",
+                                  "figure8_tracking", "figure8_tracking_lyapunov"])
+def test_circle_and_figure_eight_reach_2cm_after_the_transient(name: str) -> None:
+    assert _rms_after_transient(name) <= 0.02
+
+
+def test_circle_offset_is_the_tyre_creep() -> None:
+    """The steady offset on the MuJoCo circle is what Kanayama's law makes of the measured side slip.
+
+    With lateral slip velocity v_s of P (robot frame) the error dynamics gain a -v_s in e2'; the
+    equilibrium of eq. 29 is e1 = omega_r e2 / k1, k2 e2 = -k3 sin e3, v_r sin e3 = v_s + omega_r e1,
+    so e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_s / v_r. The kinematic plant (no slip)
+    has no offset.
+
+    v_s is taken from the recorded path (finite differences of x, y), not from qvel: MuJoCo's
+    semi-implicit step moves the pose with the end-of-step velocity, which on a turn adds
+    v omega dt / 2 (0.045 mm/s here) to the sideways motion that qvel reports.
+    """
+    scenario, traj, task = _bundled("circle_tracking")
+    p = scenario.controller.params
+    v_r, omega_r = 0.3, 0.3
+    late = traj.t > traj.t[-1] - 4.0
+    lateral = -np.sin(traj.theta) * np.gradient(traj.x, traj.t) + np.cos(traj.theta) * np.gradient(traj.y, traj.t)
+    v_s = float(np.mean(lateral[late]))
+    step_shift = traj.v[late].mean() * traj.omega[late].mean() * traj.dt / 2.0
+    assert float(np.mean(traj.lateral_velocity[late])) == pytest.approx(v_s - step_shift, rel=1e-2)
+    e2 = float(np.mean(_pose_errors(traj, task)[late, 1]))
+    predicted = -(p.k3 / p.k2) * v_s / v_r / (1.0 + p.k3 * omega_r**2 / (p.k1 * p.k2 * v_r))
+    assert v_s < -5e-4  # outward (to the right of a counter-clockwise turn), ~0.8 mm/s
+    assert e2 == pytest.approx(predicted, rel=0.03)
+    _, kin_traj, kin_task = _bundled("circle_tracking", "kinematic")
+    assert abs(np.mean(_pose_errors(kin_traj, kin_task)[kin_traj.t > kin_traj.t[-1] - 4.0, 1])) < 0.02 * abs(e2)
+
+
+def test_time_to_track_is_when_the_band_is_entered_for_good() -> None:
+    _, traj, task = _bundled("line_tracking")
+    t_in = metrics.compute(("time_to_track",), traj, task)["time_to_track"]
+    ct = np.abs(task.cross_track_errors(traj))
+    assert ct[traj.t >= t_in].max() <= 0.02 < ct[traj.t < t_in][-1]
