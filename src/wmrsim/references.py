@@ -20,6 +20,7 @@ e_theta = theta - path heading.
 
 from __future__ import annotations
 
+import difflib
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -746,8 +747,15 @@ def parse_spec(registry: Registry[Any], value: Any) -> Any:
     except ValidationError as exc:
         problems = []
         for err in exc.errors():
-            loc = ".".join(str(p) for p in err["loc"] if p not in ("constant", "cubic", "lspb"))
+            parts = [str(p) for p in err["loc"] if p not in ("constant", "cubic", "lspb")]
+            loc = ".".join(parts)
             msg = err["msg"].removeprefix("Value error, ")
             given = f" (got {err['input']!r})" if err["type"] not in ("missing", "value_error") and "input" in err else ""
+            if err["type"] == "extra_forbidden":
+                known = [k for k in (cls.model_fields if len(parts) == 1 else ()) if k != "type"]
+                close = difflib.get_close_matches(parts[-1], known, n=1)
+                msg = "unknown key" + (f" (did you mean {close[0]!r}?)" if close else "")
+                msg += f"; expected one of: {', '.join(known)}" if known else ""
+                given = ""
             problems.append(f"{loc + ': ' if loc else ''}{msg}{given}")
         raise ValueError(f"{value['type']}: " + "; ".join(problems)) from None
