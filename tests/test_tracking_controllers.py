@@ -22,7 +22,7 @@ from wmrsim.limits import CommandLimits
 from wmrsim.runner import simulate
 from wmrsim.scenario import Plant
 from wmrsim.tasks import TASKS
-from wmrsim.tasks.path_following import PathSample
+from wmrsim.references import PathSample
 
 #: limits far outside anything these runs ask for, so the command is the control law itself
 FREE = {"v_max": 100.0, "omega_max": 100.0, "a_max": 1e6, "alpha_max": 1e6}

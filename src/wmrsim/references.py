@@ -29,11 +29,12 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from wmrsim.kinematics import Pose, Twist, wrap_angle
+from wmrsim.kinematics import Pose, wrap_angle
 from wmrsim.registry import Registry, UnknownNameError
 
 __all__ = [
     "PathPoint",
+    "PathSample",
     "ReferenceSample",
     "Path",
     "LinePath",
@@ -90,10 +91,6 @@ class ReferenceSample:
     def pose(self) -> Pose:
         return Pose(self.x, self.y, self.theta)
 
-    @property
-    def twist(self) -> Twist:
-        return Twist(self.v, self.omega)
-
     def velocity(self) -> np.ndarray:
         """(x_r', y_r') [m/s]."""
         return self.v * np.array([math.cos(self.theta), math.sin(self.theta)])
@@ -102,6 +99,24 @@ class ReferenceSample:
         """(x_r'', y_r'') [m/s^2] = v' (cos, sin) + v omega (-sin, cos)."""
         c, s = math.cos(self.theta), math.sin(self.theta)
         return self.dv * np.array([c, s]) + self.v * self.omega * np.array([-s, c])
+
+
+@dataclass(frozen=True)
+class PathSample:
+    """The closest point D of the path to P and the errors of seed 003 eq. 42.
+
+    s [m] arc length of D; (x, y) [m] position of D; heading [rad] of the path at D; curvature
+    mu [1/m] at D (+ turning left); b [m] signed distance of P (+ left of the path);
+    heading_error e_theta [rad] = wrap(theta - heading).
+    """
+
+    s: float
+    x: float
+    y: float
+    heading: float
+    curvature: float
+    b: float
+    heading_error: float
 
 
 # ----------------------------------------------------------------------------------------------
@@ -128,11 +143,10 @@ class Path(ABC):
         b, s = self.signed_distances(np.array([x], dtype=float), np.array([y], dtype=float))
         return self.at(float(s[0])), float(b[0])
 
-    def polyline(self, *, spacing: float = 0.05, extent: tuple[float, float] = (-5.0, 15.0)) -> np.ndarray:
-        """(n, 2) points along the path for drawing; ``extent`` bounds s on an unbounded line."""
-        lo, hi = (0.0, self.length) if math.isfinite(self.length) else extent
-        n = max(2, int(math.ceil((hi - lo) / spacing)) + 1)
-        return np.array([[p.x, p.y] for p in (self.at(s) for s in np.linspace(lo, hi, n))])
+    def polyline(self, *, spacing: float = 0.05) -> np.ndarray:
+        """(n, 2) points along the path, at most ``spacing`` [m] apart, for drawing."""
+        n = max(2, int(math.ceil(self.length / spacing)) + 1)
+        return np.array([[p.x, p.y] for p in (self.at(s) for s in np.linspace(0.0, self.length, n))])
 
 
 class LinePath(Path):
@@ -155,8 +169,9 @@ class LinePath(Path):
         dx, dy = x - self.start[0], y - self.start[1]
         return dx * self.normal[0] + dy * self.normal[1], dx * self.direction[0] + dy * self.direction[1]
 
-    def polyline(self, *, spacing: float = 0.05, extent: tuple[float, float] = (-5.0, 15.0)) -> np.ndarray:
-        return np.array([[p.x, p.y] for p in (self.at(extent[0]), self.at(extent[1]))])
+    def polyline(self, *, spacing: float = 0.05) -> np.ndarray:
+        """The segment from s = -5 m to s = 15 m (the line is unbounded; ``spacing`` is moot)."""
+        return np.array([[p.x, p.y] for p in (self.at(-5.0), self.at(15.0))])
 
 
 class CirclePath(Path):
@@ -234,21 +249,18 @@ class _Segment:
 class PolylinePath(Path):
     """Waypoints joined by straight lines, each interior corner rounded by a tangent arc of ``radius`` [m].
 
-    ``radius = 0`` keeps sharp corners (the heading jumps there). An open polyline continues
-    straight beyond its first and last waypoints, so every point has a perpendicular foot and a
-    sign; a ``closed`` one (last waypoint equal to the first, corners there left sharp) does not.
+    ``radius = 0`` keeps sharp corners (the heading jumps there). The path continues straight
+    beyond its first and last waypoints, so every point has a perpendicular foot and a sign.
     The curvature is piecewise constant: 0 on the lines, +-1/radius on the arcs.
     """
 
     #: points per block in the vectorized distance computation (bounds memory to ~block x segments)
     _BLOCK = 2048
 
-    def __init__(self, waypoints: list[Point] | np.ndarray, radius: float = 0.0, *, closed: bool = False) -> None:
+    def __init__(self, waypoints: list[Point] | np.ndarray, radius: float = 0.0) -> None:
         pts = np.asarray(waypoints, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
             raise ValueError("a polyline needs at least two waypoints [x, y]")
-        if closed and np.hypot(*(pts[-1] - pts[0])) > 1e-9:
-            raise ValueError("a closed polyline must end at its first waypoint")
         legs = np.diff(pts, axis=0)
         lengths = np.hypot(legs[:, 0], legs[:, 1])
         if np.any(lengths <= 0):
@@ -281,7 +293,7 @@ class PolylinePath(Path):
                 segments.append(_Segment(s, arc_len, (float(arc_start[0]), float(arc_start[1])),
                                          float(headings[i]), math.copysign(1.0 / radius, turns[i])))
                 s += arc_len
-        self.waypoints, self.radius, self.closed = pts, float(radius), closed
+        self.waypoints, self.radius = pts, float(radius)
         self.segments = segments
         self.length = s
         self._starts_s = np.array([seg.s0 for seg in segments])
@@ -291,14 +303,11 @@ class PolylinePath(Path):
         self._line_start = np.array([seg.start for seg in lines]).reshape(-1, 2)
         self._line_dir = np.array([[math.cos(seg.heading), math.sin(seg.heading)] for seg in lines]).reshape(-1, 2)
         self._arcs = [seg for seg in segments if seg.curvature != 0.0]
-        # open ends extrapolate: the first piece has no lower clamp, the last no upper clamp
-        self._low = np.where(self._line_s0 == 0.0, -np.inf, 0.0) if not closed else np.zeros(len(lines))
-        last = np.isclose(self._line_s0 + self._line_len, s)
-        self._high = np.where(last & (not closed), np.inf, self._line_len)
+        # the ends extrapolate: the first piece has no lower clamp, the last no upper clamp
+        self._low = np.where(self._line_s0 == 0.0, -np.inf, 0.0)
+        self._high = np.where(np.isclose(self._line_s0 + self._line_len, s), np.inf, self._line_len)
 
     def at(self, s: float) -> PathPoint:
-        if self.closed:
-            s = s % self.length
         i = int(np.searchsorted(self._starts_s, s, side="right")) - 1
         seg = self.segments[min(max(i, 0), len(self.segments) - 1)]
         u = s - seg.s0
@@ -723,9 +732,6 @@ class FigureEightSpec(TrajectorySpec):
 
     def build(self) -> ReferenceTrajectory:
         return FigureEightTrajectory(self.center, self.size, self.period, self.phase)
-
-    def build_path(self) -> Path:
-        return self.build().trace()
 
 
 def parse_spec(registry: Registry[Any], value: Any) -> Any:

@@ -1,7 +1,7 @@
 """Path following with a curvature feed-forward (seed 003 eqs. 42-45).
 
 Needs a path-following task: ``Observation.reference`` is a
-:class:`wmrsim.tasks.path_following.PathSample` (b, e_theta, mu at the closest point D).
+:class:`wmrsim.references.PathSample` (b, e_theta, mu at the closest point D).
 
 Sign convention: b > 0 when P lies to the LEFT of the path (seen along its direction),
 e_theta = wrap(theta - path heading), mu > 0 where the path turns left. Then (seed 003 eq. 42)
@@ -16,6 +16,7 @@ from pydantic import Field
 
 from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerParams, Observation
 from wmrsim.kinematics import Twist, sinc
+from wmrsim.references import PathSample
 
 
 class PathFollowingParams(ControllerParams):
@@ -60,7 +61,7 @@ class PathFollowing(Controller):
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params
         ref = obs.reference
-        if ref is None or not hasattr(ref, "heading_error"):
+        if not isinstance(ref, PathSample):
             raise ValueError("path_following needs a path_following task (Observation.reference must be a PathSample)")
         b, e, mu = ref.b, ref.heading_error, ref.curvature
         denominator = max(1.0 - mu * b, p.min_denominator)

@@ -19,11 +19,12 @@ from pydantic import Field, field_validator
 
 from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, ControllerParams, Observation
 from wmrsim.kinematics import Twist, pose_error_in_robot_frame, sinc
+from wmrsim.references import ReferenceSample
 
 
-def _reference(obs: Observation, controller: str):  # noqa: ANN202 - a ReferenceSample
+def _reference(obs: Observation, controller: str) -> ReferenceSample:
     ref = obs.reference
-    if ref is None or not hasattr(ref, "omega"):
+    if not isinstance(ref, ReferenceSample):
         raise ValueError(f"{controller} needs a tracking task (Observation.reference must be a ReferenceSample)")
     return ref
 
@@ -180,7 +181,7 @@ class IOLinearization(Controller):
         c, s = math.cos(theta), math.sin(theta)
         return np.array([x + c * p.x_m - s * p.y_m, y + s * p.x_m + c * p.y_m])
 
-    def desired(self, ref) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001 - ReferenceSample
+    def desired(self, ref: ReferenceSample) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y_d, y_d', y_d'') of the offset point carried by the reference unicycle."""
         p = self.params
         c, s = math.cos(ref.theta), math.sin(ref.theta)

@@ -1,39 +1,20 @@
 """Path following: stay on a geometric path at a speed of the controller's choosing (seed 003 eqs. 42-45).
 
 At each control step the task projects P orthogonally onto the path (the point D of seed 003) and
-puts a :class:`PathSample` in ``Observation.reference``: the signed distance b (+ when P is left of
+puts a :class:`wmrsim.references.PathSample` in ``Observation.reference``: the signed distance b (+ when P is left of
 the path), the heading error e_theta = theta - path heading, the curvature mu(s) at D and s.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from wmrsim.kinematics import Pose, wrap_angle
-from wmrsim.references import PATHS, PathSpec, parse_spec
+from wmrsim.references import PATHS, PathSample, PathSpec, parse_spec
 from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
-
-
-@dataclass(frozen=True)
-class PathSample:
-    """The closest point D of the path to P and the errors of seed 003 eq. 42.
-
-    s [m] arc length of D; (x, y) [m] position of D; heading [rad] of the path at D; curvature
-    mu [1/m] at D (+ turning left); b [m] signed distance of P (+ left of the path);
-    heading_error e_theta [rad] = wrap(theta - heading).
-    """
-
-    s: float
-    x: float
-    y: float
-    heading: float
-    curvature: float
-    b: float
-    heading_error: float
 
 
 class PathFollowingTaskParams(TaskParams):
