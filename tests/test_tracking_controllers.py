@@ -115,6 +115,17 @@ def test_path_following_drives_b_and_heading_error_to_zero(path: dict, start: li
         assert np.max(np.diff(V)) <= 1e-7 * V[0]
 
 
+def test_curvature_feedforward_keeps_the_robot_on_the_corner_arcs() -> None:
+    """Once on a polyline, the mu / (1 - mu b) term turns the robot with the arcs: b stays ~0 through them."""
+    path = {"type": "polyline", "waypoints": [[0, 0], [3, 0], [3, 3], [0, 3]], "radius": 0.8}
+    _, traj, task = _kinematic({"type": "path_following", "path": path}, {"type": "path_following"},
+                               duration=22.0, start=[0.3, -0.3, 0.0], dt=0.002)
+    b, s = task.path.signed_distances(traj.x, traj.y)
+    late = traj.t > 8.0
+    assert {task.path.at(si).curvature for si in s[late][::50]} == {0.0, 1.25}  # both arcs and lines
+    assert np.max(np.abs(b[late])) < 1e-4
+
+
 def test_path_following_clamps_the_curvature_singularity() -> None:
     """At or beyond the centre of curvature (1 - mu b <= 0) the denominator is clamped, not inverted."""
     ctrl = CONTROLLERS.get("path_following")()
@@ -240,3 +251,33 @@ def test_time_to_track_is_when_the_band_is_entered_for_good() -> None:
     t_in = metrics.compute(("time_to_track",), traj, task)["time_to_track"]
     ct = np.abs(task.cross_track_errors(traj))
     assert ct[traj.t >= t_in].max() <= 0.02 < ct[traj.t < t_in][-1]
+
+
+MY_SCENARIOS = ["line_tracking", "line_tracking_path_following", "line_tracking_io_linearization",
+                "circle_tracking", "circle_tracking_lyapunov", "figure8_tracking", "figure8_tracking_lyapunov"]
+
+
+@pytest.mark.parametrize("name", MY_SCENARIOS)
+def test_scenarios_are_deterministic_benchmarks(name: str) -> None:
+    scenario = wmrsim.load_scenario(name, overrides=["duration=1.0"])
+    assert "benchmark" in scenario.tags
+    first, _ = simulate(scenario, scenario.starts[0])
+    second, _ = simulate(scenario, scenario.starts[0])
+    for column, values in first.columns().items():
+        np.testing.assert_array_equal(values, second.columns()[column], err_msg=column)
+
+
+def test_reference_path_is_drawn_without_collision() -> None:
+    from wmrsim.robots import ROBOTS
+    from wmrsim.world import build_world
+
+    scenario = wmrsim.load_scenario("figure8_tracking")
+    task = TASKS.get("tracking")(scenario.task.params)
+    world = build_world(ROBOTS.get("diffdrive")(), scenario.starts[0], timestep=0.001, decorate=task.decorate)
+    model = world.model
+    marks = [i for i in range(model.ngeom) if model.geom(i).name.startswith("reference_")]
+    assert len(marks) >= 80  # a 9.1 m eight drawn in pieces of at most 0.1 m
+    assert all(model.geom_contype[i] == 0 and model.geom_conaffinity[i] == 0 for i in marks)
+    mid = np.array([model.geom_pos[i][:2] for i in marks])  # chord midpoints, sagitta <= 0.1^2 mu_max / 8
+    sagitta = 0.1**2 * (4.79 / 1.5) / 8.0
+    assert np.max(np.abs(task.path.signed_distances(mid[:, 0], mid[:, 1])[0])) <= sagitta

@@ -22,6 +22,7 @@ TABLE_METRICS = (
     "final_heading_error",
     "settling_time",
     "rms_cross_track_error",
+    "time_to_track",
     "rms_v_tracking_error",
     "rms_omega_tracking_error",
     "kinematic_deviation",

@@ -1,8 +1,9 @@
 """Path following: stay on a geometric path at a speed of the controller's choosing (seed 003 eqs. 42-45).
 
 At each control step the task projects P orthogonally onto the path (the point D of seed 003) and
-puts a :class:`wmrsim.references.PathSample` in ``Observation.reference``: the signed distance b (+ when P is left of
-the path), the heading error e_theta = theta - path heading, the curvature mu(s) at D and s.
+puts a :class:`wmrsim.references.PathSample` in ``Observation.reference``: the signed distance b
+(+ when P is left of the path), the heading error e_theta = theta - path heading, the curvature
+mu(s) at D and s.
 """
 
 from __future__ import annotations
