@@ -29,6 +29,12 @@ from wmrsim.world import build_world
 
 #: a case diverges when |v| or |omega| exceed this multiple of their command limits
 RUNAWAY_FACTOR = 5.0
+#: MuJoCo warnings that mean it reset an unstable simulation
+_BAD_STATE_WARNINGS = [
+    ("bad qacc", mujoco.mjtWarning.mjWARN_BADQACC),
+    ("bad qvel", mujoco.mjtWarning.mjWARN_BADQVEL),
+    ("bad qpos", mujoco.mjtWarning.mjWARN_BADQPOS),
+]
 
 
 @dataclass
@@ -106,7 +112,11 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     model, data = world.model, world.data
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
-    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal))
+    geometry = getattr(robot, "params", None)
+    controller.reset(ControllerContext(
+        limits=limits, start=start, goal=task.goal,
+        wheel_radius=getattr(geometry, "r", None), half_track=getattr(geometry, "b", None),
+    ))
 
     kinematic = plant is Plant.kinematic
     inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
@@ -136,9 +146,9 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
         if not kinematic:
             mujoco.mj_step1(model, data)
             pose = robot.pose(data)
-            forward, lateral, yaw_rate = robot.body_velocity(data)
+            forward, lateral, yaw_rate = robot.body_velocity(data, pose)
             twist = Twist(forward, yaw_rate)
-            if not (math.isfinite(forward) and math.isfinite(yaw_rate) and np.all(np.isfinite(data.qpos))):
+            if not (math.isfinite(forward) and math.isfinite(yaw_rate) and math.isfinite(pose.x + pose.y + pose.theta)):
                 traj.truncate(i)
                 return traj, Diverged("state is not finite (NaN or inf)", t, i)
             if not robot.is_upright(data):
@@ -151,17 +161,25 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
                     f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
         if i % every == 0:
             obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t, pose))
-            target = limits.saturate(controller.command(obs, t))
+            raw_command = controller.command(obs, t)
+            if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
+                traj.truncate(i)
+                return traj, Diverged(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
+            target = limits.saturate(raw_command)
         previous, command = command, limits.rate_limit(target, command, dt)
         rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)
         if not kinematic:
-            raw = inner.inputs(command, rate, twist)
+            raw = inner.inputs(command, rate, twist, pose)
+            if not math.isfinite(float(np.sum(raw))):
+                traj.truncate(i)
+                return traj, Diverged(f"inner loop returned non-finite inputs {raw.tolist()}", t, i)
             tau = np.clip(raw, low, high)
-            traj.saturated[i] = bool(np.any(tau != raw))
+            traj.saturated[i] = not np.array_equal(tau, raw)
             data.ctrl[:] = tau
             traj.joint_rates[i] = robot.joint_rates(data)
         else:
-            traj.joint_rates[i] = (robot.velocity_map(data) @ np.asarray(twist))[robot.actuator_dofs]
+            twist = command  # perfect velocity tracking: the robot moves at v_c over [t, t + dt]
+            traj.joint_rates[i] = (robot.velocity_map(data, pose) @ np.asarray(twist))[robot.actuator_dofs]
         traj.qpos[i] = data.qpos
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
         traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
@@ -171,10 +189,13 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             break
         if kinematic:
             pose = robot.integrate(pose, command, dt)
-            twist = command
             robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)
+            if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
+                bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0)
+                traj.truncate(i + 1)
+                return traj, Diverged(f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it", t + dt, i + 1)
     return traj, None
 
 

@@ -59,7 +59,8 @@ class Task(ABC):
     def observe(self, t: float, pose: Pose) -> dict[str, Any]:
         """Task fields of the Observation at time t [s] (``goal``, ``reference``).
 
-        ``pose`` is the robot's pose estimate, for relative measurements (e.g. the closest point of a path).
+        ``pose`` is the robot's pose estimate, for relative measurements (the wall task's distance
+        to the wall, a path's closest point).
         """
 
     def decorate(self, arena: Any) -> None:
