@@ -17,9 +17,15 @@
   <default>
     <default class="wheel">
       <joint type="hinge" axis="0 1 0" damping="0.002"/>
-      <!-- the tyre that touches the floor: an ellipsoid, so each wheel has one contact point -->
+      <!-- the tyre that touches the floor: an ellipsoid, so each wheel has one contact point.
+           solref 0.005 s (MuJoCo's default is 0.02 s): MuJoCo stabilizes the rolling constraint
+           with a reference acceleration -b * slip, b = 2 / (dmax * timeconst), and its constraint
+           acceleration J qacc leaves out Jdot qvel, which on a turning wheel is v * omega
+           sideways. So a turning wheel slides outward at v omega dmax timeconst / 2: 0.86 mm/s at
+           0.3 m/s on a 1 m circle with 0.02 s, a numerical slip with no tyre physics behind it.
+           0.005 s (5 physics steps) cuts it to a quarter. -->
       <geom type="ellipsoid" size="0.0975 0.02 0.0975" condim="3" friction="1.0 0.005 0.0001"
-            priority="1" group="3" rgba="0.1 0.1 0.1 1"/>
+            solref="0.005 1" priority="1" group="3" rgba="0.1 0.1 0.1 1"/>
       <default class="wheel_visual">
         <geom type="cylinder" size="0.0975 0.02" euler="1.5707963267948966 0 0" mass="0"
               contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>

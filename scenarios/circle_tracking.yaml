@@ -33,11 +33,11 @@ limits:
   omega_max: 2.0
   a_max: 0.6
   alpha_max: 2.0
-# Defaults: RMS after 6 s 1.3 mm (kinematic plant 0.3 mm, the end of the transient). On the
-# MuJoCo plant a steady 1.46 mm offset outward remains (below 0.02 mm on the kinematic plant):
-# the tyres creep outward at 0.82 mm/s under the 0.8 N centripetal load (MuJoCo's soft friction
-# contact; a slip angle of 2.7 mrad), and Kanayama's law settles where
-# e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_slip / v_r, i.e. 1.47 mm.
+# Defaults: RMS after 6 s 0.29 mm (kinematic plant 0.28 mm, the end of the transient). The MuJoCo
+# plant keeps a steady 0.31 mm offset outward: a turning wheel slides sideways at
+# v omega dmax timeconst / 2 (0.22 mm/s with the tyres' 0.005 s time constant), a side effect of how
+# MuJoCo stabilizes the rolling constraint (see models/diffdrive.xml), and Kanayama's law settles
+# where e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_slip / v_r.
 # See README "Tracking and path following".
 score:
   rms_cross_track_error: {max: 0.02}

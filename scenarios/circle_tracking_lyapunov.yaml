@@ -33,11 +33,8 @@ limits:
   omega_max: 2.0
   a_max: 0.6
   alpha_max: 2.0
-# Defaults: RMS after 6 s 1.6 mm (kinematic plant 1.4 mm, the end of the transient). On the
-# MuJoCo plant a steady ~1.2 mm offset remains (none on the kinematic plant): the
-# tyres creep outward at 0.82 mm/s under the 0.8 N centripetal load (MuJoCo's soft friction
-# contact, a slip angle of 2.7 mrad), and the law settles with a small heading and cross-track
-# error that absorb it. See README "Tracking and path following".
+# Defaults: RMS after 6 s 1.4 mm on both plants (the end of the transient). The MuJoCo plant adds
+# a steady ~0.3 mm offset outward from the side slip of circle_tracking (models/diffdrive.xml).
 score:
   rms_cross_track_error: {max: 0.02}
   max_cross_track_error: {max: 0.02}

@@ -32,9 +32,8 @@ limits:
   omega_max: 2.0
   a_max: 0.6
   alpha_max: 2.0
-# Defaults: RMS after 6 s below 2.2 mm on both plants (the kinematic plant's ~1.1 mm is the end of
-# the transient); the tyre creep of circle_tracking, here varying with the centripetal load
-# v^2 mu, adds the rest on the MuJoCo plant.
+# Defaults: RMS after 6 s 1.1-1.4 mm on both plants (mostly the end of the transient); the side
+# slip of circle_tracking (v omega dmax timeconst / 2, models/diffdrive.xml) adds a little on MuJoCo.
 score:
   rms_cross_track_error: {max: 0.02}
   max_cross_track_error: {max: 0.02}

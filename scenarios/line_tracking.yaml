@@ -36,8 +36,8 @@ limits:
   omega_max: 2.0
   a_max: 0.6
   alpha_max: 2.0
-# Defaults reach 0.13 mm RMS after 10 s (kinematic plant 0.17 mm) and enter the 2 cm band at
-# 6.9 s; kinematic_deviation is 3.1 mm. The issue's bound is 2 mm after 10 s.
+# Defaults reach 0.17 mm RMS after 10 s (kinematic plant 0.18 mm) and enter the 2 cm band at
+# 7.0 s; kinematic_deviation is 2.2 mm. The issue's bound is 2 mm after 10 s.
 score:
   rms_cross_track_error: {max: 0.002}
   max_cross_track_error: {max: 0.005}

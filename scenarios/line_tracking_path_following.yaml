@@ -30,7 +30,7 @@ limits:
   omega_max: 2.0
   a_max: 0.6
   alpha_max: 2.0
-# Defaults: RMS after 10 s ~0.3 mm; time_to_track ~7.9 s; the issue's bound is 2 mm after 10 s.
+# Defaults: RMS after 10 s 0.24 mm; time_to_track 7.8 s; the issue's bound is 2 mm after 10 s.
 score:
   rms_cross_track_error: {max: 0.002}
   max_cross_track_error: {max: 0.005}

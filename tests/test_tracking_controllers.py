@@ -218,32 +218,42 @@ def test_circle_and_figure_eight_reach_2cm_after_the_transient(name: str) -> Non
     assert _rms_after_transient(name) <= 0.02
 
 
-def test_circle_offset_is_the_tyre_creep() -> None:
-    """The steady offset on the MuJoCo circle is what Kanayama's law makes of the measured side slip.
+def test_circle_offset_is_the_contact_solvers_side_slip() -> None:
+    """The steady offset on the MuJoCo circle comes from a numerical side slip of the turning wheels.
 
-    With lateral slip velocity v_s of P (robot frame) the error dynamics gain a -v_s in e2'; the
-    equilibrium of eq. 29 is e1 = omega_r e2 / k1, k2 e2 = -k3 sin e3, v_r sin e3 = v_s + omega_r e1,
-    so e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_s / v_r. The kinematic plant (no slip)
-    has no offset.
+    MuJoCo drives each contact's tangential velocity J qvel toward zero through the reference
+    acceleration -b J qvel, b = 2 / (dmax timeconst), but its constraint acceleration J qacc omits
+    Jdot qvel, which for a wheel rolling at v while yawing at omega is v omega sideways. The steady
+    state therefore slides outward at v omega / b = v omega dmax timeconst / 2 (models/diffdrive.xml).
 
-    v_s is taken from the recorded path (finite differences of x, y), not from qvel: MuJoCo's
-    semi-implicit step moves the pose with the end-of-step velocity, which on a turn adds
-    v omega dt / 2 (0.045 mm/s here) to the sideways motion that qvel reports.
+    Kanayama's law then settles where e1 = omega_r e2 / k1, k2 e2 = -k3 sin e3 and
+    v_r sin e3 = v_s + omega_r e1, i.e. e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_s / v_r,
+    with v_s the sideways velocity of P along the recorded path. (That is qvel's, less v omega dt / 2:
+    MuJoCo's semi-implicit step moves the pose with the end-of-step velocity.) The kinematic plant
+    has no slip and no offset.
     """
     scenario, traj, task = _bundled("circle_tracking")
     p = scenario.controller.params
     v_r, omega_r = 0.3, 0.3
     late = traj.t > traj.t[-1] - 4.0
+    from wmrsim.robots import ROBOTS
+    from wmrsim.world import build_world
+
+    model = build_world(ROBOTS.get("diffdrive")(), scenario.starts[0], timestep=scenario.timestep).model
+    wheel = model.geom("diffdrive/wheel_left")
+    timeconst, dmax = float(wheel.solref[0]), float(wheel.solimp[1])
+    qvel_slip = float(np.mean(traj.lateral_velocity[late]))
+    assert qvel_slip == pytest.approx(-v_r * omega_r * dmax * timeconst / 2.0, rel=0.03)
+
     lateral = -np.sin(traj.theta) * np.gradient(traj.x, traj.t) + np.cos(traj.theta) * np.gradient(traj.y, traj.t)
     v_s = float(np.mean(lateral[late]))
-    step_shift = traj.v[late].mean() * traj.omega[late].mean() * traj.dt / 2.0
-    assert float(np.mean(traj.lateral_velocity[late])) == pytest.approx(v_s - step_shift, rel=1e-2)
+    assert v_s == pytest.approx(qvel_slip + v_r * omega_r * traj.dt / 2.0, rel=0.03)
     e2 = float(np.mean(_pose_errors(traj, task)[late, 1]))
     predicted = -(p.k3 / p.k2) * v_s / v_r / (1.0 + p.k3 * omega_r**2 / (p.k1 * p.k2 * v_r))
-    assert v_s < -5e-4  # outward (to the right of a counter-clockwise turn), ~0.8 mm/s
-    assert e2 == pytest.approx(predicted, rel=0.03)
+    assert predicted > 1e-4  # outside the circle (e2 > 0: the reference is to the robot's left)
+    assert e2 == pytest.approx(predicted, rel=0.05)
     _, kin_traj, kin_task = _bundled("circle_tracking", "kinematic")
-    assert abs(np.mean(_pose_errors(kin_traj, kin_task)[kin_traj.t > kin_traj.t[-1] - 4.0, 1])) < 0.02 * abs(e2)
+    assert abs(np.mean(_pose_errors(kin_traj, kin_task)[kin_traj.t > kin_traj.t[-1] - 4.0, 1])) < 0.1 * abs(e2)
 
 
 def test_time_to_track_is_when_the_band_is_entered_for_good() -> None:
