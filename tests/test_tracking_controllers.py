@@ -286,8 +286,8 @@ def test_reference_path_is_drawn_without_collision() -> None:
     world = build_world(ROBOTS.get("diffdrive")(), scenario.starts[0], timestep=0.001, decorate=task.decorate)
     model = world.model
     marks = [i for i in range(model.ngeom) if model.geom(i).name.startswith("reference_")]
-    assert len(marks) >= 80  # a 9.1 m eight drawn in pieces of at most 0.1 m
+    assert len(marks) >= 180  # a 9.1 m eight drawn in pieces of at most 5 cm
     assert all(model.geom_contype[i] == 0 and model.geom_conaffinity[i] == 0 for i in marks)
-    mid = np.array([model.geom_pos[i][:2] for i in marks])  # chord midpoints, sagitta <= 0.1^2 mu_max / 8
-    sagitta = 0.1**2 * (4.79 / 1.5) / 8.0
+    mid = np.array([model.geom_pos[i][:2] for i in marks])  # chord midpoints, sagitta <= 0.05^2 mu_max / 8
+    sagitta = 0.05**2 * (4.79 / 1.5) / 8.0
     assert np.max(np.abs(task.path.signed_distances(mid[:, 0], mid[:, 1])[0])) <= sagitta

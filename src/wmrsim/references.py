@@ -143,10 +143,16 @@ class Path(ABC):
         b, s = self.signed_distances(np.array([x], dtype=float), np.array([y], dtype=float))
         return self.at(float(s[0])), float(b[0])
 
-    def polyline(self, *, spacing: float = 0.05) -> np.ndarray:
-        """(n, 2) points along the path, at most ``spacing`` [m] apart, for drawing."""
-        n = max(2, int(math.ceil(self.length / spacing)) + 1)
-        return np.array([[p.x, p.y] for p in (self.at(s) for s in np.linspace(0.0, self.length, n))])
+    def polyline(self, *, spacing: float = 0.05, s_range: tuple[float, float] | None = None) -> np.ndarray:
+        """(n, 2) points along the path, at most ``spacing`` [m] apart, for drawing.
+
+        ``s_range`` (default: the whole path) bounds the arc length; an unbounded line needs it.
+        """
+        lo, hi = s_range if s_range is not None else (0.0, self.length)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ValueError(f"an unbounded path needs a finite s_range to be drawn, got {(lo, hi)}")
+        n = max(2, int(math.ceil((hi - lo) / spacing)) + 1)
+        return np.array([[p.x, p.y] for p in (self.at(s) for s in np.linspace(lo, hi, n))])
 
 
 class LinePath(Path):
@@ -169,9 +175,11 @@ class LinePath(Path):
         dx, dy = x - self.start[0], y - self.start[1]
         return dx * self.normal[0] + dy * self.normal[1], dx * self.direction[0] + dy * self.direction[1]
 
-    def polyline(self, *, spacing: float = 0.05) -> np.ndarray:
-        """The segment from s = -5 m to s = 15 m (the line is unbounded; ``spacing`` is moot)."""
-        return np.array([[p.x, p.y] for p in (self.at(-5.0), self.at(15.0))])
+    def polyline(self, *, spacing: float = 0.05, s_range: tuple[float, float] | None = None) -> np.ndarray:
+        """The two ends of the segment ``s_range`` (required: the line is unbounded)."""
+        if s_range is None:
+            raise ValueError("an unbounded line needs an s_range to be drawn")
+        return np.array([[p.x, p.y] for p in (self.at(s_range[0]), self.at(s_range[1]))])
 
 
 class CirclePath(Path):

@@ -8,12 +8,15 @@ mu(s) at D and s.
 
 from __future__ import annotations
 
+import functools
+import math
 from typing import Any
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from wmrsim.kinematics import Pose, wrap_angle
+from wmrsim.overlays import Polyline, Shape
 from wmrsim.references import PATHS, PathSample, PathSpec, parse_spec
 from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
 
@@ -46,10 +49,19 @@ class PathFollowingTask(Task):
                             wrap_angle(pose.theta - point.heading))
         return {"reference": sample}
 
+    @functools.cached_property
+    def drawn_path(self) -> np.ndarray:
+        """(n, 2) points of the path for markers and plots; an unbounded line from s = -2 m to 12 m."""
+        s_range = None if math.isfinite(self.path.length) else (-2.0, 12.0)
+        return self.path.polyline(spacing=0.05, s_range=s_range)
+
     def decorate(self, arena: Any) -> None:
         from wmrsim.world import add_path_marker
 
-        add_path_marker(arena, self.path.polyline(spacing=0.1))
+        add_path_marker(arena, self.drawn_path)
+
+    def overlays(self, t: float) -> list[Shape]:
+        return [Polyline(self.drawn_path, label="path")]
 
     def cross_track_errors(self, traj: Any) -> np.ndarray:
         return self.path.signed_distances(traj.x, traj.y)[0]
