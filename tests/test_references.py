@@ -52,7 +52,7 @@ def test_analytic_derivatives_match_finite_differences(name: str) -> None:
     traj = _trajectories()[name]
     for t in _times(name):
         r, lo, hi = traj.sample(t), traj.sample(t - H), traj.sample(t + H)
-        fd = lambda a, b: (b - a) / (2 * H)  # noqa: E731
+        fd = lambda a, b: (b - a) / (2 * H)
         assert fd(lo.x, hi.x) == pytest.approx(r.v * math.cos(r.theta), abs=1e-7)
         assert fd(lo.y, hi.y) == pytest.approx(r.v * math.sin(r.theta), abs=1e-7)
         assert math.remainder(hi.theta - lo.theta, 2 * math.pi) / (2 * H) == pytest.approx(r.omega, abs=1e-7)

@@ -19,10 +19,10 @@ from wmrsim import metrics
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.kinematics import Pose, Twist, pose_error_in_robot_frame
 from wmrsim.limits import CommandLimits
+from wmrsim.references import PathSample
 from wmrsim.runner import simulate
 from wmrsim.scenario import Plant
 from wmrsim.tasks import TASKS
-from wmrsim.references import PathSample
 
 #: limits far outside anything these runs ask for, so the command is the control law itself
 FREE = {"v_max": 100.0, "omega_max": 100.0, "a_max": 1e6, "alpha_max": 1e6}
@@ -191,7 +191,7 @@ def test_gain_conditions_are_enforced() -> None:
 # ----------------------------------------------------------------------------------------------
 # MuJoCo plant through computed torque
 # ----------------------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _bundled(name: str, plant: str = "mujoco"):
     scenario = wmrsim.load_scenario(name, overrides=[f"plant={plant}"])
     traj, diverged = simulate(scenario, scenario.starts[0])
@@ -200,7 +200,7 @@ def _bundled(name: str, plant: str = "mujoco"):
 
 
 def _rms_after_transient(name: str) -> float:
-    scenario, traj, task = _bundled(name)
+    _, traj, task = _bundled(name)
     return metrics.compute(("rms_cross_track_error",), traj, task)["rms_cross_track_error"]
 
 

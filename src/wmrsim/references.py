@@ -24,7 +24,7 @@ import difflib
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -33,21 +33,21 @@ from wmrsim.kinematics import Pose, wrap_angle
 from wmrsim.registry import Registry, UnknownNameError
 
 __all__ = [
-    "PathPoint",
-    "PathSample",
-    "ReferenceSample",
-    "Path",
-    "LinePath",
-    "CirclePath",
-    "PolylinePath",
-    "TimingLaw",
-    "ReferenceTrajectory",
-    "PathTrajectory",
-    "FigureEightTrajectory",
-    "FigureEightPath",
     "PATHS",
     "TRAJECTORIES",
+    "CirclePath",
+    "FigureEightPath",
+    "FigureEightTrajectory",
+    "LinePath",
+    "Path",
+    "PathPoint",
+    "PathSample",
     "PathSpec",
+    "PathTrajectory",
+    "PolylinePath",
+    "ReferenceSample",
+    "ReferenceTrajectory",
+    "TimingLaw",
     "TrajectorySpec",
     "parse_spec",
 ]
@@ -151,7 +151,7 @@ class Path(ABC):
         lo, hi = s_range if s_range is not None else (0.0, self.length)
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise ValueError(f"an unbounded path needs a finite s_range to be drawn, got {(lo, hi)}")
-        n = max(2, int(math.ceil((hi - lo) / spacing)) + 1)
+        n = max(2, math.ceil((hi - lo) / spacing) + 1)
         return np.array([[p.x, p.y] for p in (self.at(s) for s in np.linspace(lo, hi, n))])
 
 
@@ -621,7 +621,7 @@ class LSPBSpec(_Spec):
     s0: float = Field(0.0, description="arc length [m] at t = 0")
 
     @model_validator(mode="after")
-    def _feasible(self) -> "LSPBSpec":
+    def _feasible(self) -> LSPBSpec:
         LSPBTiming(self.distance, self.duration, self.cruise_speed)  # raises with the allowed range
         return self
 
@@ -629,7 +629,7 @@ class LSPBSpec(_Spec):
         return LSPBTiming(self.distance, self.duration, self.cruise_speed, self.s0)
 
 
-TimingSpec = Annotated[Union[ConstantSpeedSpec, CubicSpec, LSPBSpec], Field(discriminator="type")]
+TimingSpec = Annotated[ConstantSpeedSpec | CubicSpec | LSPBSpec, Field(discriminator="type")]
 
 
 class PathSpec(_Spec):
@@ -687,11 +687,11 @@ class PolylineSpec(PathSpec):
     @classmethod
     def _points(cls, value: Any) -> tuple[Point, ...]:
         if not isinstance(value, (list, tuple)):
-            raise ValueError(f"expected a list of points [[x, y], ...], got {value!r}")
+            raise ValueError(f"expected a list of points [[x, y], ...], got {value!r}")  # noqa: TRY004 (pydantic wants ValueError)
         return tuple(_point(v) for v in value)
 
     @model_validator(mode="after")
-    def _buildable(self) -> "PolylineSpec":
+    def _buildable(self) -> PolylineSpec:
         PolylinePath(list(self.waypoints), self.radius)  # raises on short legs / duplicate points
         return self
 

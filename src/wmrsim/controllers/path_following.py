@@ -62,7 +62,7 @@ class PathFollowing(Controller):
         p = self.params
         ref = obs.reference
         if not isinstance(ref, PathSample):
-            raise ValueError("path_following needs a path_following task (Observation.reference must be a PathSample)")
+            raise TypeError("path_following needs a path_following task (Observation.reference must be a PathSample)")
         b, e, mu = ref.b, ref.heading_error, ref.curvature
         denominator = max(1.0 - mu * b, p.min_denominator)
         feedforward = p.v_L * math.cos(e) * mu / denominator

@@ -25,7 +25,7 @@ from wmrsim.references import ReferenceSample
 def _reference(obs: Observation, controller: str) -> ReferenceSample:
     ref = obs.reference
     if not isinstance(ref, ReferenceSample):
-        raise ValueError(f"{controller} needs a tracking task (Observation.reference must be a ReferenceSample)")
+        raise TypeError(f"{controller} needs a tracking task (Observation.reference must be a ReferenceSample)")
     return ref
 
 
