@@ -57,6 +57,7 @@ CASES = {
     "unknown inner loop": (_with(inner_loop={"type": "pdi"}), "inner_loop.type", "did you mean 'pid'"),
     "ideal loop on the mujoco plant": (_with(inner_loop={"type": "ideal"}), "inner_loop.type", "plant: kinematic"),
     "negative limit": (_with(limits={"v_max": -1}), "limits.v_max", "greater than 0"),
+    "controller for another task": (_with(controller={"type": "wall_follower"}), "controller.type", "works with task type 'wall'"),
     "YAML syntax error": ("name: x\nduration: [1, 2\n", "", "invalid YAML at line"),
     "not a mapping": ("- just\n- a list\n", "", "expected a mapping"),
 }

@@ -45,7 +45,7 @@ from wmrsim.scenario import Scenario
 from wmrsim.signals import error_signals
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
-from wmrsim.world import build_world
+from wmrsim.world import MARKER_GROUP, build_world
 
 CAMERAS = ("top_down", "tracking", "free")
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -361,10 +361,12 @@ def render_frames(
     max_geom = replay.model.ngeom + len(trail) + 10000
     if options.fast:
         replay.model.vis.quality.shadowsize, replay.model.vis.quality.offsamples = FAST_SHADOWSIZE, 0
+    scene_option = mujoco.MjvOption()
+    scene_option.geomgroup[MARKER_GROUP] = 0  # the markers are drawn as overlays instead
     with open_renderer(replay.model, width=options.width, height=options.height, max_geom=max_geom) as renderer:
         for i in samples:
             replay.show(int(i))
-            renderer.update_scene(replay.data, camera=camera)
+            renderer.update_scene(replay.data, camera=camera, scene_option=scene_option)
             scene = renderer.scene
             for shape in replay.task.overlays(float(traj.t[i])):
                 add_shape(scene, shape, width_px=width_px)

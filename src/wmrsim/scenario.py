@@ -290,6 +290,11 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
     task = _component(top.task, "task", TASKS, problems)
     controller = _component(top.controller, "controller", CONTROLLERS, problems)
     inner_loop = _component(top.inner_loop, "inner_loop", INNER_LOOPS, problems)
+    if controller is not None and task is not None:
+        wanted = CONTROLLERS.get(controller.type).task_types
+        if wanted is not None and task.type not in wanted:
+            problems.append(("controller.type", f"{controller.type!r} works with task type {' or '.join(map(repr, wanted))}; "
+                             f"this scenario's task is {task.type!r}"))
     if controller is not None and not (force or top.force):
         for condition in controller.params.violated_conditions():
             problems.append(

@@ -31,6 +31,11 @@ class World:
     mjcf_root: mjcf.RootElement
 
 
+#: geom group of the task markers (goal arrow, reference path); videos hide it and draw the same
+#: shapes as overlays (Task.overlays), so they appear once and also in the plots
+MARKER_GROUP = 2
+
+
 def _yaw_quat(theta: float) -> list[float]:
     return [math.cos(theta / 2.0), 0.0, 0.0, math.sin(theta / 2.0)]
 
@@ -38,7 +43,7 @@ def _yaw_quat(theta: float) -> list[float]:
 def add_goal_marker(arena: mjcf.RootElement, goal: Pose, *, name: str = "goal") -> None:
     """A flat disc and an arrow along the goal heading, drawn on the floor (no collision)."""
     body = arena.worldbody.add("body", name=name, pos=[goal.x, goal.y, 0.0], quat=_yaw_quat(goal.theta))
-    visual = dict(contype=0, conaffinity=0, group=2)
+    visual = dict(contype=0, conaffinity=0, group=MARKER_GROUP)
     body.add("geom", name=f"{name}_disc", type="cylinder", size=[0.08, 0.001], pos=[0, 0, 0.001],
              rgba=[0.1, 0.7, 0.2, 0.5], **visual)
     body.add("geom", name=f"{name}_arrow", type="capsule", fromto=[0, 0, 0.004, 0.25, 0, 0.004],
@@ -51,7 +56,7 @@ def add_path_marker(arena: mjcf.RootElement, points: np.ndarray, *, name: str = 
     for i in range(len(points) - 1):
         (x0, y0), (x1, y1) = points[i], points[i + 1]
         body.add("geom", name=f"{name}_{i}", type="capsule", fromto=[x0, y0, 0.002, x1, y1, 0.002],
-                 size=[0.006], rgba=[0.15, 0.35, 0.9, 0.8], contype=0, conaffinity=0, group=2)
+                 size=[0.006], rgba=[0.15, 0.35, 0.9, 0.8], contype=0, conaffinity=0, group=MARKER_GROUP)
 
 
 def build_world(

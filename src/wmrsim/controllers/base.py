@@ -60,6 +60,8 @@ class Controller(ABC):
     Params: ClassVar[type[ControllerParams]] = ControllerParams
     description: ClassVar[str] = ""
     seed_reference: ClassVar[str] = ""
+    #: the task types whose observations this controller reads (None: any task); checked on load
+    task_types: ClassVar[tuple[str, ...] | None] = None
 
     def __init__(self, params: ControllerParams | None = None) -> None:
         self.params = params if params is not None else self.Params()

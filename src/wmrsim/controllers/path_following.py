@@ -57,6 +57,7 @@ class PathFollowing(Controller):
     Params = PathFollowingParams
     description = "path following with curvature feed-forward mu/(1 - mu b)"
     seed_reference = "seed 003 eqs. 42-45"
+    task_types = ("path_following",)
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params

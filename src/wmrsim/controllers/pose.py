@@ -56,11 +56,10 @@ class PolarPose(Controller):
     Params = PolarPoseParams
     description = "polar-coordinate pose regulation with backward mode and terminal heading phase"
     seed_reference = "seed 000 'Kinematic Position Control: The Control Law'; seed 001 k=(3, 8, -1.5)"
+    task_types = ("pose",)
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
-        if context.goal is None:
-            raise ValueError("polar_pose needs a task with a goal pose")
         alpha0 = polar_pose(context.start, context.goal).alpha
         self.direction = -1.0 if math.cos(alpha0) < -1e-9 else 1.0
         self.terminal = False
@@ -101,6 +100,7 @@ class GoToPoint(Controller):
     Params = GoToPointParams
     description = "steer to a goal position, ignoring the goal heading"
     seed_reference = "seed 000 'Motion Control - Steering to a point'"
+    task_types = ("pose",)
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params

@@ -106,11 +106,10 @@ class SamsonTimeVarying(Controller):
     Params = SamsonParams
     description = "Samson's smooth time-periodic point stabilization (slow: a power of t)"
     seed_reference = "seed 003 eqs. 46-49"
+    task_types = ("pose",)
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
-        if context.goal is None:
-            raise ValueError("samson_time_varying needs a task with a goal pose")
         self.x_r = 0.0
         self._last: tuple[float, float] | None = None  # (t, v_r) of the previous call
 
@@ -180,11 +179,10 @@ class ChainedForm(Controller):
     Params = ChainedFormParams
     description = "M'Closkey-Murray homogeneous time-varying stabilization (exponential)"
     seed_reference = "seed 003 eqs. 51-54"
+    task_types = ("pose",)
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
-        if context.goal is None:
-            raise ValueError("chained_form needs a task with a goal pose")
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params

@@ -65,6 +65,7 @@ class Kanayama(Controller):
     Params = KanayamaParams
     description = "Kanayama trajectory tracking (backstepping-ready velocity law)"
     seed_reference = "seed 003 eqs. 28-29, Lyapunov function eq. 33"
+    task_types = ("tracking",)
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params
@@ -111,6 +112,7 @@ class LyapunovTracking(Controller):
     Params = LyapunovTrackingParams
     description = "Lyapunov-based trajectory tracking, u2 = -k v_r sinc(e3) e2 - f2 e3"
     seed_reference = "seed 004 'Trajectory Tracking' (Canudas de Wit, Khennouf, Samson, Sordalen)"
+    task_types = ("tracking",)
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params
@@ -169,6 +171,7 @@ class IOLinearization(Controller):
     Params = IOLinearizationParams
     description = "input-output feedback linearization of a point ahead of the axle, PD on its error"
     seed_reference = "seed 003 eqs. 34-41"
+    task_types = ("tracking",)
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)

@@ -66,11 +66,10 @@ class WallFollower(Controller):
     Params = WallFollowerParams
     description = "wall following with the critically damped PD law (k1 = sqrt(4 k2))"
     seed_reference = "seed 001 'Wall Follower: Controller Design Example I-II'"
+    task_types = ("wall",)
 
     def command(self, obs: Observation, t: float) -> Twist:
         reading = obs.reference
-        if reading is None or not hasattr(reading, "desired_distance"):
-            raise ValueError("wall_follower needs a task that measures a wall (task type: wall)")
         p = self.params
         sigma = 1.0 if reading.side == "right" else -1.0
         e = reading.distance - reading.desired_distance
