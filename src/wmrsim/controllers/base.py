@@ -53,6 +53,10 @@ class ControllerParams(BaseModel):
         """Conditions (stability, singularity) these gains break; empty when fine. ``--force`` skips."""
         return []
 
+    def not_positive(self, *names: str) -> list[str]:
+        """The condition ``name > 0`` for each of ``names`` that is not positive (for violated_conditions)."""
+        return [f"{name} > 0 (got {name}={getattr(self, name)})" for name in names if not getattr(self, name) > 0]
+
 
 class Controller(ABC):
     """A kinematic controller. Subclasses set ``Params``, ``description`` and ``seed_reference``."""

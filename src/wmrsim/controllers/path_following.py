@@ -30,8 +30,7 @@ class PathFollowingParams(ControllerParams):
 
     def violated_conditions(self) -> list[str]:
         """Seed 003 after eq. 44: k1, k2 > 0; the Lyapunov argument also needs v_L > 0."""
-        return [f"{name} > 0 (got {name}={getattr(self, name)})" for name in ("v_L", "k1", "k2")
-                if not getattr(self, name) > 0]
+        return self.not_positive("v_L", "k1", "k2")
 
     def lyapunov(self, b: float, heading_error: float) -> float:
         """V = b^2 / 2 + v_L e_theta^2 / (2 k1); dV/dt = -(v_L k2 / k1) e_theta^2 <= 0 along eq. 44."""

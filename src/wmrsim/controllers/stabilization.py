@@ -49,8 +49,7 @@ class SamsonParams(ControllerParams):
 
     def violated_conditions(self) -> list[str]:
         """Seed 003 (after eq. 50): k1, k2, k3, k5 > 0; and g must excite (k_g > 0), or Brockett bites."""
-        broken = [f"{name} > 0 (got {name}={getattr(self, name)})"
-                  for name in ("k1", "k2", "k3", "k5") if not getattr(self, name) > 0]
+        broken = self.not_positive("k1", "k2", "k3", "k5")
         if not self.excitation_gain > 0:
             broken.append(
                 f"excitation_gain > 0 (got {self.excitation_gain}; without the time-varying term no "

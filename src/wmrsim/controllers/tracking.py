@@ -36,8 +36,7 @@ class KanayamaParams(ControllerParams):
 
     def violated_conditions(self) -> list[str]:
         """Seed 003 after eq. 29: k1, k2, k3 > 0 (the proof also needs v_r > 0)."""
-        return [f"{name} > 0 (got {name}={getattr(self, name)})" for name in ("k1", "k2", "k3")
-                if not getattr(self, name) > 0]
+        return self.not_positive("k1", "k2", "k3")
 
     def lyapunov(self, e1: float, e2: float, e3: float) -> float:
         """The kinematic part of seed 003 eq. 33: V = k1 (e1^2 + e2^2) + (2 k1 / k2)(1 - cos e3).
@@ -81,8 +80,7 @@ class LyapunovTrackingParams(ControllerParams):
 
     def violated_conditions(self) -> list[str]:
         """Seed 004: k > 0 and f1, f2 > 0 everywhere (zeta > 0 and f_min > 0 ensure it)."""
-        return [f"{name} > 0 (got {name}={getattr(self, name)})" for name in ("k", "zeta", "f_min")
-                if not getattr(self, name) > 0]
+        return self.not_positive("k", "zeta", "f_min")
 
     def gains(self, v_r: float, omega_r: float) -> tuple[float, float]:
         """(f1, f2) [1/s] = max(2 zeta sqrt(omega_r^2 + k v_r^2), f_min)."""
@@ -140,8 +138,7 @@ class IOLinearizationParams(ControllerParams):
 
     def violated_conditions(self) -> list[str]:
         """k_p, k_v > 0 (Hurwitz error dynamics); x_m > 0 (stable heading zero dynamics driving forward)."""
-        broken = [f"{name} > 0 (got {name}={getattr(self, name)})" for name in ("k_p", "k_v")
-                  if not getattr(self, name) > 0]
+        broken = self.not_positive("k_p", "k_v")
         if not self.x_m > 0:
             broken.append(f"x_m > 0 (got x_m={self.x_m}: a point behind the axle has unstable zero dynamics "
                           "when the reference moves forward)")
