@@ -95,3 +95,11 @@ def test_critical_damping_is_the_default_and_conditions_are_checked():
     assert any("k2 > 0" in c for c in WallFollowerParams(k2=-1.0).violated_conditions())
     with pytest.raises(wmrsim.ScenarioError, match="k1 > 0"):
         wmrsim.load_scenario("wall_following", overrides=["controller.k1=-1"])
+
+
+def test_plots_and_videos_draw_the_wall_face():
+    task = WallTask(WallTaskParams(origin=(1.0, -2.0), direction=math.pi / 2, length=3.0))
+    (face,) = task.overlays(0.0)
+    np.testing.assert_allclose(face.xy(), [[1.0, -2.0], [1.0, 1.0]], atol=1e-12)
+    # every point of the drawn face is at distance 0 from the wall face
+    np.testing.assert_allclose(task.distances(face.xy()[:, 0], face.xy()[:, 1]), 0.0, atol=1e-12)

@@ -120,12 +120,12 @@ def plot_errors(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory,
             if value is not None:
                 for sign in (1.0, -1.0) if np.any(signal.values < 0) else (1.0,):
                     ax.axhline(sign * value, color="black", ls="--", lw=1.0)
-                ax.plot([], [], "k--", lw=1.0, label=f"score bound of {signal.metric}")
+                ax.plot([], [], "k--", lw=1.0, label="score bound")
         # symlog: linear near zero, logarithmic beyond, so both the approach and the final mm show
         ax.set_yscale("symlog", linthresh=1e-3)
         ax.set_ylabel(f"{signal.name} [{signal.unit}]")
         ax.grid(True, alpha=0.4)
-    axes[0].set_title(f"{scenario.name}: errors over time (symmetric log scale)")
+    axes[0].set_title(f"{scenario.name}: errors over time (symlog)")
     labelled = {}
     for ax in axes:
         for handle, label in zip(*ax.get_legend_handles_labels()):

@@ -15,7 +15,10 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from wmrsim.kinematics import Pose, wrap_angle
+from wmrsim.overlays import Polyline, Shape
 from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
+
+WALL_RGBA = (0.45, 0.4, 0.35, 1.0)
 
 
 class WallSide(str, Enum):
@@ -86,6 +89,11 @@ class WallTask(Task):
             desired_distance=p.desired_distance,
         )
         return {"reference": reading}
+
+    def overlays(self, t: float) -> list[Shape]:
+        """The wall face, for plots and videos."""
+        face = np.array([self._origin, self._origin + self.params.length * self._along])
+        return [Polyline(face, label="wall face", rgba=WALL_RGBA)]
 
     def cross_track_errors(self, traj: Any) -> np.ndarray:
         return self.distances(traj.x, traj.y) - self.params.desired_distance
