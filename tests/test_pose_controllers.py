@@ -122,3 +122,23 @@ def test_go_to_point_reaches_the_point():
         v, omega = ctrl.command(Observation(0.0, pose, Twist(0, 0), goal=goal), 0.0)
         pose = integrate_unicycle(pose, v, omega, 0.001)
     assert math.hypot(pose.x - goal.x, pose.y - goal.y) <= 0.005 + 1e-6
+
+
+def test_command_shaper_holds_first_order_and_reports_its_slope():
+    """A new target is reached one control period later along a straight ramp; dv_c/dt is its slope."""
+    from wmrsim.limits import CommandShaper
+
+    shaper = CommandShaper(CommandLimits(v_max=1.0, omega_max=2.0, a_max=100.0, alpha_max=100.0),
+                           steps_per_update=10, dt=0.001)
+    shaper.set_target(Twist(0.05, -0.1))
+    rates = [shaper.step() for _ in range(10)]
+    assert shaper.command == pytest.approx((0.05, -0.1))
+    for rate in rates:  # 0.05 m/s over 10 ms: 5 m/s^2 every step, no spike
+        assert rate == pytest.approx((5.0, -10.0))
+    assert shaper.step() == pytest.approx((0.0, 0.0))  # holds the target after the period
+    # an acceleration bound stretches the ramp but keeps it straight in the (v, omega) plane
+    slow = CommandShaper(CommandLimits(a_max=1.0, alpha_max=100.0), steps_per_update=10, dt=0.001)
+    slow.set_target(Twist(0.05, -0.1))
+    for _ in range(10):
+        slow.step()
+    assert slow.command.v == pytest.approx(0.01) and slow.command.omega == pytest.approx(-0.02)

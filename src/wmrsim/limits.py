@@ -38,3 +38,34 @@ class CommandLimits:
         dv, dw = twist.v - previous.v, twist.omega - previous.omega
         scale = max(abs(dv) / (self.a_max * dt), abs(dw) / (self.alpha_max * dt), 1.0)
         return Twist(previous.v + dv / scale, previous.omega + dw / scale)
+
+
+class CommandShaper:
+    """The command the inner loop follows, one physics step at a time.
+
+    Each controller update sets a new (saturated) target; every physics step the command moves
+    toward it along a first-order hold (reaching it one control period after the update, so v_c is
+    continuous and its derivative, the inner loop's feedforward, has no spike at each update),
+    rate-limited by :meth:`CommandLimits.rate_limit`.
+    """
+
+    def __init__(self, limits: CommandLimits, *, steps_per_update: int, dt: float) -> None:
+        self.limits, self.steps_per_update, self.dt = limits, steps_per_update, dt
+        self.command = self._from = self._target = Twist(0.0, 0.0)
+        self._step = 0
+
+    def set_target(self, twist: Twist) -> None:
+        """A new controller output: saturated, then approached over the next control period."""
+        self._target = self.limits.saturate(twist)
+        self._from, self._step = self.command, 0
+
+    def step(self) -> Twist:
+        """Advance one physics step; returns dv_c/dt [m/s^2, rad/s^2] over it (``command`` is v_c)."""
+        self._step += 1
+        fraction = self._step / self.steps_per_update
+        start, target = self._from, self._target
+        desired = target if fraction >= 1.0 else Twist(
+            start.v + fraction * (target.v - start.v), start.omega + fraction * (target.omega - start.omega)
+        )
+        previous, self.command = self.command, self.limits.rate_limit(desired, self.command, self.dt)
+        return Twist((self.command.v - previous.v) / self.dt, (self.command.omega - previous.omega) / self.dt)

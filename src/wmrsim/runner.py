@@ -21,7 +21,8 @@ from wmrsim import metrics as metric_fns
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose, Twist
-from wmrsim.robots import ROBOTS
+from wmrsim.limits import CommandLimits, CommandShaper
+from wmrsim.robots import ROBOTS, Robot
 from wmrsim.scenario import Plant, Scenario
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
@@ -99,6 +100,18 @@ class Diverged(Exception):
         self.reason, self.t, self.steps = reason, t, steps
 
 
+def _state_problem(robot: Robot, data: mujoco.MjData, pose: Pose, twist: Twist, limits: CommandLimits) -> str | None:
+    """Why the MuJoCo state counts as diverged (NaN, tipped over, runaway), or None."""
+    if not math.isfinite(twist.v + twist.omega + pose.x + pose.y + pose.theta):
+        return "state is not finite (NaN or inf)"
+    if not robot.is_upright(data):
+        return "robot tipped over (base tilted more than 60 degrees)"
+    if abs(twist.v) > RUNAWAY_FACTOR * limits.v_max or abs(twist.omega) > RUNAWAY_FACTOR * limits.omega_max:
+        return (f"runaway state (v={twist.v:.3g} m/s, omega={twist.omega:.3g} rad/s beyond "
+                f"{RUNAWAY_FACTOR:g}x the limits)")
+    return None
+
+
 def _make_task(scenario: Scenario) -> Task:
     return TASKS.get(scenario.task.type)(scenario.task.params)
 
@@ -134,13 +147,10 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     n_steps = round(scenario.duration / dt)
     every = scenario.steps_per_control
     traj = Trajectory.allocate(n_steps + 1, nq=model.nq, input_names=input_names, input_limits=input_limits, dt=dt)
-    v_limit = RUNAWAY_FACTOR * limits.v_max
-    omega_limit = RUNAWAY_FACTOR * limits.omega_max
 
     pose, twist = start, Twist(0.0, 0.0)
     lateral = 0.0
-    command = ramp_from = target = Twist(0.0, 0.0)
-    ramp_step = 0
+    shaper = CommandShaper(limits, steps_per_update=every, dt=dt)
     tau = np.zeros(model.nu)
     for i in range(n_steps + 1):
         t = i * dt
@@ -149,35 +159,19 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             pose = robot.pose(data)
             forward, lateral, yaw_rate = robot.body_velocity(data, pose)
             twist = Twist(forward, yaw_rate)
-            if not (math.isfinite(forward) and math.isfinite(yaw_rate) and math.isfinite(pose.x + pose.y + pose.theta)):
+            problem = _state_problem(robot, data, pose, twist, limits)
+            if problem is not None:
                 traj.truncate(i)
-                return traj, Diverged("state is not finite (NaN or inf)", t, i)
-            if not robot.is_upright(data):
-                traj.truncate(i)
-                return traj, Diverged("robot tipped over (base tilted more than 60 degrees)", t, i)
-            if abs(forward) > v_limit or abs(yaw_rate) > omega_limit:
-                traj.truncate(i)
-                return traj, Diverged(
-                    f"runaway state (v={forward:.3g} m/s, omega={yaw_rate:.3g} rad/s beyond "
-                    f"{RUNAWAY_FACTOR:g}x the limits)", t, i)
+                return traj, Diverged(problem, t, i)
         if i % every == 0:
             obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t, pose))
             raw_command = controller.command(obs, t)
             if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
                 traj.truncate(i)
                 return traj, Diverged(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
-            target = limits.saturate(raw_command)
-            ramp_from, ramp_step = command, 0
-        # first-order hold: move to the new target over one control period, so v_c is continuous and
-        # its derivative (the inner loop's feedforward) has no spike at each controller update
-        ramp_step += 1
-        fraction = ramp_step / every
-        desired = target if fraction >= 1.0 else Twist(
-            ramp_from.v + fraction * (target.v - ramp_from.v),
-            ramp_from.omega + fraction * (target.omega - ramp_from.omega),
-        )
-        previous, command = command, limits.rate_limit(desired, command, dt)
-        rate = Twist((command.v - previous.v) / dt, (command.omega - previous.omega) / dt)
+            shaper.set_target(raw_command)
+        rate = shaper.step()
+        command = shaper.command
         if not kinematic:
             raw = inner.inputs(command, rate, twist, pose)
             if not math.isfinite(float(np.sum(raw))):
