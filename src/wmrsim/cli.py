@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -138,24 +139,21 @@ def cmd_list(args: argparse.Namespace) -> int:
     from wmrsim.scenario import bundled_scenarios, load_scenario
     from wmrsim.tasks import TASKS
 
-    print("scenarios:")
+    sections: dict[str, list[tuple[str, str]]] = {"scenarios": [], "controllers": []}
     for name in bundled_scenarios():
         s = load_scenario(name)
-        tags = f" [{', '.join(s.tags)}]" if s.tags else ""
-        print(f"  {name:<28}{tags} {s.controller.type} on {s.robot}")
-    print("controllers:")
+        tags = f"[{', '.join(s.tags)}] " if s.tags else ""
+        sections["scenarios"].append((name, f"{tags}{s.controller.type} on {s.robot}"))
     for name in CONTROLLERS.names():
         cls = CONTROLLERS.get(name)
-        print(f"  {name:<28} {cls.description} ({cls.seed_reference})")
-    print("inner loops:")
-    for name in INNER_LOOPS.names():
-        print(f"  {name:<28} {INNER_LOOPS.get(name).description}")
-    print("robots:")
-    for name in ROBOTS.names():
-        print(f"  {name:<28} {ROBOTS.get(name).description}")
-    print("tasks:")
-    for name in TASKS.names():
-        print(f"  {name:<28} {TASKS.get(name).description}")
+        sections["controllers"].append((name, f"{cls.description} ({cls.seed_reference})"))
+    for title, registry in (("inner loops", INNER_LOOPS), ("robots", ROBOTS), ("tasks", TASKS)):
+        sections[title] = [(name, registry.get(name).description) for name in registry.names()]
+    width = max(len(name) for rows in sections.values() for name, _ in rows) + 2
+    for title, rows in sections.items():
+        print(f"{title}:")
+        for name, text in rows:
+            print(f"  {name:<{width}}{text}")
     return EXIT_PASS
 
 
@@ -332,6 +330,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler: Callable[[argparse.Namespace], int] = args.func
     try:
         return handler(args)
+    except BrokenPipeError:  # e.g. `wmrsim list | head`: the reader left, nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PASS
     except (ScenarioError, UsageError, cli_media.MediaError, *_input_errors()) as exc:
         print(f"wmrsim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
