@@ -48,6 +48,7 @@ CASES = {
     "unknown controller": (_with(controller={"type": "polar_poze"}), "controller.type", "did you mean 'polar_pose'"),
     "unknown controller parameter": (_with(controller={"type": "polar_pose", "k_roh": 2}), "controller.k_roh", "did you mean 'k_rho'"),
     "non-multiple control period": (_with(control_period=0.0025), "control_period", "whole multiple of timestep"),
+    "duration shorter than a control period": (_with(duration=0.005), "duration", "at least one control_period"),
     "missing required key": (_with(duration=...), "duration", "required key is missing"),
     "bad start pose": (_with(start=[1.0, 2.0]), "start", "[x, y, theta]"),
     "unknown metric in score": (_with(score={"final_position_eror": {"max": 1}}), "score.final_position_eror", "did you mean 'final_position_error'"),

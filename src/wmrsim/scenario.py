@@ -286,6 +286,8 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
         problems.append(
             ("control_period", f"got {top.control_period}: must be a whole multiple of timestep ({top.timestep})")
         )
+    if top.duration < top.control_period:
+        problems.append(("duration", f"got {top.duration}: must be at least one control_period ({top.control_period} s)"))
 
     task = _component(top.task, "task", TASKS, problems)
     controller = _component(top.controller, "controller", CONTROLLERS, problems)
