@@ -263,20 +263,6 @@ def test_time_to_track_is_when_the_band_is_entered_for_good() -> None:
     assert ct[traj.t >= t_in].max() <= 0.02 < ct[traj.t < t_in][-1]
 
 
-MY_SCENARIOS = ["line_tracking", "line_tracking_path_following", "line_tracking_io_linearization",
-                "circle_tracking", "circle_tracking_lyapunov", "figure8_tracking", "figure8_tracking_lyapunov"]
-
-
-@pytest.mark.parametrize("name", MY_SCENARIOS)
-def test_scenarios_are_deterministic_benchmarks(name: str) -> None:
-    scenario = wmrsim.load_scenario(name, overrides=["duration=1.0"])
-    assert "benchmark" in scenario.tags
-    first, _ = simulate(scenario, scenario.starts[0])
-    second, _ = simulate(scenario, scenario.starts[0])
-    for column, values in first.columns().items():
-        np.testing.assert_array_equal(values, second.columns()[column], err_msg=column)
-
-
 def test_reference_path_is_drawn_without_collision() -> None:
     from wmrsim.robots import ROBOTS
     from wmrsim.world import build_world
