@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from wmrsim.kinematics import Pose, wrap_angle
 from wmrsim.registry import Registry, UnknownNameError
@@ -594,6 +594,10 @@ def _point(value: Any) -> Point:
     return float(value[0]), float(value[1])
 
 
+#: a point [x, y] (m) as written in YAML, validated by :func:`_point`
+YamlPoint = Annotated[Point, BeforeValidator(_point)]
+
+
 class ConstantSpeedSpec(_Spec):
     type: Literal["constant"] = "constant"
     speed: float = Field(0.3, description="path speed v_r [m/s] (negative runs the path backward)")
@@ -651,28 +655,18 @@ TRAJECTORIES: Registry[type[TrajectorySpec]] = Registry("reference trajectory")
 
 
 class LineSpec(PathSpec):
-    start: Point = Field((0.0, 0.0), description="a point [x, y] on the line (s = 0) [m]")
+    start: YamlPoint = Field((0.0, 0.0), description="a point [x, y] on the line (s = 0) [m]")
     heading: float = Field(0.0, description="direction of the line [rad]")
-
-    @field_validator("start", mode="before")
-    @classmethod
-    def _start(cls, value: Any) -> Point:
-        return _point(value)
 
     def build_path(self) -> Path:
         return LinePath(self.start, self.heading)
 
 
 class CircleSpec(PathSpec):
-    center: Point = Field((0.0, 0.0), description="centre [x, y] [m]")
+    center: YamlPoint = Field((0.0, 0.0), description="centre [x, y] [m]")
     radius: float = Field(1.0, gt=0, description="radius [m]")
     direction: Literal["ccw", "cw"] = Field("ccw", description="counter-clockwise or clockwise")
     start_angle: float = Field(-0.5 * math.pi, description="polar angle [rad] of s = 0 seen from the centre")
-
-    @field_validator("center", mode="before")
-    @classmethod
-    def _center(cls, value: Any) -> Point:
-        return _point(value)
 
     def build_path(self) -> Path:
         return CirclePath(self.center, self.radius, direction=1 if self.direction == "ccw" else -1,
@@ -728,15 +722,10 @@ class PolylineTrajectorySpec(_Timed, PolylineSpec):
 
 @TRAJECTORIES.register("figure_eight")
 class FigureEightSpec(TrajectorySpec):
-    center: Point = Field((0.0, 0.0), description="centre (crossing point) [x, y] [m]")
+    center: YamlPoint = Field((0.0, 0.0), description="centre (crossing point) [x, y] [m]")
     size: float = Field(1.5, gt=0, description="half-width A [m]; the tightest turns have radius 0.209 A")
     period: float = Field(40.0, gt=0, description="time [s] for one full figure eight")
     phase: float = Field(0.0, description="phase [rad] at t = 0")
-
-    @field_validator("center", mode="before")
-    @classmethod
-    def _center(cls, value: Any) -> Point:
-        return _point(value)
 
     def build(self) -> ReferenceTrajectory:
         return FigureEightTrajectory(self.center, self.size, self.period, self.phase)

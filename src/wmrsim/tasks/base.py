@@ -93,3 +93,14 @@ COMMON_METRICS = (
     "path_length",
     "saturation_fraction",
 )
+
+
+class PathTaskParams(TaskParams):
+    """Parameters shared by the tasks whose score is the distance from a path."""
+
+    track_tolerance: float = Field(0.02, gt=0, description="band [m] on |cross-track error| for time_to_track")
+
+
+#: metrics of the tasks that follow a path or a trajectory
+PATH_METRICS = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
+

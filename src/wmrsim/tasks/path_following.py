@@ -18,12 +18,11 @@ from pydantic import Field, field_validator
 from wmrsim.kinematics import Pose, wrap_angle
 from wmrsim.overlays import Polyline, Shape
 from wmrsim.references import PATHS, PathSample, PathSpec, parse_spec
-from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
+from wmrsim.tasks.base import PATH_METRICS, TASKS, PathTaskParams, Task
 
 
-class PathFollowingTaskParams(TaskParams):
+class PathFollowingTaskParams(PathTaskParams):
     path: PathSpec = Field(description="geometric path {type: line|circle|polyline, ...} (wmrsim.references)")
-    track_tolerance: float = Field(0.02, gt=0, description="band [m] on |cross-track error| for time_to_track")
 
     @field_validator("path", mode="before")
     @classmethod
@@ -37,7 +36,7 @@ class PathFollowingTask(Task):
 
     Params = PathFollowingTaskParams
     description = "follow a geometric path (line, circle, polyline with arcs); observes b, e_theta, mu"
-    metrics = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
+    metrics = PATH_METRICS
 
     def __init__(self, params: PathFollowingTaskParams) -> None:
         super().__init__(params)

@@ -17,14 +17,13 @@ from pydantic import Field, field_validator
 from wmrsim.kinematics import Pose
 from wmrsim.overlays import REFERENCE_RGBA, Arrow, Polyline, Shape
 from wmrsim.references import TRAJECTORIES, TrajectorySpec, parse_spec
-from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
+from wmrsim.tasks.base import PATH_METRICS, TASKS, PathTaskParams, Task
 
 
-class TrackingTaskParams(TaskParams):
+class TrackingTaskParams(PathTaskParams):
     reference: TrajectorySpec = Field(
         description="reference trajectory {type: line|circle|polyline|figure_eight, ...} (wmrsim.references)"
     )
-    track_tolerance: float = Field(0.02, gt=0, description="band [m] on |cross-track error| for time_to_track")
 
     @field_validator("reference", mode="before")
     @classmethod
@@ -38,7 +37,7 @@ class TrackingTask(Task):
 
     Params = TrackingTaskParams
     description = "track a time-parametrized reference (line, circle, polyline, figure eight)"
-    metrics = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
+    metrics = PATH_METRICS
 
     def __init__(self, params: TrackingTaskParams) -> None:
         super().__init__(params)
