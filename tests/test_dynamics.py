@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from wmrsim.dynamics.computed_torque import ComputedTorque, reduced_dynamics_analytic, reduced_dynamics_mjcf
+from wmrsim.dynamics.computed_torque import ComputedTorque, reduced_dynamics_mjcf
+from wmrsim.robots.diffdrive import reduced_dynamics_analytic
 from wmrsim.kinematics import Pose, Twist
 
 

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from wmrsim.dynamics.computed_torque import reduced_dynamics_analytic
+from wmrsim.robots.diffdrive import reduced_dynamics_analytic
 from wmrsim.kinematics import Twist
 
 

@@ -11,6 +11,7 @@ from wmrsim.controllers.base import ControllerContext, Observation
 from wmrsim.controllers.open_loop import OpenLoop, OpenLoopParams
 from wmrsim.kinematics import Pose, Twist, integrate_unicycle
 from wmrsim.limits import CommandLimits
+from wmrsim.robots.base import Capabilities
 from wmrsim.runner import simulate
 from wmrsim.scenario import Plant
 
@@ -29,7 +30,8 @@ SCALED_POSES = {4 * t: (0.76 * x, 0.76 * y, th) for t, (x, y, th) in SEED_POSES.
 def replay(params: OpenLoopParams, *, r: float, b: float, h: float, duration: float) -> dict[float, Pose]:
     """Hold the controller's command for h [s] on the exact unicycle; the pose at every multiple of h."""
     controller = OpenLoop(params)
-    context = ControllerContext(limits=CommandLimits(), start=Pose(0, 0, 0), wheel_radius=r, half_track=b)
+    context = ControllerContext(limits=CommandLimits(), start=Pose(0, 0, 0),
+                                geometry=Capabilities(can_turn_in_place=True, min_turning_radius=0.0, wheel_radius=r, half_track=b))
     controller.reset(context)
     pose, poses = Pose(0.0, 0.0, 0.0), {}
     for i in range(round(duration / h) + 1):

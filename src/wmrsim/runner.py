@@ -23,6 +23,7 @@ from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandLimits, CommandShaper
 from wmrsim.robots import ROBOTS, Robot
+from wmrsim.robots.base import WHEEL_TORQUE
 from wmrsim.scenario import Plant, Scenario
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
@@ -125,11 +126,8 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     model, data = world.model, world.data
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
-    geometry = getattr(robot, "params", None)
-    controller.reset(ControllerContext(
-        limits=limits, start=start, goal=task.goal,
-        wheel_radius=getattr(geometry, "r", None), half_track=getattr(geometry, "b", None),
-    ))
+    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal, geometry=robot.capabilities))
+    robot.reset_command()
 
     kinematic = plant is Plant.kinematic
     inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
@@ -138,8 +136,9 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     inner.reset(model, data, robot)
 
     input_limits = robot.input_limits.copy()
-    if scenario.wheel_torque is not None:
-        input_limits = np.clip(input_limits, -scenario.wheel_torque, scenario.wheel_torque)
+    if scenario.wheel_torque is not None:  # limits.wheel_torque bounds the wheel torques only
+        wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
+        input_limits[wheels] = np.clip(input_limits[wheels], -scenario.wheel_torque, scenario.wheel_torque)
     low, high = input_limits[:, 0], input_limits[:, 1]
     input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
 
@@ -172,18 +171,22 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             shaper.set_target(raw_command)
         rate = shaper.step()
         command = shaper.command
+        mapping_saturated = robot.update_command(command, dt) or shaper.curvature_saturated
         if not kinematic:
             raw = inner.inputs(command, rate, twist, pose)
             if not math.isfinite(float(np.sum(raw))):
                 traj.truncate(i)
                 return traj, Diverged(f"inner loop returned non-finite inputs {raw.tolist()}", t, i)
             tau = np.clip(raw, low, high)
-            traj.saturated[i] = not np.array_equal(tau, raw)
+            traj.saturated[i] = mapping_saturated or not np.array_equal(tau, raw)
             data.ctrl[:] = tau
             traj.joint_rates[i] = robot.joint_rates(data)
         else:
-            twist = command  # perfect velocity tracking: the robot moves at v_c over [t, t + dt]
-            traj.joint_rates[i] = (robot.velocity_map(data, pose) @ np.asarray(twist))[robot.actuator_dofs]
+            # perfect velocity tracking: the robot moves at the (mapped) v_c over [t, t + dt]
+            twist = robot.kinematic_twist(command)
+            traj.saturated[i] = mapping_saturated
+            traj.joint_rates[i] = robot.actuator_rates(
+                robot.velocity_map(data, pose) @ robot.kinematic_pseudo_velocity(command))
         traj.qpos[i] = data.qpos
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
         traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
@@ -192,7 +195,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
         if i == n_steps:
             break
         if kinematic:
-            pose = robot.integrate(pose, command, dt)
+            pose = robot.integrate(pose, twist, dt)
             robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)

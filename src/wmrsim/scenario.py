@@ -297,6 +297,13 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
         if wanted is not None and task.type not in wanted:
             problems.append(("controller.type", f"{controller.type!r} works with task type {' or '.join(map(repr, wanted))}; "
                              f"this scenario's task is {task.type!r}"))
+    if controller is not None and top.robot in ROBOTS:
+        robot_cls = ROBOTS.get(top.robot)
+        missing = (CONTROLLERS.get(controller.type).needs | controller.params.needs()) - robot_cls.abilities
+        if missing:
+            problems.append(("controller.type", f"{controller.type!r} needs a robot that can "
+                             f"{' and '.join(sorted(m.replace('_', ' ') for m in missing))}; robot {top.robot!r} "
+                             f"cannot ({robot_cls.description})"))
     if controller is not None and not (force or top.force):
         for condition in controller.params.violated_conditions():
             problems.append(
@@ -320,6 +327,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
             omega_max=spec.omega_max or robot_limits.omega_max,
             a_max=spec.a_max or robot_limits.a_max,
             alpha_max=spec.alpha_max or robot_limits.alpha_max,
+            max_curvature=robot_limits.max_curvature,
         )
         wheel_torque = spec.wheel_torque
     except ValidationError as exc:

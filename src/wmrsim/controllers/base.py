@@ -31,17 +31,29 @@ class Observation:
 
 @dataclass(frozen=True)
 class ControllerContext:
-    """Fixed facts for one case: the command limits, the task's goal (if any), the wheel geometry.
+    """Fixed facts for one case: the command limits, the task's goal (if any), the robot's geometry.
 
-    ``wheel_radius`` r [m] and ``half_track`` b [m] are the robot's (None for robots without a
-    differential wheel pair); controllers that speak in wheel rates (``open_loop``) need them.
+    ``geometry`` is the robot's :class:`wmrsim.robots.base.Capabilities` (turning radius, wheel
+    pair, wheelbase). ``wheel_radius`` r [m] and ``half_track`` b [m] come from it (None for robots
+    without a differential wheel pair); controllers that speak in wheel rates (``open_loop``) need them.
     """
 
     limits: CommandLimits
     start: Pose
     goal: Pose | None = None
-    wheel_radius: float | None = None
-    half_track: float | None = None
+    geometry: Any = None
+
+    @property
+    def wheel_radius(self) -> float | None:
+        return getattr(self.geometry, "wheel_radius", None)
+
+    @property
+    def half_track(self) -> float | None:
+        return getattr(self.geometry, "half_track", None)
+
+    @property
+    def wheelbase(self) -> float | None:
+        return getattr(self.geometry, "wheelbase", None)
 
 
 class ControllerParams(BaseModel):
@@ -52,6 +64,10 @@ class ControllerParams(BaseModel):
     def violated_conditions(self) -> list[str]:
         """Conditions (stability, singularity) these gains break; empty when fine. ``--force`` skips."""
         return []
+
+    def needs(self) -> frozenset[str]:
+        """Robot abilities these parameters need beyond the controller's ``needs`` (e.g. a turn segment)."""
+        return frozenset()
 
     def not_positive(self, *names: str) -> list[str]:
         """The condition ``name > 0`` for each of ``names`` that is not positive (for violated_conditions)."""
@@ -66,6 +82,8 @@ class Controller(ABC):
     seed_reference: ClassVar[str] = ""
     #: the task types whose observations this controller reads (None: any task); checked on load
     task_types: ClassVar[tuple[str, ...] | None] = None
+    #: robot abilities the controller needs (``"turn_in_place"``, ``"wheel_pair"``); checked on load
+    needs: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, params: ControllerParams | None = None) -> None:
         self.params = params if params is not None else self.Params()

@@ -82,6 +82,12 @@ class OpenLoopParams(ControllerParams):
                 )
         return self
 
+    def needs(self) -> frozenset[str]:
+        """A ``turn`` segment needs turning in place; a ``wheels`` segment a differential wheel pair."""
+        kinds = {seg.kind for seg in self.segments}
+        return frozenset(({"turn_in_place"} if "turn" in kinds else set())
+                         | ({"turn_in_place", "wheel_pair"} if "wheels" in kinds else set()))
+
 
 def segment_twist(seg: _Segment, *, wheel_radius: float | None, half_track: float | None) -> Twist:
     """The mean twist (v [m/s], omega [rad/s]) that covers a segment in its duration.

@@ -57,6 +57,7 @@ class PolarPose(Controller):
     description = "polar-coordinate pose regulation with backward mode and terminal heading phase"
     seed_reference = "seed 000 'Kinematic Position Control: The Control Law'; seed 001 k=(3, 8, -1.5)"
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
@@ -101,6 +102,7 @@ class GoToPoint(Controller):
     description = "steer to a goal position, ignoring the goal heading"
     seed_reference = "seed 000 'Motion Control - Steering to a point'"
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params

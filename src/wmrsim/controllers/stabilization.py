@@ -106,6 +106,7 @@ class SamsonTimeVarying(Controller):
     description = "Samson's smooth time-periodic point stabilization (slow: a power of t)"
     seed_reference = "seed 003 eqs. 46-49"
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
@@ -179,6 +180,7 @@ class ChainedForm(Controller):
     description = "M'Closkey-Murray homogeneous time-varying stabilization (exponential)"
     seed_reference = "seed 003 eqs. 51-54"
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)

@@ -5,8 +5,9 @@ tau = Bbar^-1 (Mbar u + Vbar v + Fbar)            (seed 003 eq. 25)
 
 with Mbar = S^T M S, Vbar v = S^T (M S_dot v + c(q, q_dot)), Fbar = -S^T qfrc_passive and
 Bbar = S^T B (seed 003 eqs. 23-24). ``model: mjcf`` forms them from MuJoCo (M from ``mj_fullM``,
-c from ``qfrc_bias``); ``model: analytic`` uses the closed form below with the parameters the robot
-adapter read from the compiled MJCF.
+c from ``qfrc_bias``); ``model: analytic`` uses the closed form the robot adapter provides
+(``Robot.reduced_model``) from the parameters it read from the compiled MJCF. The algorithm is
+the same for every robot: it reads the pseudo-velocities nu, S(q), S_dot nu and B from the adapter.
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from pydantic import Field
 from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop, InnerLoopParams
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.robots.base import Robot
-from wmrsim.robots.diffdrive import DiffDrive, DiffDriveParams
 
 
 class ModelSource(str, Enum):
@@ -30,7 +30,10 @@ class ModelSource(str, Enum):
 
 class ComputedTorqueParams(InnerLoopParams):
     k_v: float = Field(25.0, gt=0, description="velocity-error gain on v [1/s] (K_c[0, 0])")
-    k_omega: float = Field(25.0, gt=0, description="velocity-error gain on omega [1/s] (K_c[1, 1])")
+    k_omega: float = Field(25.0, gt=0, description="velocity-error gain on omega [1/s] (K_c[1, 1]); on the "
+                           "second pseudo-velocity (the steering rate of a car)")
+    k_position: float = Field(10.0, gt=0, description="angle-error gain [1/s] for pseudo-velocities that are "
+                              "the rate of an angle target (a steering angle): nu_c += k_position (angle_c - angle)")
     model: ModelSource = Field(ModelSource.mjcf, description="where Mbar, Vbar, Fbar come from")
 
 
@@ -38,12 +41,14 @@ def reduced_dynamics_mjcf(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     robot: Robot,
-    twist: Twist,
+    nu: Twist | np.ndarray,
     *,
     pose: Pose | None = None,
     M: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(Mbar [2x2], Vbar v + Fbar [2], Bbar [2xnu]) from MuJoCo at the current state.
+    """(Mbar [2x2], Vbar nu + Fbar [2], Bbar [2xnu]) from MuJoCo at the current state.
+
+    ``nu`` are the robot's pseudo-velocities ((v, omega) for the differential drive).
 
     Needs M and qfrc_bias for the state in ``data`` (after mj_step1 or mj_forward). ``pose`` is
     the robot's pose if already read; ``M`` an optional (nv, nv) buffer for the dense inertia.
@@ -53,27 +58,8 @@ def reduced_dynamics_mjcf(
         M = np.empty((model.nv, model.nv))
     mujoco.mj_fullM(model, data, M)
     Mbar = S.T @ M @ S
-    bias = S.T @ (M @ robot.velocity_map_rate(data, twist, pose) + data.qfrc_bias - data.qfrc_passive)
+    bias = S.T @ (M @ robot.velocity_map_rate(data, nu, pose) + data.qfrc_bias - data.qfrc_passive)
     return Mbar, bias, S.T @ robot.input_map()
-
-
-def reduced_dynamics_analytic(p: DiffDriveParams, twist: Twist) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Closed-form (Mbar, Vbar v + Fbar, Bbar) of a differential drive about P.
-
-    Seed 003 eqs. 20-24 with the reference point moved to P (S(q) of eq. 12 with d = 0, chassis
-    centre of mass d_c ahead of P) and seed 004's wheel terms (I_w on the axles, I_m, m_w):
-      Mbar = diag(m + 2 I_w / r^2,  I + 2 I_w b^2 / r^2)
-      Vbar v = (-m_c d_c omega^2,  m_c d_c v omega)          (centripetal / Coriolis of the chassis)
-      Fbar = (2 c v / r^2,  2 c b^2 omega / r^2)              (viscous wheel friction c)
-      Bbar = (1/r) [[1, 1], [-b, b]] for tau = (tau_left, tau_right).
-    """
-    v, omega = twist
-    r, b = p.r, p.b
-    Mbar = np.diag([p.m + 2.0 * p.I_w / r**2, p.I + 2.0 * p.I_w * b**2 / r**2])
-    coriolis = p.m_c * p.d_c * np.array([-(omega**2), v * omega])
-    friction = 2.0 * p.wheel_damping / r**2 * np.array([v, b**2 * omega])
-    Bbar = np.array([[1.0, 1.0], [-b, b]]) / r
-    return Mbar, coriolis + friction, Bbar
 
 
 @INNER_LOOPS.register("computed_torque")
@@ -85,20 +71,29 @@ class ComputedTorque(InnerLoop):
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
         super().reset(model, data, robot)
-        if self.params.model is ModelSource.analytic and not isinstance(robot, DiffDrive):
+        n_pseudo = robot.velocity_map(data).shape[1]
+        if n_pseudo != model.nu:
+            raise ValueError(f"computed torque needs one input per pseudo-velocity; robot {robot.name!r} has "
+                             f"{model.nu} inputs for {n_pseudo} pseudo-velocities")
+        if self.params.model is ModelSource.analytic and robot.reduced_model(data, np.zeros(n_pseudo)) is None:
             raise ValueError(f"inner_loop.model: analytic has no closed form for robot {robot.name!r}")
         self._gains = np.array([self.params.k_v, self.params.k_omega])
         self._M = np.empty((model.nv, model.nv))
 
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
-        u = np.asarray(command_rate) + self._gains * (np.asarray(command) - np.asarray(measured))
+        robot = self.robot
+        target, target_rate = robot.velocity_target(command, command_rate)
+        nu = robot.pseudo_velocity(self.data, measured)
+        angle_index, angle_target = robot.position_target()
+        if angle_index.size:  # an angle target: track its rate plus k_position times its error
+            target = target.copy()
+            target[angle_index] += self.params.k_position * (angle_target - robot.positions(self.data))
+        u = target_rate + self._gains * (target - nu)
         if self.params.model is ModelSource.analytic:
-            Mbar, bias, Bbar = reduced_dynamics_analytic(self.robot.params, measured)
+            Mbar, bias, Bbar = robot.reduced_model(self.data, nu)
         else:
-            Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, self.robot, measured, pose=pose, M=self._M)
+            Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, robot, nu, pose=pose, M=self._M)
         force = Mbar @ u + bias
-        if Bbar.shape == (2, 2):  # Cramer's rule: numpy's solve costs more than the physics step
-            (a, b), (c, d) = Bbar
-            det = a * d - b * c
-            return np.array([d * force[0] - b * force[1], a * force[1] - c * force[0]]) / det
-        return np.linalg.lstsq(Bbar, force, rcond=None)[0]  # more inputs than pseudo-velocities
+        (a, b), (c, d) = Bbar  # square (checked in reset); Cramer's rule costs less than numpy's solve
+        det = a * d - b * c
+        return np.array([d * force[0] - b * force[1], a * force[1] - c * force[0]]) / det

@@ -1,8 +1,10 @@
-"""Per-joint speed PI baseline: no model of the robot at all.
+"""Per-actuator PI baseline: no model of the robot at all.
 
-The commanded twist is mapped to actuated-joint rates through S (rolling without slipping) and each
-actuator runs tau_i = k_p e_i + k_i integral(e_i) on its joint-rate error e_i [rad/s], with the
-integral frozen while the input saturates (anti-windup).
+The commanded twist is mapped to the robot's pseudo-velocity target nu_c (``Robot.velocity_target``)
+and through S (rolling without slipping) to the rates of the actuated transmissions; each
+wheel-torque input runs tau_i = k_p e_i + k_i integral(e_i) on its rate error e_i [rad/s], with
+the integral frozen while the input saturates (anti-windup). A steering-torque input tracks an
+angle instead: tau = steer_k_p (phi_c - phi) + steer_k_d (phi_dot_c - phi_dot), a PD servo.
 """
 
 from __future__ import annotations
@@ -13,32 +15,40 @@ from pydantic import Field
 
 from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop, InnerLoopParams
 from wmrsim.kinematics import Pose, Twist
-from wmrsim.robots.base import Robot
+from wmrsim.robots.base import STEERING_TORQUE, Robot
 
 
 class PIDParams(InnerLoopParams):
     k_p: float = Field(1.0, ge=0, description="proportional gain [N m s/rad]")
     k_i: float = Field(10.0, ge=0, description="integral gain [N m/rad]")
+    steer_k_p: float = Field(1.0, ge=0, description="steering angle gain [N m/rad] (robots with a steering input)")
+    steer_k_d: float = Field(0.06, ge=0, description="steering rate gain [N m s/rad] (robots with a steering input)")
 
 
 @INNER_LOOPS.register("pid")
 class SpeedPI(InnerLoop):
-    """Per-wheel speed PI on the wheel rates that realise v_c (baseline for computed torque)."""
+    """Per-wheel speed PI on the rates that realise v_c, PD on a steering angle (baseline for computed torque)."""
 
     Params = PIDParams
-    description = "per-wheel speed PI with anti-windup (model-free baseline)"
+    description = "per-wheel speed PI with anti-windup, steering-angle PD (model-free baseline)"
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
         super().reset(model, data, robot)
         self._integral = np.zeros(model.nu)
         self._dt = model.opt.timestep
         self._limits = robot.input_limits
-        self._dofs = robot.actuator_dofs
+        self._angle = np.array([kind == STEERING_TORQUE for kind in robot.input_kinds], dtype=bool)
 
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
-        target = (self.robot.velocity_map(self.data, pose) @ np.asarray(command))[self._dofs]
-        error = target - self.data.qvel[self._dofs]
+        robot = self.robot
+        nu_c, _ = robot.velocity_target(command, command_rate)
+        target = robot.actuator_rates(robot.velocity_map(self.data, pose) @ nu_c)
+        error = target - robot.actuator_rates(self.data.qvel)
         tau = self.params.k_p * error + self.params.k_i * self._integral
-        free = (tau > self._limits[:, 0]) & (tau < self._limits[:, 1])
+        if self._angle.any():
+            _, angle_target = robot.position_target()
+            angle_error = angle_target - robot.positions(self.data)
+            tau[self._angle] = self.params.steer_k_p * angle_error + self.params.steer_k_d * error[self._angle]
+        free = (tau > self._limits[:, 0]) & (tau < self._limits[:, 1]) & ~self._angle
         self._integral += np.where(free, error * self._dt, 0.0)
         return tau

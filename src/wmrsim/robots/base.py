@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import ClassVar
 
 import mujoco
@@ -23,6 +24,36 @@ from wmrsim.resources import model_path
 
 ROBOTS: Registry[type["Robot"]] = Registry("robot")
 
+#: abilities a robot may have and a controller may need (checked when a scenario loads)
+TURN_IN_PLACE = "turn_in_place"
+WHEEL_PAIR = "wheel_pair"
+#: input kinds: what one actuator input is, so that limits apply per kind
+WHEEL_TORQUE = "wheel_torque"
+STEERING_TORQUE = "steering_torque"
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a robot can do and the geometry controllers may use (the robot-generic context).
+
+    min_turning_radius [m] (0 when it can turn in place); wheel_radius [m] and half_track [m] of
+    a differential wheel pair (None where there is none); wheelbase [m], steering_limit [rad] and
+    steering_rate_limit [rad/s] of a steered robot (None otherwise).
+    """
+
+    can_turn_in_place: bool
+    min_turning_radius: float
+    wheel_radius: float | None = None
+    half_track: float | None = None
+    wheelbase: float | None = None
+    steering_limit: float | None = None
+    steering_rate_limit: float | None = None
+
+    @property
+    def max_curvature(self) -> float:
+        """Largest |omega / v| [1/m] the robot can drive: 1 / min_turning_radius (inf in place)."""
+        return math.inf if self.min_turning_radius <= 0.0 else 1.0 / self.min_turning_radius
+
 
 class Robot(ABC):
     """An MJCF robot with a free-floating base driven through its actuators."""
@@ -31,6 +62,10 @@ class Robot(ABC):
     model_file: ClassVar[str]
     description: ClassVar[str]
     default_limits: ClassVar[CommandLimits] = CommandLimits()
+    #: what the robot can do (``TURN_IN_PLACE``, ``WHEEL_PAIR``); controllers' ``needs`` must be in it
+    abilities: ClassVar[frozenset[str]] = frozenset()
+    #: the kind of each actuator input, in actuator order (``WHEEL_TORQUE``, ``STEERING_TORQUE``)
+    input_kinds: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self) -> None:
         self.prefix = f"{self.name}/"
@@ -65,6 +100,55 @@ class Robot(ABC):
     def _bind_robot(self, model: mujoco.MjModel) -> None:
         """Resolve the robot's own joints and actuators."""
 
+    @property
+    @abstractmethod
+    def capabilities(self) -> Capabilities:
+        """Geometry and abilities of the bound robot (for ``ControllerContext``)."""
+
+    # ----- the command: universal (v, omega) -> this robot's pseudo-velocities -----------------
+    def reset_command(self) -> None:
+        """Forget the command mapping's state (called at the start of each case)."""
+
+    def update_command(self, command: Twist, dt: float) -> bool:
+        """Advance the command mapping by one physics step dt [s]; True if it saturated the command.
+
+        The differential drive realises any (v, omega) directly: nothing to do.
+        """
+        return False
+
+    def velocity_target(self, command: Twist, command_rate: Twist) -> tuple[np.ndarray, np.ndarray]:
+        """(nu_c, dnu_c/dt): the pseudo-velocity target the inner loop tracks, and its rate.
+
+        For robots whose pseudo-velocities are (v, omega) this is the command itself. Call
+        :meth:`update_command` first in each step.
+        """
+        return np.asarray(command), np.asarray(command_rate)
+
+    def position_target(self) -> tuple[np.ndarray, np.ndarray]:
+        """(indices into nu, target positions): pseudo-velocities that are rates of a position with an
+        angle target (a steering angle). Empty for robots without one."""
+        return np.zeros(0, dtype=int), np.zeros(0)
+
+    def positions(self, data: mujoco.MjData) -> np.ndarray:
+        """Measured positions of :meth:`position_target`'s components (empty without one)."""
+        return np.zeros(0)
+
+    def pseudo_velocity(self, data: mujoco.MjData, twist: Twist) -> np.ndarray:
+        """Measured pseudo-velocities nu, given the measured twist (identity for (v, omega) robots)."""
+        return np.asarray(twist)
+
+    def kinematic_pseudo_velocity(self, command: Twist) -> np.ndarray:
+        """nu of the kinematic plant, which realises the (mapped) command exactly."""
+        return np.asarray(command)
+
+    def kinematic_twist(self, command: Twist) -> Twist:
+        """The twist the kinematic plant realises for ``command`` (after :meth:`update_command`)."""
+        return command
+
+    def actuator_rates(self, qvel: np.ndarray) -> np.ndarray:
+        """Rates of the actuated transmissions [rad/s], in actuator order, for a qvel vector."""
+        return qvel[self.actuator_dofs]
+
     # ----- readout ----------------------------------------------------------------------------
     def pose(self, data: mujoco.MjData) -> Pose:
         """Pose (x, y, theta) of P from the free joint (yaw of the base quaternion)."""
@@ -94,18 +178,25 @@ class Robot(ABC):
         """False once the base's z axis tilts more than acos(min_cos) from vertical."""
         return bool(data.xmat[self.base_body_id][8] >= min_cos)
 
-    @abstractmethod
     def joint_rates(self, data: mujoco.MjData) -> np.ndarray:
         """Rates of the actuated joints [rad/s], in actuator order (for power and energy)."""
+        return self.actuator_rates(data.qvel)
 
     # ----- maps for the inner loops ------------------------------------------------------------
     @abstractmethod
     def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
-        """S: (nv, 2) with qvel = S (v, omega) under rolling without slipping (``pose`` if read)."""
+        """S: (nv, 2) with qvel = S nu under rolling without slipping (``pose`` if read).
+
+        nu are the robot's pseudo-velocities: (v, omega) for the differential drive.
+        """
 
     @abstractmethod
-    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist, pose: Pose | None = None) -> np.ndarray:
-        """S_dot (v, omega): (nv,), the part of qacc that comes from S changing with the pose."""
+    def velocity_map_rate(self, data: mujoco.MjData, nu: np.ndarray, pose: Pose | None = None) -> np.ndarray:
+        """S_dot nu: (nv,), the part of qacc that comes from S changing with the configuration."""
+
+    def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Optional closed-form (Mbar, Vbar nu + Fbar, Bbar) from the robot's parameters; None without one."""
+        return None
 
     @abstractmethod
     def input_map(self) -> np.ndarray:

@@ -11,7 +11,7 @@ import numpy as np
 
 from wmrsim.kinematics import Pose, Twist, twist_to_wheels
 from wmrsim.limits import CommandLimits
-from wmrsim.robots.base import ROBOTS, Robot
+from wmrsim.robots.base import ROBOTS, TURN_IN_PLACE, WHEEL_PAIR, WHEEL_TORQUE, Capabilities, Robot
 
 
 @dataclass(frozen=True)
@@ -64,10 +64,17 @@ class DiffDrive(Robot):
     description = "Pioneer-3DX-like differential drive, 8.95 kg, r=0.0975 m, b=0.19 m, 0.5 N m wheels"
     default_limits: ClassVar[CommandLimits] = CommandLimits(v_max=1.2, omega_max=3.0, a_max=0.8, alpha_max=3.0)
     wheels = ("wheel_left", "wheel_right")
+    abilities = frozenset({TURN_IN_PLACE, WHEEL_PAIR})
+    input_kinds = (WHEEL_TORQUE, WHEEL_TORQUE)
 
     @property
     def base_height(self) -> float:
         return self.params.r
+
+    @property
+    def capabilities(self) -> Capabilities:
+        return Capabilities(can_turn_in_place=True, min_turning_radius=0.0,
+                            wheel_radius=self.params.r, half_track=self.params.b)
 
     def _bind_robot(self, model: mujoco.MjModel) -> None:
         p = self.prefix
@@ -128,9 +135,6 @@ class DiffDrive(Robot):
         return False
 
     # ----- readout ------------------------------------------------------------------------------
-    def joint_rates(self, data: mujoco.MjData) -> np.ndarray:
-        return data.qvel[self.wheel_dofs].copy()
-
     def wheel_rates(self, data: mujoco.MjData) -> tuple[float, float]:
         """Measured wheel rates (left, right) [rad/s]."""
         left, right = data.qvel[self.wheel_dofs]
@@ -153,13 +157,17 @@ class DiffDrive(Robot):
         S[self.wheel_dofs[1]] = (1.0 / r, b / r)
         return S
 
-    def velocity_map_rate(self, data: mujoco.MjData, twist: Twist, pose: Pose | None = None) -> np.ndarray:
+    def velocity_map_rate(self, data: mujoco.MjData, nu: np.ndarray, pose: Pose | None = None) -> np.ndarray:
         theta = (pose or self.pose(data)).theta
         rate = np.zeros(self.nv)
         d = self.free_dof
-        vw = twist.v * twist.omega
+        vw = nu[0] * nu[1]
         rate[d], rate[d + 1] = -vw * math.sin(theta), vw * math.cos(theta)
         return rate
+
+    def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The closed form of :func:`reduced_dynamics_analytic` with this robot's parameters."""
+        return reduced_dynamics_analytic(self.params, Twist(*nu))
 
     def input_map(self) -> np.ndarray:
         return self._B
@@ -175,3 +183,22 @@ class DiffDrive(Robot):
     def wheel_rates_for(self, twist: Twist) -> tuple[float, float]:
         """Wheel rates (left, right) [rad/s] that realise ``twist`` without slipping."""
         return twist_to_wheels(twist.v, twist.omega, r=self.params.r, b=self.params.b)
+
+
+def reduced_dynamics_analytic(p: DiffDriveParams, twist: Twist) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closed-form (Mbar, Vbar v + Fbar, Bbar) of a differential drive about P.
+
+    Seed 003 eqs. 20-24 with the reference point moved to P (S(q) of eq. 12 with d = 0, chassis
+    centre of mass d_c ahead of P) and seed 004's wheel terms (I_w on the axles, I_m, m_w):
+      Mbar = diag(m + 2 I_w / r^2,  I + 2 I_w b^2 / r^2)
+      Vbar v = (-m_c d_c omega^2,  m_c d_c v omega)          (centripetal / Coriolis of the chassis)
+      Fbar = (2 c v / r^2,  2 c b^2 omega / r^2)              (viscous wheel friction c)
+      Bbar = (1/r) [[1, 1], [-b, b]] for tau = (tau_left, tau_right).
+    """
+    v, omega = twist
+    r, b = p.r, p.b
+    Mbar = np.diag([p.m + 2.0 * p.I_w / r**2, p.I + 2.0 * p.I_w * b**2 / r**2])
+    coriolis = p.m_c * p.d_c * np.array([-(omega**2), v * omega])
+    friction = 2.0 * p.wheel_damping / r**2 * np.array([v, b**2 * omega])
+    Bbar = np.array([[1.0, 1.0], [-b, b]]) / r
+    return Mbar, coriolis + friction, Bbar
