@@ -30,6 +30,11 @@ __all__ = [
     "twist_to_chained_inputs",
     "chained_inputs_to_twist",
     "sinc",
+    "ackermann_angles",
+    "car_vector_fields",
+    "car_constraint_matrix",
+    "integrate_car",
+    "steering_for_twist",
 ]
 
 
@@ -187,3 +192,70 @@ def twist_to_chained_inputs(eta: tuple[float, float, float], twist: Twist) -> tu
 def chained_inputs_to_twist(eta: tuple[float, float, float], v1: float, v2: float) -> Twist:
     """Inverse of :func:`twist_to_chained_inputs`: v = v1 + eta3 v2, omega = v2."""
     return Twist(v1 + eta[2] * v2, v2)
+
+
+# ----- the kinematic car ----------------------------------------------------------------------
+# State (x, y, theta, phi): P is the rear-axle midpoint, L the wheelbase, phi the steering angle of
+# the bicycle-equivalent front wheel. Rear-wheel drive (De Luca, Oriolo & Samson, "Feedback control
+# of a nonholonomic car-like robot", in Laumond (ed.), Robot Motion Planning and Control, 1998):
+#     q_dot = g1(q) v + g2 phi_dot,  g1 = (cos theta, sin theta, tan(phi) / L, 0),  g2 = (0, 0, 0, 1)
+# subject to the two sideways (Pfaffian) constraints of the rear and front wheels.
+
+
+def car_vector_fields(theta: float, phi: float, *, wheelbase: float) -> np.ndarray:
+    """(4, 2) matrix [g1 g2] of the kinematic car: (x, y, theta, phi)' = [g1 g2] (v, phi_dot)."""
+    return np.array([
+        [math.cos(theta), 0.0],
+        [math.sin(theta), 0.0],
+        [math.tan(phi) / wheelbase, 0.0],
+        [0.0, 1.0],
+    ])
+
+
+def car_constraint_matrix(theta: float, phi: float, *, wheelbase: float) -> np.ndarray:
+    """(2, 4) Pfaffian constraints A(q) q_dot = 0 of the kinematic car; A [g1 g2] = 0.
+
+    Row 1: the rear wheel does not slide sideways, -sin(theta) x' + cos(theta) y' = 0.
+    Row 2: the front wheel (at P + L (cos theta, sin theta), heading theta + phi) does not either:
+    -sin(theta + phi) x' + cos(theta + phi) y' + L cos(phi) theta' = 0.
+    """
+    return np.array([
+        [-math.sin(theta), math.cos(theta), 0.0, 0.0],
+        [-math.sin(theta + phi), math.cos(theta + phi), wheelbase * math.cos(phi), 0.0],
+    ])
+
+
+def integrate_car(pose: Pose, v: float, phi: float, dt: float, *, wheelbase: float) -> Pose:
+    """Exact pose of the kinematic car after dt [s] at constant v [m/s] and steering angle phi [rad].
+
+    With phi held, the car turns at omega = v tan(phi) / L: an arc of radius L / tan(phi) about the
+    instantaneous centre on the rear axle, which :func:`integrate_unicycle` integrates exactly.
+    """
+    return integrate_unicycle(pose, v, v * math.tan(phi) / wheelbase, dt)
+
+
+def ackermann_angles(phi: float, *, wheelbase: float, half_track: float) -> tuple[float, float]:
+    """Exact Ackermann angles (left, right) [rad] of the front wheels for the bicycle angle phi [rad].
+
+    Both wheels point at the turning centre (0, L / tan(phi)) on the rear axle:
+    tan(delta_left) = tan(phi) / (1 - c tan(phi)), tan(delta_right) = tan(phi) / (1 + c tan(phi)),
+    c = half_track / wheelbase; so cot(delta_right) - cot(delta_left) = 2 c = track / wheelbase.
+    """
+    t = math.tan(phi)
+    c = half_track / wheelbase
+    return math.atan2(t, 1.0 - c * t), math.atan2(t, 1.0 + c * t)
+
+
+def steering_for_twist(
+    v: float, omega: float, *, wheelbase: float, previous: float, min_speed: float = 1e-3
+) -> float:
+    """The bicycle steering angle phi = atan(L omega / v) [rad] that realises (v, omega).
+
+    omega / v is the curvature; for a car moving backwards the same curvature needs the same phi
+    (atan of L omega / v changes sign with v, as it must: omega = v tan(phi) / L). Below
+    ``min_speed`` [m/s] the curvature is undefined (the car cannot turn without moving): the
+    previous angle is held, so nothing divides by zero and the wheels do not flap at a stop.
+    """
+    if abs(v) < min_speed:
+        return previous
+    return math.atan(wheelbase * omega / v)

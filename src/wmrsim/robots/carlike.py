@@ -1,0 +1,388 @@
+"""The car-like robot (``models/carlike.xml``): rear drive through an open differential, Ackermann steering.
+
+Pseudo-velocities nu = (v, phi_dot): the forward speed of P (the rear-axle midpoint) and the rate of
+the bicycle-equivalent steering angle phi. The universal command (v, omega) maps to the steering
+angle phi = atan(L omega / v) (De Luca, Oriolo & Samson 1998; Rajamani, "Vehicle Dynamics and
+Control", 2012, ch. 2), saturated at the steering limit and rate, with phi held near v = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from wmrsim.kinematics import Pose, Twist, steering_for_twist
+from wmrsim.limits import CommandLimits
+from wmrsim.robots.base import ROBOTS, STEERING_TORQUE, WHEEL_TORQUE, Capabilities, Robot
+
+#: f1tenth_gym's steering limits
+STEERING_LIMIT = 0.419  # [rad]
+STEERING_RATE_LIMIT = 3.2  # [rad/s]
+
+
+@dataclass(frozen=True)
+class CarParams:
+    """Physical parameters of the car, read from the compiled MJCF.
+
+    m total mass [kg]; I_P yaw inertia of the whole car about the vertical through P [kg m^2];
+    l_r distance of the centre of mass ahead of P [m]; L wheelbase [m]; b half track [m]; r wheel
+    radius [m]; I_w wheel inertia about its axle [kg m^2]; I_k yaw inertia of one front knuckle with
+    its wheel about the kingpin [kg m^2]; I_s yaw inertia of the steering rack (virtual joint)
+    [kg m^2]; knuckle_armature, steering_armature the joints' rotor inertias [kg m^2] (they add to
+    the joint's own inertia only); wheel_damping [N m s/rad] per wheel; knuckle_damping,
+    steering_damping [N m s/rad]; poly_left, poly_right the Ackermann polynomials
+    delta = sum_k c_k phi^k (k = 0..4) of the equality constraints.
+    """
+
+    m: float
+    I_P: float
+    l_r: float
+    L: float
+    b: float
+    r: float
+    I_w: float
+    I_k: float
+    I_s: float
+    knuckle_armature: float
+    steering_armature: float
+    wheel_damping: float
+    knuckle_damping: float
+    steering_damping: float
+    poly_left: tuple[float, ...]
+    poly_right: tuple[float, ...]
+
+
+def _poly(c: tuple[float, ...], x: float, order: int = 0) -> float:
+    """The ``order``-th derivative of sum_k c_k x^k at x."""
+    total = 0.0
+    for k in range(order, len(c)):
+        factor = math.prod(range(k - order + 1, k + 1))
+        total += c[k] * factor * x ** (k - order)
+    return total
+
+
+@ROBOTS.register("carlike")
+class CarLike(Robot):
+    """F1TENTH-scale car: rear wheels on one motor through an open differential, Ackermann front axle.
+
+    Inputs, in actuator order: ``drive`` (torque on the differential [N m]; each rear wheel gets
+    half) and ``steer`` (torque on the virtual steering joint [N m]).
+    """
+
+    name = "carlike"
+    model_file = "carlike.xml"
+    description = "F1TENTH-scale car, 3.74 kg, L=0.33 m, track 0.28 m, r=0.05 m, open-differential rear drive"
+    default_limits: ClassVar[CommandLimits] = CommandLimits(
+        v_max=3.0, omega_max=3.0, a_max=2.0, alpha_max=6.0,
+        max_curvature=math.tan(STEERING_LIMIT) / 0.33,
+    )
+    abilities = frozenset()
+    input_kinds = (WHEEL_TORQUE, STEERING_TORQUE)
+    steering_limit: ClassVar[float] = STEERING_LIMIT
+    steering_rate_limit: ClassVar[float] = STEERING_RATE_LIMIT
+    #: how fast the steering target's rate may change [rad/s^2]: 0.08 s from rest to full rate
+    steering_accel_limit: ClassVar[float] = 40.0
+    #: below this speed [m/s] the commanded curvature is undefined and the steering angle is held
+    hold_speed: ClassVar[float] = 1e-3
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.reset_command()
+
+    @property
+    def base_height(self) -> float:
+        return self.params.r
+
+    @property
+    def capabilities(self) -> Capabilities:
+        p = self.params
+        return Capabilities(
+            can_turn_in_place=False, min_turning_radius=p.L / math.tan(self.steering_limit),
+            wheelbase=p.L, steering_limit=self.steering_limit, steering_rate_limit=self.steering_rate_limit,
+        )
+
+    # ----- binding ----------------------------------------------------------------------------
+    def _bind_robot(self, model: mujoco.MjModel) -> None:
+        p = self.prefix
+
+        def dof(name: str) -> int:
+            return int(model.joint(p + name).dofadr[0])
+
+        self.rear_dofs = np.array([dof("rear_left"), dof("rear_right")])
+        self.front_dofs = np.array([dof("front_left"), dof("front_right")])
+        self.knuckle_dofs = np.array([dof("steer_left"), dof("steer_right")])
+        self.steer_dof = dof("steering")
+        self.steer_qpos = int(model.joint(p + "steering").qposadr[0])
+        self.knuckle_qpos = np.array([model.joint(p + n).qposadr[0] for n in ("steer_left", "steer_right")])
+        self.wheel_qpos = np.array([model.joint(p + n).qposadr[0]
+                                    for n in ("rear_left", "rear_right", "front_left", "front_right")])
+        drive, steer = model.actuator(p + "drive").id, model.actuator(p + "steer").id
+        self.actuator_ids = np.array([drive, steer])
+        self._B = np.zeros((model.nv, model.nu))
+        self._B[self.rear_dofs, drive] = 0.5 * model.actuator_gear[drive, 0]  # the open differential's split
+        self._B[self.steer_dof, steer] = model.actuator_gear[steer, 0]
+        self._limits = np.array(model.actuator_ctrlrange[self.actuator_ids])
+        self.params = self._extract_params(model)
+
+    def _extract_params(self, model: mujoco.MjModel) -> CarParams:
+        data = mujoco.MjData(model)
+        a = self.free_qpos
+        data.qpos[a : a + 7] = (0, 0, 0, 1, 0, 0, 0)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        p = self.prefix
+        origin = data.xpos[self.base_body_id]
+        bodies = [b for b in range(model.nbody) if self._in_subtree(model, b)]
+        m = float(sum(model.body_mass[b] for b in bodies))
+        com = sum(model.body_mass[b] * data.xipos[b] for b in bodies) / m - origin
+
+        def yaw_inertia(b: int, about: np.ndarray) -> float:
+            rot = data.ximat[b].reshape(3, 3)
+            offset = data.xipos[b] - about
+            return float((rot @ np.diag(model.body_inertia[b]) @ rot.T)[2, 2]
+                         + model.body_mass[b] * (offset[0] ** 2 + offset[1] ** 2))
+
+        I_P = sum(yaw_inertia(b, origin) for b in bodies)
+        knuckle = model.body(p + "knuckle_left").id
+        front = model.body(p + "front_left").id
+        kingpin = data.xpos[knuckle]
+        rack = model.body(p + "steering_rack").id
+        rear_left = model.body(p + "rear_left").id
+        rear_right = model.body(p + "rear_right").id
+        wheel_axis = np.array([0.0, 1.0, 0.0])
+        wheel_rot = data.ximat[rear_left].reshape(3, 3)
+        I_w = float(wheel_axis @ wheel_rot @ np.diag(model.body_inertia[rear_left]) @ wheel_rot.T @ wheel_axis
+                    + model.dof_armature[self.rear_dofs[0]])
+        I_k = yaw_inertia(knuckle, kingpin) + yaw_inertia(front, kingpin)
+        I_s = yaw_inertia(rack, data.xpos[rack])
+        polys = []
+        for side in ("left", "right"):
+            eq = model.equality(p + f"ackermann_{side}").id
+            polys.append(tuple(float(c) for c in model.eq_data[eq, :5]))
+        return CarParams(
+            m=m, I_P=float(I_P), l_r=float(com[0]),
+            L=float(kingpin[0] - origin[0]),
+            b=float(abs(data.xpos[rear_left][1] - data.xpos[rear_right][1]) / 2.0),
+            r=float(model.geom(p + "rear_left").size[0]),
+            I_w=I_w, I_k=float(I_k), I_s=float(I_s),
+            knuckle_armature=float(model.dof_armature[self.knuckle_dofs[0]]),
+            steering_armature=float(model.dof_armature[self.steer_dof]),
+            wheel_damping=float(model.dof_damping[self.rear_dofs[0]]),
+            knuckle_damping=float(model.dof_damping[self.knuckle_dofs[0]]),
+            steering_damping=float(model.dof_damping[self.steer_dof]),
+            poly_left=polys[0], poly_right=polys[1],
+        )
+
+    def _in_subtree(self, model: mujoco.MjModel, body: int) -> bool:
+        while body > 0:
+            if body == self.base_body_id:
+                return True
+            body = model.body_parentid[body]
+        return False
+
+    # ----- readout ----------------------------------------------------------------------------
+    def steering_angle(self, data: mujoco.MjData) -> float:
+        """The virtual (bicycle) steering angle phi [rad]."""
+        return float(data.qpos[self.steer_qpos])
+
+    def knuckle_angles(self, data: mujoco.MjData) -> tuple[float, float]:
+        """The front wheels' steering angles (left, right) [rad]."""
+        left, right = data.qpos[self.knuckle_qpos]
+        return float(left), float(right)
+
+    def actuator_rates(self, qvel: np.ndarray) -> np.ndarray:
+        """(differential rate = mean rear-wheel rate [rad/s], steering rate [rad/s])."""
+        return np.array([0.5 * (qvel[self.rear_dofs[0]] + qvel[self.rear_dofs[1]]), qvel[self.steer_dof]])
+
+    @property
+    def actuator_dofs(self) -> np.ndarray:
+        """The dof of each input: rear-left for the drive (the differential drives both), the steering joint."""
+        return np.array([self.rear_dofs[0], self.steer_dof])
+
+    @property
+    def input_limits(self) -> np.ndarray:
+        return self._limits
+
+    def input_map(self) -> np.ndarray:
+        return self._B
+
+    # ----- the maps S(q), S_dot nu ----------------------------------------------------------------
+    def _front_factors(self, phi: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per front wheel (left, right): its rolling rate per unit v times r, and d/dphi of it.
+
+        A front wheel at (L, +-b) moves at v (1 -+ c tan phi, tan phi) (c = b / L); its rolling rate
+        is the component along its heading delta: v ((1 -+ c t) cos delta + t sin delta) / r.
+        """
+        p = self.params
+        t, dt = math.tan(phi), 1.0 + math.tan(phi) ** 2
+        c = p.b / p.L
+        out, dout = np.zeros(2), np.zeros(2)
+        for i, (sign, poly) in enumerate(((-1.0, p.poly_left), (1.0, p.poly_right))):
+            delta, ddelta = _poly(poly, phi), _poly(poly, phi, 1)
+            along = 1.0 + sign * c * t
+            out[i] = along * math.cos(delta) + t * math.sin(delta)
+            dout[i] = ((sign * c * math.cos(delta) + math.sin(delta)) * dt
+                       + (-along * math.sin(delta) + t * math.cos(delta)) * ddelta)
+        return out, dout
+
+    def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
+        """S over qvel for nu = (v, phi_dot), the kinematic car's g1, g2 extended by every joint.
+
+        Base: (v cos theta, v sin theta) and yaw rate v tan(phi) / L; rear wheels (v -+ b omega) / r;
+        front wheels as :meth:`_front_factors`; steering joint phi_dot; knuckles delta_i'(phi) phi_dot
+        (the derivative of the equality constraints' polynomials, so S nu satisfies them exactly).
+        """
+        p = self.params
+        theta = (pose or self.pose(data)).theta
+        phi = self.steering_angle(data)
+        t = math.tan(phi)
+        S = np.zeros((self.nv, 2))
+        d = self.free_dof
+        S[d, 0], S[d + 1, 0], S[d + 5, 0] = math.cos(theta), math.sin(theta), t / p.L
+        S[self.rear_dofs, 0] = (1.0 - p.b * t / p.L) / p.r, (1.0 + p.b * t / p.L) / p.r
+        front, _ = self._front_factors(phi)
+        S[self.front_dofs, 0] = front / p.r
+        S[self.steer_dof, 1] = 1.0
+        S[self.knuckle_dofs, 1] = _poly(p.poly_left, phi, 1), _poly(p.poly_right, phi, 1)
+        return S
+
+    def velocity_map_rate(self, data: mujoco.MjData, nu: np.ndarray, pose: Pose | None = None) -> np.ndarray:
+        """S_dot nu: theta' = v tan(phi) / L turns the base velocity; phi' changes every phi-dependent row."""
+        p = self.params
+        theta = (pose or self.pose(data)).theta
+        phi = self.steering_angle(data)
+        v, phi_dot = nu[0], nu[1]
+        t, sec2 = math.tan(phi), 1.0 + math.tan(phi) ** 2
+        omega = v * t / p.L
+        rate = np.zeros(self.nv)
+        d = self.free_dof
+        rate[d], rate[d + 1] = -v * omega * math.sin(theta), v * omega * math.cos(theta)
+        rate[d + 5] = v * sec2 * phi_dot / p.L
+        rate[self.rear_dofs] = -p.b * sec2 * phi_dot * v / (p.L * p.r), p.b * sec2 * phi_dot * v / (p.L * p.r)
+        _, dfront = self._front_factors(phi)
+        rate[self.front_dofs] = v * phi_dot * dfront / p.r
+        rate[self.knuckle_dofs] = (_poly(p.poly_left, phi, 2) * phi_dot**2, _poly(p.poly_right, phi, 2) * phi_dot**2)
+        return rate
+
+    def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closed-form longitudinal/steering model (Mbar, Vbar nu + Fbar, Bbar) at steering angle phi.
+
+        Kinetic energy with nu = (v, phi_dot), t = tan(phi), omega = v t / L:
+          the rigid car (m, I_P about P, centre of mass l_r ahead): 1/2 (m v^2 + I_P omega^2)
+          (the centre of mass moves at (v, l_r omega): m (v^2 + l_r^2 omega^2) / 2 + I_com omega^2 / 2);
+          wheel spin: 1/2 I_w sum_i rate_i^2 with the rates of S(q);
+          knuckles and rack turning relative to the chassis: 1/2 I_k sum_i (delta_i' phi_dot)^2
+          + I_k omega sum_i delta_i' phi_dot + 1/2 I_s phi_dot^2 + I_s omega phi_dot, plus the
+          joints' armatures on their own rates only: 1/2 a_k sum_i (delta_i' phi_dot)^2 + 1/2 a_s phi_dot^2.
+        Fbar: the viscous friction of every joint projected with S. Bbar = [[1/r, 0], [0, 1]].
+        It leaves out the Coriolis and centripetal terms (those of Mbar changing with phi and of the
+        base turning): zero when the steering is still and the car drives straight, and small
+        (second order in phi_dot and in omega) elsewhere.
+        """
+        p = self.params
+        phi = self.steering_angle(data)
+        v, phi_dot = float(nu[0]), float(nu[1])
+        t = math.tan(phi)
+        k_omega = t / p.L  # omega per unit v
+        rear = np.array([(1.0 - p.b * t / p.L) / p.r, (1.0 + p.b * t / p.L) / p.r])
+        front, _ = self._front_factors(phi)
+        front = front / p.r
+        dk = np.array([_poly(p.poly_left, phi, 1), _poly(p.poly_right, phi, 1)])
+        wheel_sq = float(np.sum(rear**2) + np.sum(front**2))
+        m_vv = p.m + p.I_P * k_omega**2 + p.I_w * wheel_sq
+        m_vp = (p.I_k * float(np.sum(dk)) + p.I_s) * k_omega
+        m_pp = (p.I_k + p.knuckle_armature) * float(np.sum(dk**2)) + p.I_s + p.steering_armature
+        Mbar = np.array([[m_vv, m_vp], [m_vp, m_pp]])
+        friction = np.array([
+            p.wheel_damping * wheel_sq * v,
+            (p.knuckle_damping * float(np.sum(dk**2)) + p.steering_damping) * phi_dot,
+        ])
+        Bbar = np.array([[1.0 / p.r, 0.0], [0.0, 1.0]])
+        return Mbar, friction, Bbar
+
+    # ----- the command: (v, omega) -> (v, phi) -----------------------------------------------
+    def reset_command(self) -> None:
+        self._phi_c = 0.0
+        self._phi_rate_c = 0.0
+        self._phi_accel_c = 0.0
+
+    def update_command(self, command: Twist, dt: float) -> bool:
+        """Map (v_c, omega_c) to the steering target phi_c, limited in angle and in rate; True if limited.
+
+        phi = atan(L omega / v) (:func:`wmrsim.kinematics.steering_for_twist`, held near v = 0),
+        clipped to +-steering_limit. phi_c moves toward it at most at steering_rate_limit, with its
+        rate changing by at most steering_accel_limit * dt per step and braking in time
+        (rate <= sqrt(2 a |error|)), so it stops on the target: a target the steering servo can
+        follow, with a bounded feed-forward phi_c''. Saturated: the angle or the rate limit acted.
+        """
+        L = self.params.L if self._bound else 0.33
+        wanted = steering_for_twist(command.v, command.omega, wheelbase=L, previous=self._phi_c,
+                                    min_speed=self.hold_speed)
+        limit, rate_limit, accel = self.steering_limit, self.steering_rate_limit, self.steering_accel_limit
+        limited = min(max(wanted, -limit), limit)
+        error = limited - self._phi_c
+        braking = math.sqrt(2.0 * accel * abs(error))
+        rate_wanted = math.copysign(min(rate_limit, braking, abs(error) / dt), error)
+        rate = self._phi_rate_c + min(max(rate_wanted - self._phi_rate_c, -accel * dt), accel * dt)
+        new = min(max(self._phi_c + rate * dt, -limit), limit)
+        rate = (new - self._phi_c) / dt
+        self._phi_accel_c = (rate - self._phi_rate_c) / dt
+        self._phi_rate_c, self._phi_c = rate, new
+        return limited != wanted or (rate_limit < braking and rate_limit < abs(error) / dt)
+
+    @property
+    def steering_target(self) -> float:
+        """The current steering target phi_c [rad] of the command mapping."""
+        return self._phi_c
+
+    def velocity_target(self, command: Twist, command_rate: Twist) -> tuple[np.ndarray, np.ndarray]:
+        """nu_c = (v_c, phi_dot_c) and its rate (v_c', phi_ddot_c) (bounded by steering_accel_limit)."""
+        return np.array([command.v, self._phi_rate_c]), np.array([command_rate.v, self._phi_accel_c])
+
+    def position_target(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([1]), np.array([self._phi_c])
+
+    def positions(self, data: mujoco.MjData) -> np.ndarray:
+        return np.array([self.steering_angle(data)])
+
+    def pseudo_velocity(self, data: mujoco.MjData, twist: Twist) -> np.ndarray:
+        return np.array([twist.v, data.qvel[self.steer_dof]])
+
+    def kinematic_pseudo_velocity(self, command: Twist) -> np.ndarray:
+        return np.array([command.v, self._phi_rate_c])
+
+    def kinematic_twist(self, command: Twist) -> Twist:
+        """The kinematic car at the mapped steering angle: omega = v tan(phi_c) / L."""
+        return Twist(command.v, command.v * math.tan(self._phi_c) / self.params.L)
+
+    # ----- state setting ------------------------------------------------------------------------
+    def set_steering(self, data: mujoco.MjData, phi: float) -> None:
+        """Put the steering joint at phi [rad] and the knuckles where the Ackermann polynomials put them."""
+        p = self.params
+        data.qpos[self.steer_qpos] = phi
+        data.qpos[self.knuckle_qpos] = _poly(p.poly_left, phi), _poly(p.poly_right, phi)
+
+    def set_twist(self, data: mujoco.MjData, twist: Twist) -> None:
+        """Roll at speed v with the steering that realises omega (held still): qvel = S (v, 0)."""
+        if abs(twist.v) >= self.hold_speed:
+            self.set_steering(data, steering_for_twist(twist.v, twist.omega, wheelbase=self.params.L, previous=0.0))
+        data.qvel[:] = self.velocity_map(data) @ np.array([twist.v, 0.0])
+
+    def set_kinematic_state(self, data: mujoco.MjData, pose: Pose, twist: Twist, dt: float) -> None:
+        """As the base class, with the steering at the mapped angle phi_c and the wheels rolling."""
+        nu = np.array([twist.v, self._phi_rate_c])
+        qvel = self.velocity_map(data) @ nu
+        mujoco.mj_integratePos(self._model, data.qpos, qvel, dt)
+        self.set_steering(data, self._phi_c)
+        a = self.free_qpos
+        data.qpos[a : a + 3] = (pose.x, pose.y, self.base_height)
+        half = 0.5 * pose.theta
+        data.qpos[a + 3 : a + 7] = (math.cos(half), 0.0, 0.0, math.sin(half))
+        data.qvel[:] = qvel
+
+
+__all__ = ["CarLike", "CarParams", "STEERING_LIMIT", "STEERING_RATE_LIMIT"]
