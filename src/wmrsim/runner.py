@@ -126,7 +126,8 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     model, data = world.model, world.data
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
-    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal, geometry=robot.capabilities))
+    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal, geometry=robot.capabilities,
+                                       path=getattr(task, "path", None)))
     robot.reset_command()
 
     kinematic = plant is Plant.kinematic

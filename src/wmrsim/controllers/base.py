@@ -42,6 +42,8 @@ class ControllerContext:
     start: Pose
     goal: Pose | None = None
     geometry: Any = None
+    #: the task's geometric path (a :class:`wmrsim.references.Path`) where it has one
+    path: Any = None
 
     @property
     def wheel_radius(self) -> float | None:

@@ -27,6 +27,7 @@ ROBOTS: Registry[type["Robot"]] = Registry("robot")
 #: abilities a robot may have and a controller may need (checked when a scenario loads)
 TURN_IN_PLACE = "turn_in_place"
 WHEEL_PAIR = "wheel_pair"
+FRONT_AXLE = "front_axle"  # a steered front axle a wheelbase ahead of P (Stanley's cross-track point)
 #: input kinds: what one actuator input is, so that limits apply per kind
 WHEEL_TORQUE = "wheel_torque"
 STEERING_TORQUE = "steering_torque"

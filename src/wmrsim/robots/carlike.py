@@ -17,7 +17,7 @@ import numpy as np
 
 from wmrsim.kinematics import Pose, Twist, steering_for_twist
 from wmrsim.limits import CommandLimits
-from wmrsim.robots.base import ROBOTS, STEERING_TORQUE, WHEEL_TORQUE, Capabilities, Robot
+from wmrsim.robots.base import FRONT_AXLE, ROBOTS, STEERING_TORQUE, WHEEL_TORQUE, Capabilities, Robot
 
 #: f1tenth_gym's steering limits
 STEERING_LIMIT = 0.419  # [rad]
@@ -80,7 +80,7 @@ class CarLike(Robot):
         v_max=3.0, omega_max=3.0, a_max=2.0, alpha_max=6.0,
         max_curvature=math.tan(STEERING_LIMIT) / 0.33,
     )
-    abilities = frozenset()
+    abilities = frozenset({FRONT_AXLE})
     input_kinds = (WHEEL_TORQUE, STEERING_TORQUE)
     steering_limit: ClassVar[float] = STEERING_LIMIT
     steering_rate_limit: ClassVar[float] = STEERING_RATE_LIMIT

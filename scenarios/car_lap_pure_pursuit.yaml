@@ -1,0 +1,37 @@
+name: car_lap_pure_pursuit
+description: >
+  One lap of a closed rounded rectangle (6 m x 4 m, corner arcs of radius 1 m, 1.35 times the car's
+  minimum turning radius; 18.3 m) at 1.5 m/s with the pure_pursuit law through computed torque. The car
+  starts on the bottom side, 0.3 m to the right of the path. Compare car_lap_stanley,
+  car_lap_pure_pursuit and kanayama (README "The car-like robot").
+tags: [benchmark, path_following, car]
+robot: carlike
+plant: mujoco
+duration: 13.0
+timestep: 0.001
+control_period: 0.01
+start: [0.0, -2.3, 0.0]
+task:
+  type: path_following
+  transient: 3.0
+  track_tolerance: 0.05
+  path:
+    type: polyline
+    waypoints: [[0.0, -2.0], [3.0, -2.0], [3.0, 2.0], [-3.0, 2.0], [-3.0, -2.0], [0.0, -2.0]]
+    radius: 1.0
+controller:
+  type: pure_pursuit
+  v_L: 1.5
+inner_loop:
+  type: computed_torque
+  k_v: 20.0
+  k_omega: 40.0
+  k_position: 10.0
+limits:
+  v_max: 2.0
+  omega_max: 3.0
+  a_max: 2.0
+  alpha_max: 6.0
+score:
+  rms_cross_track_error: {max: 0.05}
+  max_cross_track_error: {max: 0.15}
