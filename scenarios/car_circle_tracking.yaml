@@ -1,9 +1,10 @@
 name: car_circle_tracking
 description: >
-  The car-like robot tracks a reference unicycle running counter-clockwise at 2 m/s around a 2 m
-  circle about the origin (omega_r = 1 rad/s, lateral acceleration 2 m/s^2, 2.7 times the
-  minimum turning radius), starting 0.3 m outside it. Kanayama's law through computed torque.
-  At this speed the tyres slip measurably: P's sideslip shows in max_lateral_slip.
+  The car-like robot tracks a reference unicycle running counter-clockwise around a 2 m circle
+  about the origin (2.7 times the minimum turning radius), accelerating from rest at 1 m/s^2 to
+  2 m/s (omega_r = 1 rad/s, lateral acceleration 2 m/s^2); the car starts 0.3 m outside it.
+  Kanayama's law through computed torque. At this speed the tyres slip measurably: P's sideslip
+  velocity shows in max_lateral_slip (about 5 mm/s, a sideslip angle of 0.14 degree).
 tags: [benchmark, tracking, car]
 robot: carlike
 plant: mujoco
@@ -21,7 +22,8 @@ task:
     radius: 2.0
     direction: ccw
     start_angle: -1.5707963267948966   # s = 0 at (0, -2)
-    timing: {type: constant, speed: 2.0}
+    # from rest to 2 m/s at 1 m/s^2 (t_b = 2 s), then 2 m/s; the move would end at 40 s, after the run
+    timing: {type: lspb, distance: 76.0, duration: 40.0, cruise_speed: 2.0}
 controller:
   type: kanayama
   k1: 1.5

@@ -32,6 +32,7 @@ limits:
   omega_max: 3.0
   a_max: 2.0
   alpha_max: 6.0
+# Defaults: RMS after 3 s 0.4 mm, max 2.7 mm (MuJoCo plant).
 score:
-  rms_cross_track_error: {max: 0.05}
-  max_cross_track_error: {max: 0.15}
+  rms_cross_track_error: {max: 0.01}
+  max_cross_track_error: {max: 0.02}

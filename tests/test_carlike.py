@@ -158,8 +158,8 @@ def test_command_mapping_saturates_and_holds_near_zero_speed():
     rates = np.diff([0.0, *targets]) / dt
     assert rates.max() == pytest.approx(3.2) and rates.min() >= 0.0  # full rate, never past the angle
     assert max(targets) == pytest.approx(0.419)
-    # the rate changes by at most steering_accel_limit * dt, except at the step that lands on the angle
-    assert np.sum(np.abs(np.diff(rates)) > 40.0 * dt + 1e-9) <= 1
+    # the rate changes by at most steering_accel_limit * dt per step (3% more at the landing step)
+    assert np.abs(np.diff(rates)).max() <= 1.03 * 40.0 * dt
     # v = 0 with omega != 0 (a turn in place): no division by zero, the last angle is held
     robot.reset_command()
     for _ in range(100):

@@ -146,7 +146,8 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     dt = scenario.timestep
     n_steps = round(scenario.duration / dt)
     every = scenario.steps_per_control
-    traj = Trajectory.allocate(n_steps + 1, nq=model.nq, input_names=input_names, input_limits=input_limits, dt=dt)
+    traj = Trajectory.allocate(n_steps + 1, nq=model.nq, input_names=input_names,
+                               input_limits=robot.torque_limits(input_limits), dt=dt)
 
     pose, twist = start, Twist(0.0, 0.0)
     lateral = 0.0
@@ -192,7 +193,7 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
         traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
         traj.v_cmd[i], traj.omega_cmd[i] = command
-        traj.inputs[i] = tau
+        traj.inputs[i] = robot.input_torques(data, tau)
         if i == n_steps:
             break
         if kinematic:

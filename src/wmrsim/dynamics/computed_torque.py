@@ -94,6 +94,22 @@ class ComputedTorque(InnerLoop):
         else:
             Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, robot, nu, pose=pose, M=self._M)
         force = Mbar @ u + bias
+        servo, set_points = robot.servo_inputs()
+        if servo.size:  # position servos act on their own; solve for the torque inputs only
+            return self._torques_beside_servos(force, Bbar, servo, set_points)
         (a, b), (c, d) = Bbar  # square (checked in reset); Cramer's rule costs less than numpy's solve
         det = a * d - b * c
         return np.array([d * force[0] - b * force[1], a * force[1] - c * force[0]]) / det
+
+    @staticmethod
+    def _torques_beside_servos(force: np.ndarray, Bbar: np.ndarray, servo: np.ndarray,
+                               set_points: np.ndarray) -> np.ndarray:
+        """Inputs when some are servo set points: the torque inputs solve the rows of their own
+        pseudo-velocities (the adapter orders inputs like its pseudo-velocities), the servos get
+        their set points. The servo's own torque enters those rows only through Bbar, which the
+        adapter's S keeps zero for a steering servo (it drives phi_dot alone)."""
+        torque = np.setdiff1d(np.arange(Bbar.shape[1]), servo)
+        out = np.empty(Bbar.shape[1])
+        out[servo] = set_points
+        out[torque] = np.linalg.solve(Bbar[np.ix_(torque, torque)], force[torque])
+        return out

@@ -49,6 +49,9 @@ class SpeedPI(InnerLoop):
             _, angle_target = robot.position_target()
             angle_error = angle_target - robot.positions(self.data)
             tau[self._angle] = self.params.steer_k_p * angle_error + self.params.steer_k_d * error[self._angle]
+        servo, set_points = robot.servo_inputs()
+        tau[servo] = set_points  # position servos get their set points
         free = (tau > self._limits[:, 0]) & (tau < self._limits[:, 1]) & ~self._angle
+        free[servo] = False
         self._integral += np.where(free, error * self._dt, 0.0)
         return tau

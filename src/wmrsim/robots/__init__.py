@@ -1,7 +1,7 @@
 """Robot adapters over MJCF models: named readout, velocity and input maps, physical parameters."""
 
 from wmrsim.robots.base import ROBOTS, Capabilities, Robot
-from wmrsim.robots.carlike import CarLike, CarParams
+from wmrsim.robots.carlike import CarLike, CarLikeServo, CarParams
 from wmrsim.robots.diffdrive import DiffDrive, DiffDriveParams
 
-__all__ = ["ROBOTS", "Capabilities", "CarLike", "CarParams", "DiffDrive", "DiffDriveParams", "Robot"]
+__all__ = ["ROBOTS", "Capabilities", "CarLike", "CarLikeServo", "CarParams", "DiffDrive", "DiffDriveParams", "Robot"]

@@ -31,6 +31,7 @@ FRONT_AXLE = "front_axle"  # a steered front axle a wheelbase ahead of P (Stanle
 #: input kinds: what one actuator input is, so that limits apply per kind
 WHEEL_TORQUE = "wheel_torque"
 STEERING_TORQUE = "steering_torque"
+STEERING_ANGLE = "steering_angle"  # the set point of a position servo [rad], not a torque
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,22 @@ class Robot(ABC):
     def kinematic_twist(self, command: Twist) -> Twist:
         """The twist the kinematic plant realises for ``command`` (after :meth:`update_command`)."""
         return command
+
+    def servo_inputs(self) -> tuple[np.ndarray, np.ndarray]:
+        """(actuator indices, set points) of inputs that are position-servo set points, not torques.
+
+        Inner loops pass these through and compute torques for the others only. Empty by default.
+        """
+        return np.zeros(0, dtype=int), np.zeros(0)
+
+    def input_torques(self, data: mujoco.MjData, inputs: np.ndarray) -> np.ndarray:
+        """The torque [N m] each actuator applies for ``inputs`` (recorded, and scored by effort,
+        peak_torque and energy): the inputs themselves for torque motors."""
+        return inputs
+
+    def torque_limits(self, input_limits: np.ndarray) -> np.ndarray:
+        """(nu, 2) limits of :meth:`input_torques` [N m], given the (clipped) input limits."""
+        return input_limits
 
     def actuator_rates(self, qvel: np.ndarray) -> np.ndarray:
         """Rates of the actuated transmissions [rad/s], in actuator order, for a qvel vector."""

@@ -17,7 +17,17 @@ import numpy as np
 
 from wmrsim.kinematics import Pose, Twist, steering_for_twist
 from wmrsim.limits import CommandLimits
-from wmrsim.robots.base import FRONT_AXLE, ROBOTS, STEERING_TORQUE, WHEEL_TORQUE, Capabilities, Robot
+from dm_control import mjcf
+
+from wmrsim.robots.base import (
+    FRONT_AXLE,
+    ROBOTS,
+    STEERING_ANGLE,
+    STEERING_TORQUE,
+    WHEEL_TORQUE,
+    Capabilities,
+    Robot,
+)
 
 #: f1tenth_gym's steering limits
 STEERING_LIMIT = 0.419  # [rad]
@@ -124,7 +134,7 @@ class CarLike(Robot):
         self.actuator_ids = np.array([drive, steer])
         self._B = np.zeros((model.nv, model.nu))
         self._B[self.rear_dofs, drive] = 0.5 * model.actuator_gear[drive, 0]  # the open differential's split
-        self._B[self.steer_dof, steer] = model.actuator_gear[steer, 0]
+        self._B[self.steer_dof, steer] = model.actuator_gear[steer, 0]  # a torque motor's (not a servo's)
         self._limits = np.array(model.actuator_ctrlrange[self.actuator_ids])
         self.params = self._extract_params(model)
 
@@ -315,9 +325,10 @@ class CarLike(Robot):
 
         phi = atan(L omega / v) (:func:`wmrsim.kinematics.steering_for_twist`, held near v = 0),
         clipped to +-steering_limit. phi_c moves toward it at most at steering_rate_limit, with its
-        rate changing by at most steering_accel_limit * dt per step and braking in time
-        (rate <= sqrt(2 a |error|)), so it stops on the target: a target the steering servo can
-        follow, with a bounded feed-forward phi_c''. Saturated: the angle or the rate limit acted.
+        rate changing by at most steering_accel_limit * dt per step and braking in time (the
+        discrete form of rate <= sqrt(2 a |error|)), so it stops on the target: a target the steering
+        servo can follow, with a bounded feed-forward phi_c''. Saturated: the angle or the rate
+        limit acted.
         """
         L = self.params.L if self._bound else 0.33
         wanted = steering_for_twist(command.v, command.omega, wheelbase=L, previous=self._phi_c,
@@ -325,14 +336,20 @@ class CarLike(Robot):
         limit, rate_limit, accel = self.steering_limit, self.steering_rate_limit, self.steering_accel_limit
         limited = min(max(wanted, -limit), limit)
         error = limited - self._phi_c
-        braking = math.sqrt(2.0 * accel * abs(error))
-        rate_wanted = math.copysign(min(rate_limit, braking, abs(error) / dt), error)
-        rate = self._phi_rate_c + min(max(rate_wanted - self._phi_rate_c, -accel * dt), accel * dt)
-        new = min(max(self._phi_c + rate * dt, -limit), limit)
+        # the fastest rate from which steps of accel * dt still stop on the target: k accel dt with
+        # accel dt^2 k (k + 1) / 2 = |error| (the discrete form of sqrt(2 accel |error|))
+        step = accel * dt * dt
+        braking = accel * dt * 0.5 * (math.sqrt(1.0 + 8.0 * abs(error) / step) - 1.0)
+        if abs(error) <= step and abs(self._phi_rate_c) <= accel * dt:
+            new = limited  # on the target (within one step of the acceleration limit): land
+        else:
+            rate_wanted = math.copysign(min(rate_limit, braking), error)
+            rate = self._phi_rate_c + min(max(rate_wanted - self._phi_rate_c, -accel * dt), accel * dt)
+            new = min(max(self._phi_c + rate * dt, -limit), limit)
         rate = (new - self._phi_c) / dt
         self._phi_accel_c = (rate - self._phi_rate_c) / dt
         self._phi_rate_c, self._phi_c = rate, new
-        return limited != wanted or (rate_limit < braking and rate_limit < abs(error) / dt)
+        return limited != wanted or rate_limit < braking
 
     @property
     def steering_target(self) -> float:
@@ -385,4 +402,45 @@ class CarLike(Robot):
         data.qvel[:] = qvel
 
 
-__all__ = ["CarLike", "CarParams", "STEERING_LIMIT", "STEERING_RATE_LIMIT"]
+@ROBOTS.register("carlike_servo")
+class CarLikeServo(CarLike):
+    """The same car with the steering on a position servo (what an RC car has) instead of a motor.
+
+    The ``steer`` input is the servo's set point phi_c [rad] (ctrlrange +-0.419); the servo applies
+    kp (phi_c - phi) - kv phi_dot, at most 0.5 N m (MuJoCo's ``position`` actuator). Inner loops pass
+    the set point through (``servo_inputs``) and compute the drive torque alone; the trajectory
+    records the servo's torque, so effort, peak_torque and energy stay in N m.
+    """
+
+    name = "carlike_servo"
+    description = "the F1TENTH-scale car with a position servo on the steering (kp 2 N m/rad, kv 0.08 N m s/rad)"
+    input_kinds = (WHEEL_TORQUE, STEERING_ANGLE)
+    servo_kp: ClassVar[float] = 2.0  # [N m/rad]: natural frequency about 46 rad/s on the steering's inertia
+    servo_kv: ClassVar[float] = 0.08  # [N m s/rad]: about critically damped
+    servo_torque: ClassVar[float] = 0.5  # [N m]
+
+    def mjcf_model(self) -> mjcf.RootElement:
+        root = super().mjcf_model()
+        root.model = self.name
+        root.find("actuator", "steer").remove()
+        root.actuator.add("position", name="steer", joint="steering", kp=self.servo_kp, kv=self.servo_kv,
+                          ctrlrange=[-self.steering_limit, self.steering_limit],
+                          forcerange=[-self.servo_torque, self.servo_torque])
+        return root
+
+    def servo_inputs(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([1]), np.array([self._phi_c])
+
+    def input_torques(self, data: mujoco.MjData, inputs: np.ndarray) -> np.ndarray:
+        out = inputs.copy()
+        torque = self.servo_kp * (inputs[1] - self.steering_angle(data)) - self.servo_kv * data.qvel[self.steer_dof]
+        out[1] = min(max(torque, -self.servo_torque), self.servo_torque)
+        return out
+
+    def torque_limits(self, input_limits: np.ndarray) -> np.ndarray:
+        out = input_limits.copy()
+        out[1] = (-self.servo_torque, self.servo_torque)
+        return out
+
+
+__all__ = ["CarLike", "CarLikeServo", "CarParams", "STEERING_LIMIT", "STEERING_RATE_LIMIT"]
