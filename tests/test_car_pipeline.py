@@ -179,3 +179,17 @@ def test_path_laws_converge_to_the_line_on_the_kinematic_car(controller):
     result = wmrsim.run(wmrsim.load_scenario(raw))
     assert result.metrics["max_cross_track_error"] < 0.005
     assert result.plant == Plant.kinematic.value
+
+
+def test_servo_steered_car_drives_the_arc_and_records_servo_torques():
+    """carlike_servo: the steering set point goes straight to the position servo; computed torque
+    solves the drive alone; the recorded steer input is the servo's torque [N m], within its range."""
+    scenario = _open_loop(0.5, 0.5 / 1.5, duration=5.0, plant="mujoco", robot="carlike_servo")
+    traj, diverged = simulate(scenario, Pose(0, 0, 0))
+    assert diverged is None
+    settled = (traj.t > 2.0) & (traj.t < 4.9)
+    assert _fit_radius(traj.x[settled], traj.y[settled]) == pytest.approx(1.5, rel=0.02)
+    assert np.abs(traj.qpos[settled, 9] - math.atan(L / 1.5)).max() < 2e-3
+    np.testing.assert_allclose(traj.input_limits[1], [-0.5, 0.5])
+    assert np.abs(traj.inputs[:, 1]).max() <= 0.5
+    assert np.abs(traj.inputs[:, 1]).max() > 1e-3  # the servo really works (it turns the wheels in)
