@@ -71,10 +71,11 @@ def test_kinematic_plant_is_the_exact_unicycle():
         assert (traj.x[i + 1], traj.y[i + 1]) == pytest.approx((pose.x, pose.y), abs=1e-12)
     # wheel angles advance with r, b: left wheel angle = integral of (v - b omega) / r
     robot = wmrsim.robots.DiffDrive()
-    r, b = 0.0975, 0.19
+    world = wmrsim.world.build_world(robot, Pose(0.0, 0.0, 0.0), timestep=traj.dt)
+    r, b = robot.params.r, robot.params.b
     left = np.sum((traj.v_cmd[:-1] - b * traj.omega_cmd[:-1]) / r) * traj.dt
-    assert traj.qpos[-1, 7] == pytest.approx(left, rel=1e-9)
-    assert robot.name == "diffdrive"
+    wheel = world.model.joint("diffdrive/wheel_left").qposadr[0]  # read by name, not a fixed index
+    assert traj.qpos[-1, wheel] == pytest.approx(left, rel=1e-9)
 
 
 @CONTROLLERS.register("test_blows_up")

@@ -1,9 +1,10 @@
 """The closed loop (DESIGN.md "The loop"): Robot readout -> Controller -> InnerLoop -> MuJoCo.
 
-Each physics step: ``mj_step1`` (positions, velocities, M, bias for the current state), read the
-robot, run the kinematic controller every ``control_period``, limit the command, run the inner
-loop, clip the inputs to their limits, ``mj_step2``. ``plant: kinematic`` integrates
-q_dot = S(q) v_c exactly instead. A case that produces NaN, flips the robot or runs away is
+Each physics step the plant senses the state, the kinematic controller runs every
+``control_period``, the shaper limits the command, the robot maps it (a car's steering angle), the
+plant actuates and advances. The MuJoCo plant and the kinematic plant (q_dot = S(q) nu_c,
+integrated exactly) sit behind one interface (``wmrsim.plants``), so the loop is the same for both
+and for every robot. A case that produces NaN, flips the robot or runs away is
 marked ``diverged`` with the time and reason; the other cases still run.
 """
 
@@ -14,29 +15,20 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from wmrsim import metrics as metric_fns
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.dynamics import INNER_LOOPS
-from wmrsim.kinematics import Pose, Twist
-from wmrsim.limits import CommandLimits, CommandShaper
-from wmrsim.robots import ROBOTS, Robot
+from wmrsim.kinematics import Pose
+from wmrsim.limits import CommandShaper
+from wmrsim.robots import ROBOTS
 from wmrsim.robots.base import WHEEL_TORQUE
 from wmrsim.scenario import Plant, Scenario
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
+from wmrsim.plants import RUNAWAY_FACTOR, KinematicPlant, MuJoCoPlant, PlantDiverged, SimPlant  # noqa: F401
 from wmrsim.world import build_world
-
-#: a case diverges when |v| or |omega| exceed this multiple of their command limits
-RUNAWAY_FACTOR = 5.0
-#: MuJoCo warnings that mean it reset an unstable simulation
-_BAD_STATE_WARNINGS = [
-    ("bad qacc", mujoco.mjtWarning.mjWARN_BADQACC),
-    ("bad qvel", mujoco.mjtWarning.mjWARN_BADQVEL),
-    ("bad qpos", mujoco.mjtWarning.mjWARN_BADQPOS),
-]
 
 
 @dataclass
@@ -101,18 +93,6 @@ class Diverged(Exception):
         self.reason, self.t, self.steps = reason, t, steps
 
 
-def _state_problem(robot: Robot, data: mujoco.MjData, pose: Pose, twist: Twist, limits: CommandLimits) -> str | None:
-    """Why the MuJoCo state counts as diverged (NaN, tipped over, runaway), or None."""
-    if not math.isfinite(twist.v + twist.omega + pose.x + pose.y + pose.theta):
-        return "state is not finite (NaN or inf)"
-    if not robot.is_upright(data):
-        return "robot tipped over (base tilted more than 60 degrees)"
-    if abs(twist.v) > RUNAWAY_FACTOR * limits.v_max or abs(twist.omega) > RUNAWAY_FACTOR * limits.omega_max:
-        return (f"runaway state (v={twist.v:.3g} m/s, omega={twist.omega:.3g} rad/s beyond "
-                f"{RUNAWAY_FACTOR:g}x the limits)")
-    return None
-
-
 def _make_task(scenario: Scenario) -> Task:
     return TASKS.get(scenario.task.type)(scenario.task.params)
 
@@ -140,8 +120,9 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     if scenario.wheel_torque is not None:  # limits.wheel_torque bounds the wheel torques only
         wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
         input_limits[wheels] = np.clip(input_limits[wheels], -scenario.wheel_torque, scenario.wheel_torque)
-    low, high = input_limits[:, 0], input_limits[:, 1]
     input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
+    sim: SimPlant = (KinematicPlant(model, data, robot, start) if kinematic else
+                     MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits))
 
     dt = scenario.timestep
     n_steps = round(scenario.duration / dt)
@@ -149,23 +130,15 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     traj = Trajectory.allocate(n_steps + 1, nq=model.nq, input_names=input_names,
                                input_limits=robot.torque_limits(input_limits), dt=dt)
 
-    pose, twist = start, Twist(0.0, 0.0)
-    lateral = 0.0
     shaper = CommandShaper(limits, steps_per_update=every, dt=dt)
-    tau = np.zeros(model.nu)
     for i in range(n_steps + 1):
         t = i * dt
-        if not kinematic:
-            mujoco.mj_step1(model, data)
-            pose = robot.pose(data)
-            forward, lateral, yaw_rate = robot.body_velocity(data, pose)
-            twist = Twist(forward, yaw_rate)
-            problem = _state_problem(robot, data, pose, twist, limits)
-            if problem is not None:
-                traj.truncate(i)
-                return traj, Diverged(problem, t, i)
+        problem = sim.sense()
+        if problem is not None:
+            traj.truncate(i)
+            return traj, Diverged(problem, t, i)
         if i % every == 0:
-            obs = Observation(t=t, pose=pose, twist=twist, **task.observe(t, pose))
+            obs = Observation(t=t, pose=sim.pose, twist=sim.twist, **task.observe(t, sim.pose))
             raw_command = controller.command(obs, t)
             if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
                 traj.truncate(i)
@@ -173,38 +146,27 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
             shaper.set_target(raw_command)
         rate = shaper.step()
         command = shaper.command
-        mapping_saturated = robot.update_command(command, dt) or shaper.curvature_saturated
-        if not kinematic:
-            raw = inner.inputs(command, rate, twist, pose)
-            if not math.isfinite(float(np.sum(raw))):
-                traj.truncate(i)
-                return traj, Diverged(f"inner loop returned non-finite inputs {raw.tolist()}", t, i)
-            tau = np.clip(raw, low, high)
-            traj.saturated[i] = mapping_saturated or not np.array_equal(tau, raw)
-            data.ctrl[:] = tau
-            traj.joint_rates[i] = robot.joint_rates(data)
-        else:
-            # perfect velocity tracking: the robot moves at the (mapped) v_c over [t, t + dt]
-            twist = robot.kinematic_twist(command)
-            traj.saturated[i] = mapping_saturated
-            traj.joint_rates[i] = robot.actuator_rates(
-                robot.velocity_map(data, pose) @ robot.kinematic_pseudo_velocity(command))
+        command_limited = robot.update_command(command, dt) or shaper.curvature_saturated
+        try:
+            applied = sim.actuate(command, rate, command_limited)
+        except PlantDiverged as exc:
+            traj.truncate(i)
+            return traj, Diverged(exc.reason, t, i)
+        pose, twist = sim.pose, sim.twist
+        traj.saturated[i] = applied.saturated
+        traj.joint_rates[i] = applied.joint_rates
         traj.qpos[i] = data.qpos
         traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
-        traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, lateral
+        traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, sim.lateral
         traj.v_cmd[i], traj.omega_cmd[i] = command
-        traj.inputs[i] = robot.input_torques(data, tau)
+        traj.inputs[i] = applied.torques
         if i == n_steps:
             break
-        if kinematic:
-            pose = robot.integrate(pose, twist, dt)
-            robot.set_kinematic_state(data, pose, twist, dt)
-        else:
-            mujoco.mj_step2(model, data)
-            if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
-                bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0)
-                traj.truncate(i + 1)
-                return traj, Diverged(f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it", t + dt, i + 1)
+        try:
+            sim.advance(command, dt)
+        except PlantDiverged as exc:
+            traj.truncate(i + 1)
+            return traj, Diverged(exc.reason, t + dt, i + 1)
     return traj, None
 
 
