@@ -178,6 +178,12 @@ def saturation_fraction(traj: Trajectory, task: Task) -> float:
     return float(np.mean(traj.saturated)) if len(traj) else 0.0
 
 
+@metric("min_clearance", "m", lower_is_better=False)
+def min_clearance(traj: Trajectory, task: Task) -> float:
+    """Smallest distance between the robot's footprint and the task's obstacles (negative: contact)."""
+    return float(np.min(task.clearances(traj)))
+
+
 def compute(names: tuple[str, ...], traj: Trajectory, task: Task) -> dict[str, float | None]:
     """The named metrics for one trajectory."""
     return {name: METRICS.get(name).fn(traj, task) for name in names}
