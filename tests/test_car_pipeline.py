@@ -193,3 +193,16 @@ def test_servo_steered_car_drives_the_arc_and_records_servo_torques():
     np.testing.assert_allclose(traj.input_limits[1], [-0.5, 0.5])
     assert np.abs(traj.inputs[:, 1]).max() <= 0.5
     assert np.abs(traj.inputs[:, 1]).max() > 1e-3  # the servo really works (it turns the wheels in)
+
+
+@pytest.mark.parametrize("name", wmrsim.robots.ROBOTS.names())
+def test_every_robot_has_a_tracking_camera_and_its_capabilities(name):
+    from wmrsim.world import build_world
+
+    robot = wmrsim.robots.ROBOTS.get(name)()
+    world = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001)
+    world.model.camera(robot.prefix + "tracking")  # raises KeyError if missing
+    caps = robot.capabilities
+    assert caps.can_turn_in_place == ("turn_in_place" in robot.abilities)
+    assert (caps.min_turning_radius == 0.0) == caps.can_turn_in_place
+    assert len(robot.input_kinds) == world.model.nu

@@ -6,7 +6,7 @@ Four figures, all cases of one scenario on each (case i has the i-th colour ever
   ``Task.overlays(0)``, with the kinematic plant's path of the same case dashed;
 - ``errors.png``: the task's error signals over time (``signals.error_signals``);
 - ``velocities.png``: commanded (dashed) against measured (solid) v and omega: the inner loop;
-- ``torques.png``: the wheel torques with their limits.
+- ``torques.png``: the actuator torques (wheels, steering) with their limits.
 
 Figures are built with ``matplotlib.figure.Figure`` (no pyplot, no global state, any backend) and
 saved at ``FIGSIZE`` x ``DPI`` = 800 x 600 pixels.
@@ -167,7 +167,7 @@ def plot_velocities(scenario: Scenario, cases: Sequence[tuple[int, Pose, Traject
 
 
 def plot_torques(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path:
-    """One panel per actuator input (wheel torque [N m]), all cases, the input limits dashed."""
+    """One panel per actuator input (a torque [N m]: wheel, drive or steering), all cases, the limits dashed."""
     names = cases[0][2].input_names
     limits = cases[0][2].input_limits
     fig, axes = _figure(len(names))
