@@ -39,7 +39,11 @@ limits:
 # MuJoCo stabilizes the rolling constraint (see models/diffdrive.xml), and Kanayama's law settles
 # where e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_slip / v_r.
 # See README "Tracking and path following".
+# Position error against the reference at the same time, after the transient: 0.32 mm RMS, 0.82 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.005}
+  max_position_error: {max: 0.02}
   rms_cross_track_error: {max: 0.02}
   max_cross_track_error: {max: 0.02}
   time_to_track: {max: 6.0}

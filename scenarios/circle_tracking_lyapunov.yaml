@@ -35,7 +35,11 @@ limits:
   alpha_max: 2.0
 # Defaults: RMS after 6 s 1.4 mm on both plants (the end of the transient). The MuJoCo plant adds
 # a steady ~0.3 mm offset outward from the side slip of circle_tracking (models/diffdrive.xml).
+# Position error against the reference at the same time, after the transient: 1.5 mm RMS, 7.3 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.005}
+  max_position_error: {max: 0.02}
   rms_cross_track_error: {max: 0.02}
   max_cross_track_error: {max: 0.02}
   time_to_track: {max: 6.0}

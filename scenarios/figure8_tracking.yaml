@@ -34,7 +34,11 @@ limits:
   alpha_max: 2.0
 # Defaults: RMS after 6 s 1.1-1.4 mm on both plants (mostly the end of the transient); the side
 # slip of circle_tracking (v omega dmax timeconst / 2, models/diffdrive.xml) adds a little on MuJoCo.
+# Position error against the reference at the same time, after the transient: 1.5 mm RMS, 9.0 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.005}
+  max_position_error: {max: 0.02}
   rms_cross_track_error: {max: 0.02}
   max_cross_track_error: {max: 0.02}
   time_to_track: {max: 8.0}

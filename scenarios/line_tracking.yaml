@@ -38,7 +38,11 @@ limits:
   alpha_max: 2.0
 # Defaults reach 0.17 mm RMS after 10 s (kinematic plant 0.18 mm) and enter the 2 cm band at
 # 7.0 s; kinematic_deviation is 2.2 mm. The issue's bound is 2 mm after 10 s.
+# Position error against the reference at the same time, after the transient: 0.17 mm RMS, 0.86 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.002}
+  max_position_error: {max: 0.005}
   rms_cross_track_error: {max: 0.002}
   max_cross_track_error: {max: 0.005}
   time_to_track: {max: 8.5}

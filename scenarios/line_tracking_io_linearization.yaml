@@ -34,7 +34,11 @@ limits:
   alpha_max: 2.0
 # P converges more slowly than the controlled point: the heading's zero dynamics decay at
 # v_r / x_m = 2 rad/s only once the point has converged. Defaults: RMS after 10 s ~1 mm.
+# Position error against the reference at the same time, after the transient: 1.6 mm RMS, 6.6 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.003}
+  max_position_error: {max: 0.01}
   rms_cross_track_error: {max: 0.003}
   max_cross_track_error: {max: 0.008}
   time_to_track: {max: 9.0}

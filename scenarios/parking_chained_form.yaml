@@ -34,6 +34,9 @@ limits:
   omega_max: 1.5
   a_max: 0.8
   alpha_max: 3.0
+# The law oscillates while rho decays, so a final error alone could catch a lucky crossing: every
+# start also stays inside the default bands (2 cm, 0.05 rad) for good from 11.6-14.6 s on.
 score:
   final_position_error: {max: 0.003}
   final_heading_error: {max: 0.01}
+  settling_time: {max: 16.0}

@@ -38,6 +38,9 @@ limits:
   omega_max: 1.5
   a_max: 0.8
   alpha_max: 3.0
+# mean_path_speed after 9 s, the speed along the wall, is 0.300 m/s (v0) for every start: a robot
+# that stops at the set distance fails its bound, 95% of v0.
 score:
+  mean_path_speed: {min: 0.285}
   rms_cross_track_error: {max: 0.001}
   max_cross_track_error: {max: 0.002}

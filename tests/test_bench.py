@@ -89,7 +89,7 @@ def test_compare_metric_follows_direction_tolerance_and_none() -> None:
 def test_compare_metric_higher_is_better(monkeypatch: pytest.MonkeyPatch) -> None:
     from wmrsim.metrics import METRICS, Metric
 
-    monkeypatch.setitem(METRICS._items, "saves", Metric("saves", "-", False, lambda t, k: 0.0, "saves"))
+    monkeypatch.setitem(METRICS._items, "saves", Metric("saves", "-", "higher", lambda t, k: 0.0, "saves"))
     tol = bench.Tolerance(rel=0.0, abs=0.5)
     assert bench.compare_metric("s", 0, "saves", 5.0, 4.0, tol).kind == "regression"
     assert bench.compare_metric("s", 0, "saves", 5.0, 6.0, tol).kind == "improvement"

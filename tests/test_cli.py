@@ -13,7 +13,7 @@ def test_json_is_the_result_alone_on_stdout(capsys):
     out = capsys.readouterr().out
     data = json.loads(out)
     assert code == 1  # 0.3 s is too short to park: ran, failed its score
-    assert data["passed"] is False and data["cases"][0]["failed"] == ["final_position_error"]
+    assert data["passed"] is False and data["cases"][0]["failed"] == ["final_position_error", "settling_time"]
     assert data["sim_steps"] == 300
 
 

@@ -3,7 +3,7 @@
 Every (scenario, case) pair runs as its own task on a process pool. Each metric of each case is
 compared with ``benchmarks/baseline.json``: it regresses when it is worse than the baseline by more
 than ``abs + rel * |baseline|`` (per-metric tolerances, :class:`Tolerances`), where "worse" follows
-the metric's direction (``lower_is_better``) and None (never settled) is the worst value of all.
+the metric's direction (lower or higher is better; ``none``: a change on either side) and None (never settled) is the worst value of all.
 A case that passed its score and now fails, or ran and now diverges, regresses too. Improvements
 are reported and never fail.
 
@@ -229,12 +229,16 @@ def compare_metric(scenario: str, case: int, metric: str, baseline: Any, now: An
         return Finding("improvement", scenario, case, metric, baseline, now, "now has a value")
     if n is None:
         return Finding("regression", scenario, case, metric, baseline, now, "no value now (never reached)")
-    lower = METRICS.get(metric).lower_is_better if metric in METRICS else True
-    worse_by = (n - b) if lower else (b - n)
+    direction = METRICS.get(metric).direction if metric in METRICS else "lower"
     allowed = tol.allowed(b)
+    if direction == "none":  # neither better nor worse: a change beyond the tolerance on either side
+        if abs(n - b) <= allowed:
+            return None
+        detail = f"no better direction, compared on both sides; allowed change {allowed:.3g} (rel {tol.rel:g}, abs {tol.abs:g})"
+        return Finding("regression", scenario, case, metric, baseline, now, detail)
+    worse_by = (n - b) if direction == "lower" else (b - n)
     if abs(worse_by) <= allowed:
         return None
-    direction = "lower" if lower else "higher"
     detail = f"{direction} is better; allowed change {allowed:.3g} (rel {tol.rel:g}, abs {tol.abs:g})"
     return Finding("regression" if worse_by > 0 else "improvement", scenario, case, metric, baseline, now, detail)
 

@@ -11,19 +11,22 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from wmrsim import cli_media
 from wmrsim.scenario import ScenarioError
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
-#: metrics shown in the default table (all of them go to --json and result.json)
+#: metrics shown in the default table after the scored ones (all of them go to --json and result.json)
 TABLE_METRICS = (
     "final_position_error",
     "final_heading_error",
     "settling_time",
+    "rms_position_error",
     "rms_cross_track_error",
     "time_to_track",
+    "mean_path_speed",
     "rms_v_tracking_error",
     "rms_omega_tracking_error",
     "kinematic_deviation",
@@ -47,10 +50,28 @@ def _fmt(value: float | None) -> str:
     return f"{value:.3e}"
 
 
-def format_table(result: dict) -> str:
-    """A readable table: one row per case, the scored and main metrics as columns."""
-    names = [m for m in TABLE_METRICS if m in result["metrics"]]
-    header = ["case", "start (x, y, theta)", "status", "pass", *names]
+def _unit(name: str) -> str:
+    from wmrsim.metrics import METRICS
+
+    unit = METRICS.get(name).unit if name in METRICS else ""
+    return "" if unit == "-" else unit
+
+
+def _bound(threshold: Any) -> str:
+    """A score bound as text: ``<= 0.01``, ``>= 0.38`` or ``in [a, b]``."""
+    if threshold.min is not None and threshold.max is not None:
+        return f"in [{_fmt(threshold.min)}, {_fmt(threshold.max)}]"
+    return f"<= {_fmt(threshold.max)}" if threshold.max is not None else f">= {_fmt(threshold.min)}"
+
+
+def format_table(result: dict, score: dict[str, Any] | None = None) -> str:
+    """A readable table: one row per case; columns the scored metrics (marked ``*``), then the main
+    ones the result has, each with its unit."""
+    score = score or {}
+    names = [m for m in score if m in result["metrics"]]
+    names += [m for m in TABLE_METRICS if m in result["metrics"] and m not in names]
+    titles = [f"{m}{'*' if m in score else ''} [{_unit(m) or '-'}]" for m in names]
+    header = ["case", "start (x, y, theta)", "status", "pass", *titles]
     rows = []
     for i, case in enumerate(result["cases"]):
         start = "(" + ", ".join(f"{v:.2f}" for v in case["start"]) + ")"
@@ -61,19 +82,37 @@ def format_table(result: dict) -> str:
     widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
     line = lambda cells: "  ".join(c.rjust(w) if j >= 3 else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
     out = [line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
+    if score:
+        out.append("* scored: " + ", ".join(f"{m} {_bound(b)} {_unit(m)}".rstrip() for m, b in score.items()))
     return "\n".join(out)
 
 
-def _summary(result: dict) -> str:
+def _failure(name: str, value: float | None, threshold: Any | None) -> str:
+    """``metric = value unit (bound <= X unit)`` for one failed metric."""
+    unit = _unit(name)
+    shown = "never" if value is None else f"{_fmt(value)} {unit}".rstrip()
+    bound = f" (bound {_bound(threshold)} {unit})".replace(" )", ")") if threshold is not None else ""
+    return f"{name} = {shown}{bound}"
+
+
+def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
+    """The run's one-line summary, each failed case with its failed metrics (value and bound), PASSED/FAILED."""
+    score = score or {}
+    steps = "integration steps (kinematic plant)" if result["plant"] == "kinematic" else "physics steps"
+    twin = result.get("twin_wall_time_s") or 0.0
+    timing = f"{result['wall_time_s']:.2f} s" + (f" (kinematic twin: {twin:.2f} s more)" if twin else "")
     lines = [
         f"{result['scenario']}: robot {result['robot']}, plant {result['plant']}, controller {result['controller']}, "
-        f"{len(result['cases'])} case(s), {result['sim_steps']} physics steps in {result['wall_time_s']:.2f} s",
+        f"{len(result['cases'])} case(s), {result['sim_steps']} {steps} in {timing}",
     ]
     for i, case in enumerate(result["cases"]):
+        failures = "; ".join(_failure(m, case["metrics"].get(m), score.get(m)) for m in case["failed"])
         if case["status"] != "ok":
             lines.append(f"case {i}: {case['status']} at t={case['time']:.3f} s: {case['reason']}")
+            if failures:
+                lines.append(f"case {i}: failed {failures}")
         elif case["failed"]:
-            lines.append(f"case {i}: failed " + ", ".join(case["failed"]))
+            lines.append(f"case {i}: failed {failures}")
     lines.append("PASSED" if result["passed"] else "FAILED")
     return "\n".join(lines)
 
@@ -107,8 +146,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
-        print(format_table(data))
-        print(_summary(data))
+        print(format_table(data, scenario.score))
+        print(_summary(data, scenario.score))
         if args.output:
             print(f"wrote {Path(args.output) / 'result.json'}")
     if media:

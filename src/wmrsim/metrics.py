@@ -1,7 +1,9 @@
 """Metrics over a recorded trajectory (names are a contract, DESIGN.md "Metrics").
 
-Each metric is a function of (Trajectory, Task) registered with its unit and whether lower or
-higher is better. A task lists the metrics it reports; ``score`` thresholds decide pass/fail.
+Each metric is a function of (Trajectory, Task) registered with its unit and its direction:
+``lower`` or ``higher`` is better, or ``none`` (a value that is neither better nor worse when it
+changes, e.g. ``path_length``: the benchmark flags a change on either side). A task lists the
+metrics it reports; ``score`` thresholds decide pass/fail.
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -17,6 +20,8 @@ from wmrsim.tasks import Task
 from wmrsim.trajectory import Trajectory
 
 MetricFn = Callable[[Trajectory, Task], "float | None"]
+#: which way a metric improves; ``none``: neither (compared on both sides)
+Direction = Literal["lower", "higher", "none"]
 
 
 @dataclass(frozen=True)
@@ -25,18 +30,26 @@ class Metric:
 
     name: str
     unit: str
-    lower_is_better: bool
+    direction: Direction
     fn: MetricFn
     description: str
+
+    @property
+    def lower_is_better(self) -> bool:
+        """True for direction ``lower`` (``none`` is neither: check ``direction``)."""
+        return self.direction == "lower"
 
 
 METRICS: Registry[Metric] = Registry("metric")
 
 
-def metric(name: str, unit: str, *, lower_is_better: bool = True) -> Callable[[MetricFn], MetricFn]:
+def metric(name: str, unit: str, *, direction: Direction = "lower") -> Callable[[MetricFn], MetricFn]:
+    if direction not in ("lower", "higher", "none"):
+        raise ValueError(f"metric {name!r}: direction must be lower, higher or none, got {direction!r}")
+
     def decorator(fn: MetricFn) -> MetricFn:
         doc = (fn.__doc__ or "").strip().splitlines()[0]
-        METRICS.register(name)(Metric(name, unit, lower_is_better, fn, doc))
+        METRICS.register(name)(Metric(name, unit, direction, fn, doc))
         return fn
 
     return decorator
@@ -51,9 +64,18 @@ def _rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if len(values) else 0.0
 
 
+def entered_for_good(t: np.ndarray, inside: np.ndarray) -> float | None:
+    """The first time t [s] from which ``inside`` holds at every later sample (the band is entered
+    for good); None when the last sample is outside."""
+    if not len(inside) or not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(t[outside[-1] + 1] if len(outside) else t[0])
+
+
 def position_errors(traj: Trajectory, task: Task) -> np.ndarray:
-    goal = task.goal
-    return np.hypot(traj.x - goal.x, traj.y - goal.y)
+    """Distance [m] from P to where the task wants it: the goal, or the reference at the same time."""
+    return task.position_errors(traj)
 
 
 def heading_errors(traj: Trajectory, task: Task) -> np.ndarray:
@@ -63,7 +85,7 @@ def heading_errors(traj: Trajectory, task: Task) -> np.ndarray:
 
 @metric("final_position_error", "m")
 def final_position_error(traj: Trajectory, task: Task) -> float:
-    """Distance from P to the goal position at the end of the run."""
+    """Distance from P to the goal at the end of the run (tracking: to the reference position p_r(t_end))."""
     return float(position_errors(traj, task)[-1])
 
 
@@ -82,10 +104,7 @@ def settling_time(traj: Trajectory, task: Task) -> float | None:
     inside = (position_errors(traj, task) <= task.params.settle_position_tol) & (
         heading_errors(traj, task) <= task.params.settle_heading_tol
     )
-    if not inside[-1]:
-        return None
-    outside = np.flatnonzero(~inside)
-    return float(traj.t[outside[-1] + 1] if len(outside) else traj.t[0])
+    return entered_for_good(traj.t, inside)
 
 
 @metric("rms_cross_track_error", "m")
@@ -108,11 +127,43 @@ def time_to_track(traj: Trajectory, task: Task) -> float | None:
 
     Path and tracking tasks. None (JSON null, counted as worst) when the last sample is outside the band.
     """
-    inside = np.abs(task.cross_track_errors(traj)) <= task.params.track_tolerance
-    if not inside[-1]:
-        return None
-    outside = np.flatnonzero(~inside)
-    return float(traj.t[outside[-1] + 1] if len(outside) else traj.t[0])
+    return entered_for_good(traj.t, np.abs(task.cross_track_errors(traj)) <= task.params.track_tolerance)
+
+
+@metric("rms_position_error", "m")
+def rms_position_error(traj: Trajectory, task: Task) -> float:
+    """RMS of |p - p_r(t)| after the transient: distance from the reference at the same time (tracking)."""
+    return _rms(position_errors(traj, task)[_after_transient(traj, task)])
+
+
+@metric("max_position_error", "m")
+def max_position_error(traj: Trajectory, task: Task) -> float:
+    """Largest |p - p_r(t)| after the transient (tracking tasks)."""
+    return float(np.max(position_errors(traj, task)[_after_transient(traj, task)]))
+
+
+@metric("rms_along_track_error", "m")
+def rms_along_track_error(traj: Trajectory, task: Task) -> float:
+    """RMS of e1, the reference's lead along the robot's heading (Kanayama et al. 1990), after the transient."""
+    return _rms(task.reference_errors(traj)[0][_after_transient(traj, task)])
+
+
+@metric("rms_heading_error", "rad")
+def rms_heading_error(traj: Trajectory, task: Task) -> float:
+    """RMS of e3 = wrap(theta_r - theta) against the reference at the same time, after the transient."""
+    return _rms(task.reference_errors(traj)[2][_after_transient(traj, task)])
+
+
+@metric("mean_path_speed", "m/s", direction="higher")
+def mean_path_speed(traj: Trajectory, task: Task) -> float:
+    """Mean speed along the path after the transient: arc length gained / time (path and wall tasks).
+
+    The arc length is that of the path point closest to P (unwrapped on a circle), so driving on
+    the path at v_L gives v_L, standing still 0 and driving backwards a negative value.
+    """
+    mask = _after_transient(traj, task)
+    s, t = task.path_arc_lengths(traj)[mask], traj.t[mask]
+    return float((s[-1] - s[0]) / (t[-1] - t[0])) if len(t) > 1 and t[-1] > t[0] else 0.0
 
 
 @metric("rms_v_tracking_error", "m/s")
@@ -166,9 +217,9 @@ def energy(traj: Trajectory, task: Task) -> float:
     return float(np.sum(np.abs(traj.inputs * traj.joint_rates)) * traj.dt)
 
 
-@metric("path_length", "m")
+@metric("path_length", "m", direction="none")
 def path_length(traj: Trajectory, task: Task) -> float:
-    """Length of the path of P."""
+    """Length of the path of P (neither better nor worse: a change is flagged on either side)."""
     return float(np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y))))
 
 
@@ -184,8 +235,10 @@ def compute(names: tuple[str, ...], traj: Trajectory, task: Task) -> dict[str, f
 
 
 def worst(name: str, values: list[float | None]) -> float | None:
-    """The worst of one metric over cases (None = never reached, the worst of all)."""
+    """The worst of one metric over cases (None = never reached, the worst of all).
+
+    The largest value for direction ``lower``, the smallest for ``higher``; for ``none`` the largest.
+    """
     if any(v is None or (isinstance(v, float) and math.isnan(v)) for v in values):
         return None
-    m = METRICS.get(name)
-    return max(values) if m.lower_is_better else min(values)
+    return min(values) if METRICS.get(name).direction == "higher" else max(values)

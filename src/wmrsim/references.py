@@ -437,6 +437,15 @@ class ReferenceTrajectory(ABC):
     def trace(self) -> Path:
         """The geometric path the reference runs along (for cross-track errors and drawing)."""
 
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_r, y_r, theta_r) [m, m, rad] at an array of times t [s], for scoring a recorded run.
+
+        The same values as :meth:`sample` at each time; subclasses may vectorise it.
+        """
+        samples = [self.sample(float(ti)) for ti in np.asarray(t, dtype=float)]
+        return (np.array([r.x for r in samples]), np.array([r.y for r in samples]),
+                np.array([r.theta for r in samples]))
+
 
 class PathTrajectory(ReferenceTrajectory):
     """A geometric path run under a timing law: q_r(t) = path(s(t)).
@@ -575,6 +584,14 @@ class FigureEightTrajectory(ReferenceTrajectory):
 
     def trace(self) -> Path:
         return FigureEightPath(self.center, self.size)
+
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_r, y_r, theta_r) at an array of times t [s], vectorised (theta_r = atan2(y', x'))."""
+        A, W = self.size, self.rate
+        phi = W * np.asarray(t, dtype=float) + self.phase
+        x = self.center[0] + A * np.sin(phi)
+        y = self.center[1] + 0.5 * A * np.sin(2.0 * phi)
+        return x, y, np.arctan2(A * W * np.cos(2.0 * phi), A * W * np.cos(phi))
 
 
 # ----------------------------------------------------------------------------------------------

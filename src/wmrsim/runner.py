@@ -40,7 +40,12 @@ _BAD_STATE_WARNINGS = [
 
 @dataclass
 class CaseResult:
-    """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail."""
+    """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail.
+
+    ``wall_time_s`` [s] is the simulation of the scenario's plant and the scoring;
+    ``twin_wall_time_s`` [s] the kinematic twin's run (0 on the kinematic plant). Neither is in
+    ``to_dict()`` (the case JSON, which the baseline stores, holds no timings).
+    """
 
     start: Pose
     status: str
@@ -51,6 +56,8 @@ class CaseResult:
     time: float | None = None
     trajectory: Trajectory | None = field(default=None, repr=False)
     sim_steps: int = 0
+    wall_time_s: float = 0.0
+    twin_wall_time_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -68,7 +75,13 @@ class CaseResult:
 
 @dataclass
 class Result:
-    """A scenario's result; ``to_dict()`` is the result JSON of DESIGN.md."""
+    """A scenario's result; ``to_dict()`` is the result JSON of DESIGN.md.
+
+    ``wall_time_s`` [s] is the run on the scenario's plant (with scoring); the kinematic twin
+    that ``kinematic_deviation`` needs on the MuJoCo plant is timed apart, ``twin_wall_time_s``.
+    ``sim_steps`` counts the plant's steps (physics steps on MuJoCo, integration steps on the
+    kinematic plant).
+    """
 
     scenario: str
     robot: str
@@ -79,6 +92,7 @@ class Result:
     wall_time_s: float
     metrics: dict[str, float | None]
     cases: list[CaseResult]
+    twin_wall_time_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -89,6 +103,7 @@ class Result:
             "passed": self.passed,
             "sim_steps": self.sim_steps,
             "wall_time_s": self.wall_time_s,
+            "twin_wall_time_s": self.twin_wall_time_s,
             "metrics": self.metrics,
             "cases": [case.to_dict() for case in self.cases],
         }
@@ -135,11 +150,10 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
         None if kinematic else scenario.inner_loop.params
     )
-    inner.reset(model, data, robot)
-
     input_limits = robot.input_limits.copy()
     if scenario.wheel_torque is not None:
         input_limits = np.clip(input_limits, -scenario.wheel_torque, scenario.wheel_torque)
+    inner.reset(model, data, robot, input_limits=input_limits)
     low, high = input_limits[:, 0], input_limits[:, 1]
     input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
 
@@ -205,28 +219,37 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
 
 def run_case(scenario: Scenario, start: Pose) -> CaseResult:
     """Simulate one start pose, add the kinematic twin's path, score it."""
+    began = time.perf_counter()
     task = _make_task(scenario)
     traj, diverged = simulate(scenario, start)
+    twin_time = 0.0
     if scenario.plant is Plant.mujoco:
+        twin_began = time.perf_counter()
         twin, _ = simulate(scenario, start, plant=Plant.kinematic)
         traj.kinematic = np.column_stack([twin.x, twin.y])
+        twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps
     values = metric_fns.compute(task.metrics, traj, task) if len(traj) > 1 else {m: None for m in task.metrics}
     failed = [name for name, bound in scenario.score.items() if not bound.passes(values.get(name))]
+    timing = {"sim_steps": steps, "wall_time_s": time.perf_counter() - began - twin_time, "twin_wall_time_s": twin_time}
     if diverged is not None:
-        return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, steps)
-    return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, sim_steps=steps)
+        return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, **timing)
+    return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, **timing)
 
 
 def run(scenario: Scenario) -> Result:
     """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
     began = time.perf_counter()
     cases = [run_case(scenario, start) for start in scenario.starts]
-    return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began)
+    twin = sum(c.twin_wall_time_s for c in cases)
+    return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began - twin)
 
 
 def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float) -> Result:
-    """The scenario's Result from its cases: pass if all pass, each metric the worst over cases."""
+    """The scenario's Result from its cases: pass if all pass, each metric the worst over cases.
+
+    ``wall_time_s`` [s] is the plant's run; the twins' time is summed from the cases.
+    """
     names = list(cases[0].metrics)
     worst = {name: metric_fns.worst(name, [c.metrics.get(name) for c in cases]) for name in names}
     return Result(
@@ -239,4 +262,5 @@ def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float
         wall_time_s=wall_time_s,
         metrics=worst,
         cases=cases,
+        twin_wall_time_s=sum(c.twin_wall_time_s for c in cases),
     )

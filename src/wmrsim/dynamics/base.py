@@ -33,9 +33,15 @@ class InnerLoop(ABC):
     def __init__(self, params: InnerLoopParams | None = None) -> None:
         self.params = params if params is not None else self.Params()
 
-    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
-        """Called once per case, after the world is built."""
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, *,
+              input_limits: np.ndarray | None = None) -> None:
+        """Called once per case, after the world is built.
+
+        ``input_limits`` (nu, 2) are the bounds the runner clips the inputs to (the scenario's
+        ``limits.wheel_torque`` inside the actuators' ranges); default the robot's actuator ranges.
+        """
         self.model, self.data, self.robot = model, data, robot
+        self.input_limits = robot.input_limits if input_limits is None else np.asarray(input_limits, dtype=float)
 
     @abstractmethod
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:

@@ -83,8 +83,9 @@ class ComputedTorque(InnerLoop):
     Params = ComputedTorqueParams
     description = "computed torque: tau = Bbar^-1 (Mbar u + Vbar v + Fbar), seed 003 eqs. 25, 30"
 
-    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
-        super().reset(model, data, robot)
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, *,
+              input_limits: np.ndarray | None = None) -> None:
+        super().reset(model, data, robot, input_limits=input_limits)
         if self.params.model is ModelSource.analytic and not isinstance(robot, DiffDrive):
             raise ValueError(f"inner_loop.model: analytic has no closed form for robot {robot.name!r}")
         self._gains = np.array([self.params.k_v, self.params.k_omega])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import math
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
@@ -9,7 +11,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from wmrsim.kinematics import Pose
-from wmrsim.overlays import Arrow, Shape
+from wmrsim.overlays import Arrow, Polyline, Shape
 from wmrsim.registry import Registry
 
 TASKS: Registry[type["Task"]] = Registry("task")
@@ -80,6 +82,22 @@ class Task(ABC):
         """Signed distance [m] of P from the task's path at every sample (path and tracking tasks)."""
         raise NotImplementedError(f"task {type(self).__name__} has no path")
 
+    def position_errors(self, traj: Any) -> np.ndarray:
+        """Distance [m] from P to where the task wants it at every sample: the goal position for pose
+        tasks (tracking tasks: the reference position at the same time)."""
+        if self.goal is None:
+            raise NotImplementedError(f"task {type(self).__name__} has no goal")
+        return np.hypot(traj.x - self.goal.x, traj.y - self.goal.y)
+
+    def reference_errors(self, traj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pose error (e1, e2, e3) [m, m, rad] against a time-parametrized reference (tracking tasks)."""
+        raise NotImplementedError(f"task {type(self).__name__} has no time-parametrized reference")
+
+    def path_arc_lengths(self, traj: Any) -> np.ndarray:
+        """Arc length s [m] along the task's path of the point closest to P at every sample, unwrapped
+        on closed paths so that it grows by the distance travelled along the path (path-like tasks)."""
+        raise NotImplementedError(f"task {type(self).__name__} has no path to progress along")
+
 
 #: metrics every task reports (metrics.py names)
 COMMON_METRICS = (
@@ -104,3 +122,39 @@ class PathTaskParams(TaskParams):
 #: metrics of the tasks that follow a path or a trajectory
 PATH_METRICS = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
 
+
+class PathTask(Task):
+    """A task along a geometric path ``self.path`` (set by the subclass): draws it as a marker in the
+    world and as a polyline overlay, and measures the cross-track error from it.
+
+    An unbounded line is drawn over :meth:`unbounded_s_range`.
+    """
+
+    #: label of the path's overlay (legend of the XY plot)
+    path_label: ClassVar[str] = "path"
+    path: Any  # wmrsim.references.Path
+
+    def unbounded_s_range(self) -> tuple[float, float]:
+        """Arc-length range [m] drawn when the path is unbounded: s = -2 m to 12 m."""
+        return (-2.0, 12.0)
+
+    @functools.cached_property
+    def drawn_path(self) -> np.ndarray:
+        """(n, 2) points of the path for markers and plots, 5 cm apart."""
+        s_range = None if math.isfinite(self.path.length) else self.unbounded_s_range()
+        return self.path.polyline(spacing=0.05, s_range=s_range)
+
+    def decorate(self, arena: Any) -> None:
+        from wmrsim.world import add_path_marker
+
+        add_path_marker(arena, self.drawn_path)
+
+    def overlays(self, t: float) -> list[Shape]:
+        return [Polyline(self.drawn_path, label=self.path_label)]
+
+    def cross_track_errors(self, traj: Any) -> np.ndarray:
+        return self.path.signed_distances(traj.x, traj.y)[0]
+
+    def path_arc_lengths(self, traj: Any) -> np.ndarray:
+        s = self.path.signed_distances(traj.x, traj.y)[1]
+        return np.unwrap(s, period=self.path.length) if self.path.closed else s

@@ -8,17 +8,13 @@ mu(s) at D and s.
 
 from __future__ import annotations
 
-import functools
-import math
 from typing import Any
 
-import numpy as np
 from pydantic import Field, field_validator
 
 from wmrsim.kinematics import Pose, wrap_angle
-from wmrsim.overlays import Polyline, Shape
 from wmrsim.references import PATHS, PathSample, PathSpec, parse_spec
-from wmrsim.tasks.base import PATH_METRICS, TASKS, PathTaskParams, Task
+from wmrsim.tasks.base import PATH_METRICS, TASKS, PathTask, PathTaskParams
 
 
 class PathFollowingTaskParams(PathTaskParams):
@@ -31,12 +27,16 @@ class PathFollowingTaskParams(PathTaskParams):
 
 
 @TASKS.register("path_following")
-class PathFollowingTask(Task):
-    """Converge to and stay on a geometric path: b -> 0 and e_theta -> 0 (seed 003 Fig. 2)."""
+class PathFollowingTask(PathTask):
+    """Converge to and stay on a geometric path: b -> 0 and e_theta -> 0 (seed 003 Fig. 2).
+
+    The path has no timing, so the distance from it alone would pass a robot that stops on it:
+    ``mean_path_speed`` (higher is better) scores the progress along it.
+    """
 
     Params = PathFollowingTaskParams
     description = "follow a geometric path (line, circle, polyline with arcs); observes b, e_theta, mu"
-    metrics = PATH_METRICS
+    metrics = (*PATH_METRICS, "mean_path_speed")
 
     def __init__(self, params: PathFollowingTaskParams) -> None:
         super().__init__(params)
@@ -47,20 +47,3 @@ class PathFollowingTask(Task):
         sample = PathSample(point.s, point.x, point.y, point.heading, point.curvature, b,
                             wrap_angle(pose.theta - point.heading))
         return {"reference": sample}
-
-    @functools.cached_property
-    def drawn_path(self) -> np.ndarray:
-        """(n, 2) points of the path for markers and plots; an unbounded line from s = -2 m to 12 m."""
-        s_range = None if math.isfinite(self.path.length) else (-2.0, 12.0)
-        return self.path.polyline(spacing=0.05, s_range=s_range)
-
-    def decorate(self, arena: Any) -> None:
-        from wmrsim.world import add_path_marker
-
-        add_path_marker(arena, self.drawn_path)
-
-    def overlays(self, t: float) -> list[Shape]:
-        return [Polyline(self.drawn_path, label="path")]
-
-    def cross_track_errors(self, traj: Any) -> np.ndarray:
-        return self.path.signed_distances(traj.x, traj.y)[0]

@@ -61,11 +61,15 @@ class WallTaskParams(TaskParams):
 
 @TASKS.register("wall")
 class WallTask(Task):
-    """Follow a wall at a set distance; cross-track error = distance - desired distance (seed 001)."""
+    """Follow a wall at a set distance; cross-track error = distance - desired distance (seed 001).
+
+    Like path following it has no timing: ``mean_path_speed`` (the speed along the wall's direction)
+    scores the progress, so a robot that stops at the set distance fails.
+    """
 
     Params = WallTaskParams
     description = "follow a wall (a box geom) at a set distance, from a relative measurement"
-    metrics = ("rms_cross_track_error", "max_cross_track_error", *COMMON_METRICS)
+    metrics = ("rms_cross_track_error", "max_cross_track_error", "mean_path_speed", *COMMON_METRICS)
 
     def __init__(self, params: WallTaskParams) -> None:
         super().__init__(params)
@@ -97,6 +101,10 @@ class WallTask(Task):
 
     def cross_track_errors(self, traj: Any) -> np.ndarray:
         return self.distances(traj.x, traj.y) - self.params.desired_distance
+
+    def path_arc_lengths(self, traj: Any) -> np.ndarray:
+        """Distance [m] travelled along the wall's direction from its origin, at every sample."""
+        return (np.asarray(traj.x) - self._origin[0]) * self._along[0] + (np.asarray(traj.y) - self._origin[1]) * self._along[1]
 
     def decorate(self, arena: Any) -> None:
         p = self.params
