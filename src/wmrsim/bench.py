@@ -3,7 +3,8 @@
 Every (scenario, case) pair runs as its own task on a process pool. Each metric of each case is
 compared with ``benchmarks/baseline.json``: it regresses when it is worse than the baseline by more
 than ``abs + rel * |baseline|`` (per-metric tolerances, :class:`Tolerances`), where "worse" follows
-the metric's direction (lower or higher is better; ``none``: a change on either side) and None (never settled) is the worst value of all.
+the metric's direction (lower or higher is better; ``none``: a change either way regresses) and
+None (never settled) is the worst value of all.
 A case that passed its score and now fails, or ran and now diverges, regresses too. Improvements
 are reported and never fail.
 

@@ -36,8 +36,9 @@ class Metric:
 
     @property
     def lower_is_better(self) -> bool:
-        """True for direction ``lower`` (``none`` is neither: check ``direction``)."""
-        return self.direction == "lower"
+        """False only for direction ``higher``. ``none`` has no better side (the benchmark reads
+        ``direction``), but code that must rank values ranks it as lower."""
+        return self.direction != "higher"
 
 
 METRICS: Registry[Metric] = Registry("metric")

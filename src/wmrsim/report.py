@@ -125,7 +125,8 @@ def _section(entry: ReportEntry, index: int, page_dir: Path) -> str:
         f"<span class={'pass' if r['passed'] else 'fail'}>{'PASS' if r['passed'] else 'FAIL'}</span></h2>",
         f"<p class=meta>robot {html.escape(r['robot'])} &middot; plant {html.escape(r['plant'])} &middot; "
         f"controller {html.escape(r['controller'])} &middot; {len(r['cases'])} case(s) &middot; "
-        f"{r['sim_steps']} physics steps in {r['wall_time_s']:.2f} s</p>",
+        f"{r['sim_steps']} {'integration steps (kinematic plant)' if r['plant'] == 'kinematic' else 'physics steps'} "
+        f"in {r['wall_time_s']:.2f} s</p>",
     ]
     if entry.description:
         parts.append(f"<p>{html.escape(entry.description)}</p>")

@@ -29,10 +29,17 @@ class Signal:
 def error_signals(traj: Trajectory, task: Task) -> list[Signal]:
     """The task's error signals, the main one first.
 
-    Tasks with a goal: distance to the goal position [m] and |heading error| [rad]. Tasks with a
-    path: the signed cross-track error [m]. Empty for a task that has neither.
+    Tasks with a goal: distance to the goal position [m] and |heading error| [rad]. Tracking tasks:
+    the distance from the reference at the same time [m]. Tasks with a path: the signed cross-track
+    error [m]. Empty for a task that has none of these.
     """
     signals = []
+    try:
+        task.reference_errors(traj)
+    except NotImplementedError:
+        pass
+    else:
+        signals.append(Signal("position error", "m", position_errors(traj, task), "max_position_error"))
     try:
         signals.append(Signal("cross-track error", "m", np.asarray(task.cross_track_errors(traj)),
                               "max_cross_track_error"))

@@ -495,7 +495,7 @@ def run_sweep(
 
 
 #: the error metric summarize ranks by, when it is not named: the first a row has
-PREFERRED_METRICS = ("rms_cross_track_error", "final_position_error", "max_cross_track_error")
+PREFERRED_METRICS = ("rms_position_error", "rms_cross_track_error", "final_position_error", "max_cross_track_error")
 
 
 def _columns(rows: list[dict[str, Any]]) -> tuple[list[str], list[str]]:
