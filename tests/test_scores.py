@@ -15,7 +15,8 @@ from wmrsim.controllers import CONTROLLERS, Controller, Observation
 from wmrsim.kinematics import Twist
 from wmrsim.metrics import METRICS, entered_for_good
 from wmrsim.metrics import compute as compute_metrics
-from wmrsim.references import CirclePath, ConstantSpeed, FigureEightTrajectory, LinePath, PathTrajectory
+from wmrsim.references import (CirclePath, ConstantSpeed, CubicTiming, FigureEightTrajectory, LinePath, LSPBTiming,
+                               PathTrajectory, PolylinePath)
 from wmrsim.scenario import bundled_scenarios
 from wmrsim.tasks import TASKS
 from wmrsim.trajectory import Trajectory
@@ -98,7 +99,10 @@ def test_a_sideways_offset_is_e2_and_a_turned_robot_is_e3() -> None:
 def test_vectorised_reference_poses_equal_the_samples() -> None:
     t = np.linspace(0.0, 40.0, 401)
     for trajectory in (FigureEightTrajectory((0.3, -0.2), 1.5, 30.0, phase=0.4),
-                       PathTrajectory(CirclePath((0.0, 0.0), 1.0, direction=-1), ConstantSpeed(0.3, s0=0.5))):
+                       PathTrajectory(LinePath((1.0, -2.0), 2.5), ConstantSpeed(-0.2, s0=0.5)),
+                       PathTrajectory(CirclePath((0.0, 0.0), 1.0, direction=-1), ConstantSpeed(0.3, s0=0.5)),
+                       PathTrajectory(CirclePath((1.0, 0.5), 0.7, direction=1, start_angle=2.0), CubicTiming(6.0, 25.0)),
+                       PathTrajectory(PolylinePath([(0, 0), (2, 0), (2, 2)], radius=0.5), LSPBTiming(3.0, 30.0, 0.15))):
         x, y, theta = trajectory.poses(t)
         samples = [trajectory.sample(float(ti)) for ti in t]
         np.testing.assert_allclose(x, [r.x for r in samples], atol=1e-12)

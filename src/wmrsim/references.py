@@ -138,6 +138,12 @@ class Path(ABC):
     def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(b, s) for arrays of points: signed distance b [m] (+ left) and arc length s of D."""
 
+    def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, heading) [m, m, rad] at an array of arc lengths s [m]; the values of :meth:`at`."""
+        points = [self.at(float(si)) for si in np.asarray(s, dtype=float)]
+        return (np.array([p.x for p in points]), np.array([p.y for p in points]),
+                np.array([p.heading for p in points]))
+
     def project(self, x: float, y: float) -> tuple[PathPoint, float]:
         """Closest path point D of (x, y) and the signed distance b [m] (+ when (x, y) is left of the path)."""
         b, s = self.signed_distances(np.array([x], dtype=float), np.array([y], dtype=float))
@@ -175,6 +181,10 @@ class LinePath(Path):
         dx, dy = x - self.start[0], y - self.start[1]
         return dx * self.normal[0] + dy * self.normal[1], dx * self.direction[0] + dy * self.direction[1]
 
+    def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.asarray(s, dtype=float)
+        return self.start[0] + s * self.direction[0], self.start[1] + s * self.direction[1], np.full(s.shape, self.heading)
+
     def polyline(self, *, spacing: float = 0.05, s_range: tuple[float, float] | None = None) -> np.ndarray:
         """The two ends of the segment ``s_range`` (required: the line is unbounded)."""
         if s_range is None:
@@ -208,6 +218,11 @@ class CirclePath(Path):
         y = self.center[1] + self.radius * math.sin(phi)
         heading = wrap_angle(phi + self.direction * 0.5 * math.pi)
         return PathPoint(s % self.length, float(x), float(y), heading, self.direction / self.radius)
+
+    def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        phi = self.start_angle + self.direction * np.asarray(s, dtype=float) / self.radius
+        heading = np.remainder(phi + self.direction * 0.5 * math.pi + math.pi, 2.0 * math.pi) - math.pi
+        return self.center[0] + self.radius * np.cos(phi), self.center[1] + self.radius * np.sin(phi), heading
 
     def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dx, dy = x - self.center[0], y - self.center[1]
@@ -360,6 +375,10 @@ class TimingLaw(ABC):
     @abstractmethod
     def __call__(self, t: float) -> tuple[float, float, float]: ...
 
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """s(t) [m] at an array of times t [s]."""
+        return np.array([self(float(ti))[0] for ti in np.asarray(t, dtype=float)])
+
 
 class ConstantSpeed(TimingLaw):
     """s = s0 + speed t."""
@@ -369,6 +388,9 @@ class ConstantSpeed(TimingLaw):
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         return self.s0 + self.speed * t, self.speed, 0.0
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        return self.s0 + self.speed * np.asarray(t, dtype=float)
 
 
 class CubicTiming(TimingLaw):
@@ -464,6 +486,9 @@ class PathTrajectory(ReferenceTrajectory):
 
     def trace(self) -> Path:
         return self.path
+
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.path.poses_at(self.timing.positions(t))
 
 
 class FigureEightPath(Path):
