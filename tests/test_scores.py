@@ -101,7 +101,7 @@ def test_vectorised_reference_poses_equal_the_samples() -> None:
     for trajectory in (FigureEightTrajectory((0.3, -0.2), 1.5, 30.0, phase=0.4),
                        PathTrajectory(LinePath((1.0, -2.0), 2.5), ConstantSpeed(-0.2, s0=0.5)),
                        PathTrajectory(CirclePath((0.0, 0.0), 1.0, direction=-1), ConstantSpeed(0.3, s0=0.5)),
-                       PathTrajectory(CirclePath((1.0, 0.5), 0.7, direction=1, start_angle=2.0), CubicTiming(6.0, 25.0)),
+                       PathTrajectory(CirclePath((1.0, 0.5), 0.7, start_angle=2.0), CubicTiming(6.0, 25.0)),
                        PathTrajectory(PolylinePath([(0, 0), (2, 0), (2, 2)], radius=0.5), LSPBTiming(3.0, 30.0, 0.15))):
         x, y, theta = trajectory.poses(t)
         samples = [trajectory.sample(float(ti)) for ti in t]
@@ -201,7 +201,7 @@ def test_run_prints_each_failed_metric_with_its_value_and_bound(never_moves: str
                  "--set", "timestep=0.01", "--set", "start=[2.0, 2.0, 0.7853981633974483]"])
     out = capsys.readouterr().out
     assert code == 1
-    line = next(l for l in out.splitlines() if l.startswith("case 0: failed"))
+    line = next(row for row in out.splitlines() if row.startswith("case 0: failed"))
     assert "rms_position_error = 4.58" in line and "(bound <= 0.0020 m)" in line
     assert "max_position_error = 6.0000 m (bound <= 0.0050 m)" in line
     assert "integration steps (kinematic plant)" in out and "physics steps" not in out

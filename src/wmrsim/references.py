@@ -183,7 +183,8 @@ class LinePath(Path):
 
     def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s = np.asarray(s, dtype=float)
-        return self.start[0] + s * self.direction[0], self.start[1] + s * self.direction[1], np.full(s.shape, self.heading)
+        x, y = self.start[0] + s * self.direction[0], self.start[1] + s * self.direction[1]
+        return x, y, np.full(s.shape, self.heading)
 
     def polyline(self, *, spacing: float = 0.05, s_range: tuple[float, float] | None = None) -> np.ndarray:
         """The two ends of the segment ``s_range`` (required: the line is unbounded)."""

@@ -104,7 +104,8 @@ class WallTask(Task):
 
     def path_arc_lengths(self, traj: Any) -> np.ndarray:
         """Distance [m] travelled along the wall's direction from its origin, at every sample."""
-        return (np.asarray(traj.x) - self._origin[0]) * self._along[0] + (np.asarray(traj.y) - self._origin[1]) * self._along[1]
+        dx, dy = np.asarray(traj.x) - self._origin[0], np.asarray(traj.y) - self._origin[1]
+        return dx * self._along[0] + dy * self._along[1]
 
     def decorate(self, arena: Any) -> None:
         p = self.params
