@@ -7,6 +7,7 @@ covered without editing a list.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,10 @@ def test_two_runs_give_identical_arrays(name):
 
 
 @pytest.mark.parametrize("name", [n for n in CONTROLLERS.names() if CONTROLLERS.get(n).__module__.startswith("wmrsim.")])
-def test_every_controller_is_listed_with_its_seed_reference(name):
+def test_every_controller_is_listed_with_its_literature_reference(name):
     cls = CONTROLLERS.get(name)
-    assert cls.description and cls.seed_reference.startswith("seed 00")
+    assert cls.description and cls.reference
+    # the literature (authors and a year, or a book), never the lecture-note files of the repository
+    assert re.search(r"(19|20)\d\d|Siciliano|Siegwart|Corke", cls.reference), cls.reference
+    assert "seed" not in cls.reference.lower()
+    assert "seed" not in (cls.__doc__ or "").lower()

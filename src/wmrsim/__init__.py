@@ -1,15 +1,15 @@
 """wmrsim: textbook kinematic controllers for wheeled mobile robots against MuJoCo dynamics.
 
-Public API: :func:`load_scenario`, :func:`run`, :class:`Result`.
+Public API: :func:`load_scenario`, :func:`run`, :class:`Result`, :class:`Scenario`,
+:class:`ScenarioError` and ``__version__``. Everything else lives in the submodules
+(``wmrsim.controllers``, ``wmrsim.tasks``, ``wmrsim.plots``, ...).
 """
 
-from __future__ import annotations
-
-import os
+import os as _os
 
 # Offscreen rendering needs a GL backend chosen before mujoco or dm_control is imported; EGL works
 # on headless machines and keeps dm_control from printing a GLFW warning.
-os.environ.setdefault("MUJOCO_GL", "egl")
+_os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def _import_mjcf_without_gl() -> None:
@@ -22,16 +22,18 @@ def _import_mjcf_without_gl() -> None:
     """
     import mujoco  # noqa: F401  (picks its GL backend from MUJOCO_GL now)
 
-    chosen = os.environ["MUJOCO_GL"]
-    os.environ["MUJOCO_GL"] = "disable"
+    chosen = _os.environ["MUJOCO_GL"]
+    _os.environ["MUJOCO_GL"] = "disable"
     try:
         import dm_control.mjcf  # noqa: F401
     finally:
-        os.environ["MUJOCO_GL"] = chosen
+        _os.environ["MUJOCO_GL"] = chosen
 
 
 _import_mjcf_without_gl()
+del _import_mjcf_without_gl
 
+#: the package version (the same as the installed distribution's metadata)
 __version__ = "0.1.0"
 
 from wmrsim.runner import Result, run  # noqa: E402

@@ -146,7 +146,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         sections["scenarios"].append((name, f"{tags}{s.controller.type} on {s.robot}"))
     for name in CONTROLLERS.names():
         cls = CONTROLLERS.get(name)
-        sections["controllers"].append((name, f"{cls.description} ({cls.seed_reference})"))
+        sections["controllers"].append((name, f"{cls.description} ({cls.reference})"))
     for title, registry in (("inner loops", INNER_LOOPS), ("robots", ROBOTS), ("tasks", TASKS)):
         sections[title] = [(name, registry.get(name).description) for name in registry.names()]
     width = max(len(name) for rows in sections.values() for name, _ in rows) + 2

@@ -59,11 +59,15 @@ class ControllerParams(BaseModel):
 
 
 class Controller(ABC):
-    """A kinematic controller. Subclasses set ``Params``, ``description`` and ``seed_reference``."""
+    """A kinematic controller. Subclasses set ``Params``, ``description`` and ``reference``.
+
+    ``reference`` names the law's source in the literature (authors, year, title or the law's
+    name); ``wmrsim list`` and ``wmrsim describe`` show it.
+    """
 
     Params: ClassVar[type[ControllerParams]] = ControllerParams
     description: ClassVar[str] = ""
-    seed_reference: ClassVar[str] = ""
+    reference: ClassVar[str] = ""
     #: the task types whose observations this controller reads (None: any task); checked on load
     task_types: ClassVar[tuple[str, ...] | None] = None
 

@@ -1,9 +1,10 @@
-"""Open-loop control: a precomputed sequence of motion segments (seed 001 "Open Loop Control").
+"""Open-loop control: a precomputed sequence of motion segments.
 
-Seed 001 decomposes a motion into elementary segments, straight lines and circle arcs, that any
-robot with degree of maneuverability 2 can execute, and works an exercise from a piecewise
-constant wheel-speed profile. Both are segments here; the command ignores the observation, which
-is the point: nothing corrects a modelling error (seed 001's list of open-loop disadvantages).
+Open-loop (trajectory-following) control as in Siegwart and Nourbakhsh, "Introduction to
+Autonomous Mobile Robots", ch. 3 ("Open loop control"): a motion is decomposed into elementary
+segments, straight lines and circle arcs, that any robot with degree of maneuverability 2 can
+execute; a piecewise constant wheel-speed profile is one more kind of segment here. The command
+ignores the observation, which is the point: nothing corrects a modelling error.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ class _Segment(BaseModel):
 
 
 class WheelsSegment(_Segment):
-    """Constant wheel rates (seed 001's exercise): converted with the robot's r and b."""
+    """Constant wheel rates: converted with the robot's r and b."""
 
     kind: Literal["wheels"]
     left: float = Field(description="left wheel rate [rad/s], positive rolls forward")
@@ -86,8 +87,8 @@ class OpenLoopParams(ControllerParams):
 def segment_twist(seg: _Segment, *, wheel_radius: float | None, half_track: float | None) -> Twist:
     """The mean twist (v [m/s], omega [rad/s]) that covers a segment in its duration.
 
-    line: v = length / T; arc: omega = angle / T, v = radius omega (ICR at y_R = radius, seed 001
-    "Exercise - Open loop control II"); turn: v = 0; wheels: seed 001's v = r (wR + wL) / 2,
+    line: v = length / T; arc: omega = angle / T, v = radius omega (ICR at y_R = radius); turn: v = 0;
+    wheels: the differential drive's v = r (wR + wL) / 2,
     omega = r (wR - wL) / d with d = 2 b.
     """
     T = seg.duration
@@ -106,11 +107,11 @@ def segment_twist(seg: _Segment, *, wheel_radius: float | None, half_track: floa
 
 @CONTROLLERS.register("open_loop")
 class OpenLoop(Controller):
-    """Replays a sequence of segments; the twist depends on time only (seed 001 "Open Loop Control").
+    """Replays a sequence of segments; the twist depends on time only.
 
     Each segment has a constant curvature, so its end pose depends only on the distance and the
     turn it covers, not on how the speed varies along it. With ``ramp = 0`` the twist is the
-    segment's mean twist, piecewise constant as in seed 001's exercise (a step at every boundary).
+    segment's mean twist, piecewise constant (a step at every boundary).
     With ``ramp = tau > 0`` each segment is driven rest-to-rest: the twist rises linearly from 0
     over tau, holds a peak, falls back to 0 over tau, at the same curvature; the peak is the mean
     times T / (T - tau) so that the segment still covers its distance and turn in its duration T.
@@ -132,7 +133,7 @@ class OpenLoop(Controller):
 
     Params = OpenLoopParams
     description = "open-loop replay of wheel-speed, line, arc and turn segments"
-    seed_reference = "seed 001 'Motion Control: Open Loop Control I-II' and 'Exercise - Open loop control'"
+    reference = "open-loop (trajectory-following) control: Siegwart & Nourbakhsh, Introduction to Autonomous Mobile Robots, ch. 3"
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)

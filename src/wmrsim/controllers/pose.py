@@ -1,4 +1,11 @@
-"""Pose regulation: the polar-coordinate law and go-to-point (seed 000, seed 001)."""
+"""Pose regulation: the polar-coordinate law and go-to-point.
+
+The polar (rho, alpha, beta) parking law is due to Aicardi, Casalino, Bicchi and Balestrino
+(1995, "Closed loop steering of unicycle-like vehicles via Lyapunov techniques") and Astolfi
+(1999, "Exponential stabilization of a wheeled mobile robot via discontinuous control"); its
+linear form, stability conditions and the gains k = (3, 8, -1.5) are those of Siegwart and
+Nourbakhsh, "Introduction to Autonomous Mobile Robots", ch. 3 ("Kinematic position control").
+"""
 
 from __future__ import annotations
 
@@ -20,7 +27,8 @@ class PolarPoseParams(ControllerParams):
     k_heading: float = Field(3.0, gt=0, description="heading gain of the terminal phase [1/s]")
 
     def violated_conditions(self) -> list[str]:
-        """Local exponential stability needs k_rho > 0, k_beta < 0, k_alpha - k_rho > 0 (seed 000)."""
+        """Local exponential stability needs k_rho > 0, k_beta < 0, k_alpha - k_rho > 0 (Siegwart & Nourbakhsh,
+        "Kinematic position control", from the linearized closed loop)."""
         broken = []
         if not self.k_rho > 0:
             broken.append(f"k_rho > 0 (got k_rho={self.k_rho})")
@@ -35,19 +43,20 @@ class PolarPoseParams(ControllerParams):
 class PolarPose(Controller):
     """Polar pose controller v = k_rho rho, omega = k_alpha alpha + k_beta beta.
 
-    Seed 000 "The Control Law" and seed 001 (gains (3, 8, -1.5)); the closed loop
+    Siegwart & Nourbakhsh, "Introduction to Autonomous Mobile Robots", ch. 3 ("Kinematic position
+    control", gains (3, 8, -1.5)), after Aicardi et al. 1995 and Astolfi 1999; the closed loop
     rho' = -k_rho rho cos(alpha), alpha' = k_rho sin(alpha) - k_alpha alpha - k_beta beta,
     beta' = -k_rho sin(alpha) is locally exponentially stable for k_rho > 0, k_beta < 0,
     k_alpha - k_rho > 0.
 
     Direction. The direction of travel is chosen once, at reset, from the start pose: forward when
-    the goal bearing alpha lies in I1 = (-pi/2, pi/2], backward when it lies in I2 (seed 000's
-    remark). Backward, the law runs on the robot with its x axis reversed: alpha and beta are
+    the goal bearing alpha lies in I1 = (-pi/2, pi/2], backward when it lies in I2 (Siegwart &
+    Nourbakhsh's remark). Backward, the law runs on the robot with its x axis reversed: alpha and beta are
     measured for heading theta + pi and v = -k_rho rho. A robot facing straight away from the goal
     (alpha = +-pi) therefore starts backward with alpha = 0: nothing jumps at +-pi. The tie at the
     interval edge (|alpha| = pi/2 within 1e-9 rad) goes forward, whatever the sign of zero.
 
-    Terminal phase. The polar coordinates are undefined at rho = 0 (seed 000's remark), and alpha
+    Terminal phase. The polar coordinates are undefined at rho = 0 (Astolfi 1999), and alpha
     becomes noise-driven as rho -> 0. Once rho < rho_terminal the controller latches into a
     terminal phase until rho exceeds 2 rho_terminal: v = k_rho e_1 (the signed distance to the goal
     along the robot's heading) and omega = k_heading (theta_goal - theta). Both are smooth at the goal.
@@ -55,7 +64,8 @@ class PolarPose(Controller):
 
     Params = PolarPoseParams
     description = "polar-coordinate pose regulation with backward mode and terminal heading phase"
-    seed_reference = "seed 000 'Kinematic Position Control: The Control Law'; seed 001 k=(3, 8, -1.5)"
+    reference = ("Aicardi et al. 1995 / Astolfi 1999 polar (rho, alpha, beta) law; conditions and gains "
+                 "k=(3, 8, -1.5): Siegwart & Nourbakhsh, Introduction to Autonomous Mobile Robots, ch. 3")
     task_types = ("pose",)
 
     def reset(self, context: ControllerContext) -> None:
@@ -91,15 +101,16 @@ class GoToPointParams(ControllerParams):
 
 @CONTROLLERS.register("go_to_point")
 class GoToPoint(Controller):
-    """Steer to a point: v = K_v rho, omega = K_h (atan2(y_g - y, x_g - x) - theta) (seed 000).
+    """Steer to a point: v = K_v rho, omega = K_h (atan2(y_g - y, x_g - x) - theta).
 
-    Seed 000 prints omega = atan2(...) (the heading itself); as a feedback law the heading error
-    is what a gain multiplies. The goal heading is ignored; the robot stops within ``tolerance``.
+    "Moving to a point" (Corke, "Robotics, Vision and Control", ch. 4).
+
+    The heading error, wrapped to (-pi, pi], is what the gain K_h multiplies. The goal heading is ignored; the robot stops within ``tolerance``.
     """
 
     Params = GoToPointParams
     description = "steer to a goal position, ignoring the goal heading"
-    seed_reference = "seed 000 'Motion Control - Steering to a point'"
+    reference = "'Moving to a point': Corke, Robotics, Vision and Control, ch. 4"
     task_types = ("pose",)
 
     def command(self, obs: Observation, t: float) -> Twist:

@@ -1,13 +1,16 @@
-"""Point stabilization by time-varying feedback (seed 003 eqs. 46-54).
+"""Point stabilization by time-varying feedback.
 
-Brockett's condition (seed 001, seed 003) rules out any smooth time-invariant feedback that makes a
+Brockett's condition (Brockett 1983, "Asymptotic stability and feedback stabilization") rules out any smooth time-invariant feedback that makes a
 pose of the unicycle asymptotically stable. Both laws here escape it through explicit time
-dependence: Samson's smooth time-periodic law (slow, at most t^-1/2) and M'Closkey-Murray's
-continuous, homogeneous law on the chained form (exponential in the homogeneous norm).
+dependence: Samson's smooth time-periodic law (Samson 1993, "Time-varying feedback stabilization
+of car-like wheeled mobile robots", and Samson 1995; slow, at most t^-1/2) and M'Closkey and
+Murray's continuous, homogeneous law on the chained form (M'Closkey & Murray 1997, "Exponential
+stabilization of driftless nonlinear control systems using homogeneous feedback"; exponential
+in the homogeneous norm).
 
 Both work in the goal frame: the pose q = (x, y, theta) below is the robot's pose expressed in the
 goal's coordinates (:func:`~wmrsim.kinematics.pose_in_frame`), so the goal is the origin with
-heading 0, as the seed assumes "without loss of generality". Time t [s] is the case's time.
+heading 0 "without loss of generality". Time t [s] is the case's time.
 """
 
 from __future__ import annotations
@@ -33,22 +36,22 @@ def sinc(x: float) -> float:
 
 
 class SamsonParams(ControllerParams):
-    k1: float = Field(1.0, description="longitudinal error gain [1/s] (seed 003 eq. 49)")
-    k2: float = Field(10.0, description="lateral error gain [1/m^2] (seed 003 eq. 49)")
-    k3: float = Field(1.0, description="heading error gain [1/s] (seed 003 eq. 49)")
-    k5: float = Field(0.5, description="gain pulling the virtual reference back to the goal [1/s] (eq. 47)")
+    k1: float = Field(1.0, description="longitudinal error gain [1/s] of the tracking law")
+    k2: float = Field(10.0, description="lateral error gain [1/m^2] of the tracking law")
+    k3: float = Field(1.0, description="heading error gain [1/s] of the tracking law")
+    k5: float = Field(0.5, description="gain pulling the virtual reference back to the goal [1/s]")
     excitation_gain: float = Field(
-        5.0, description="gain k_g of g = k_g ||e_p||^p sin(W t) [m^(1-p)/s], seed 003 eq. 48 has 1"
+        5.0, description="gain k_g of g = k_g ||e_p||^p sin(W t) [m^(1-p)/s] (1 in the textbook example)"
     )
     excitation_power: float = Field(
-        2.0, ge=1, description="exponent p of g = k_g ||e_p||^p sin(W t) [-], seed 003 eq. 48 has 2"
+        2.0, ge=1, description="exponent p of g = k_g ||e_p||^p sin(W t) [-] (2 in the textbook example)"
     )
     excitation_frequency: float = Field(
-        1.0, gt=0, description="frequency W of the excitation sin(W t) [rad/s], seed 003 eq. 48 has 1"
+        1.0, gt=0, description="frequency W of the excitation sin(W t) [rad/s] (1 in the textbook example)"
     )
 
     def violated_conditions(self) -> list[str]:
-        """Seed 003 (after eq. 50): k1, k2, k3, k5 > 0; and g must excite (k_g > 0), or Brockett bites."""
+        """k1, k2, k3, k5 > 0 (Samson); and g must excite (k_g > 0), or Brockett's condition bites."""
         broken = self.not_positive("k1", "k2", "k3", "k5")
         if not self.excitation_gain > 0:
             broken.append(
@@ -60,51 +63,52 @@ class SamsonParams(ControllerParams):
 
 @CONTROLLERS.register("samson_time_varying")
 class SamsonTimeVarying(Controller):
-    """Samson's smooth time-periodic point stabilizer (seed 003 eqs. 46-49).
+    """Samson's smooth time-periodic point stabilizer (Samson 1993, 1995).
 
     A virtual reference cart moves on the goal's x axis, q_r = (x_r, 0, 0), v_r = (v_r, 0)
-    (eq. 46), and the robot tracks it with the Samson tracking law (eq. 49), while the cart itself
+    and the robot tracks it with Samson's tracking law, while the cart itself
     is driven home by
 
-        x_r' = v_r = -k5 x_r + g(e_p, t),   g = k_g ||e_p||^p sin(W t)       (eqs. 47-48)
+        x_r' = v_r = -k5 x_r + g(e_p, t),   g = k_g ||e_p||^p sin(W t)
 
-    with e_p = (e1, e2, e3) = T_e(q_r - q), the error in the robot frame (eq. 28, e3 in rad), so
-    ||e_p||^2 = e1^2 + e2^2 + e3^2 mixes m^2 and rad^2 as the seed does (generalized here to
-    g = k_g ||e_p||^p sin(W t); the seed has k_g = 1, p = 2, W = 1 rad/s). The velocity command is
+    with e_p = (e1, e2, e3) = T_e(q_r - q), the error in the robot frame (Kanayama's error posture, e3 in
+    rad), so ||e_p||^2 = e1^2 + e2^2 + e3^2 mixes m^2 and rad^2 as the textbook example does
+    (generalized here to g = k_g ||e_p||^p sin(W t); the example has k_g = 1, p = 2, W = 1 rad/s). The velocity command is
 
         v     = v_r cos(e3) + k1 e1
-        omega = k2 v_r (sin(e3)/e3) e2 + k3 e3                                 (eq. 49)
+        omega = k2 v_r (sin(e3)/e3) e2 + k3 e3
 
-    Derivation (the seed's eq. 49 omits omega_r, which is 0 here). With omega_r = 0 the tracking
+    Derivation (omega_r = 0 here). With omega_r = 0 the tracking
     error obeys e1' = omega e2 - v + v_r cos e3, e2' = -omega e1 + v_r sin e3, e3' = -omega, so
     the law gives e1' = omega e2 - k1 e1, e3' = -k2 v_r sinc(e3) e2 - k3 e3, and
     V = (e1^2 + e2^2)/2 + e3^2/(2 k2) has V' = -k1 e1^2 - (k3/k2) e3^2 <= 0. Where e_p != 0 the
     excitation g keeps v_r moving, which is what makes e2 observable in V' (the LaSalle argument);
     as e_p -> 0, g -> 0 and x_r -> 0 at rate k5.
 
-    Convergence is slow (seed 003 after eq. 50: smooth time-periodic laws converge at most like
-    t^-1/2). Averaging makes it quantitative near the goal, with e2 dominant: e3 is e2 v_r
+    Convergence is slow (smooth time-periodic laws converge at most like t^-1/2, Samson 1995;
+    M'Closkey & Murray 1997). Averaging makes it quantitative near the goal, with e2 dominant: e3 is e2 v_r
     filtered by the pole k3, e3 ~ -k2 v_r e2 / (k3 + i W); x_r filters g, so v_r = g iW / (k5 + iW);
     and e2' ~ v_r e3. With g = k_g |e2|^p sin(W t) the average is e2' = -(K / 2p) e2^(2p+1),
         K = p k2 k_g^2 k3 W^2 / ((k3^2 + W^2)(k5^2 + W^2)),
-    so e2^(-2p) = e2(0)^(-2p) + K t and e2 ~ t^(-1/(2p)): t^-1/4 for the seed's p = 2, the
+    so e2^(-2p) = e2(0)^(-2p) + K t and e2 ~ t^(-1/(2p)): t^-1/4 for the example's p = 2, the
     t^-1/2 bound only for p = 1 (a g that is not smooth at e_p = 0). ``excitation_power`` sets p;
     tests/test_stabilization.py checks the law and K on the kinematic plant.
 
-    Not in the seed: v_r is clipped to the command limit +-v_max. Far from the goal g grows like
+    Not in the textbook law: v_r is clipped to the command limit +-v_max. Far from the goal g grows like
     ||e_p||^2; once the robot's command saturates, e_p grows with x_r and x_r' ~ x_r^2 escapes in
     finite time (parking_samson's start (-0.6, 0.3, 0.5) did, with k_g = 2, k2 = 4 and
     v_max = 0.5 m/s). The clip keeps the virtual cart within reach and changes nothing near the goal.
 
-    Signs: the seed's (and wmrsim's) e = T_e(q_r - q); all gains positive. The reference state x_r
+    Signs: e = T_e(q_r - q), as for Kanayama's law; all gains positive. The reference state x_r
     starts at 0 (on the goal) and is advanced between calls by the held v_r, exactly as the
-    reference cart would move. Eq. 50 (dv_c/dt) is not needed: the runner's inner loop receives the
+    reference cart would move. dv_c/dt is not needed: the runner's inner loop receives the
     rate of the rate-limited command.
     """
 
     Params = SamsonParams
     description = "Samson's smooth time-periodic point stabilization (slow: a power of t)"
-    seed_reference = "seed 003 eqs. 46-49"
+    reference = ("Samson 1993, 'Time-varying feedback stabilization of car-like wheeled mobile robots' "
+                 "(IJRR); Samson 1995 (IEEE TAC)")
     task_types = ("pose",)
 
     def reset(self, context: ControllerContext) -> None:
@@ -129,10 +133,10 @@ class SamsonTimeVarying(Controller):
 
 class ChainedFormParams(ControllerParams):
     rate: float = Field(
-        1.0, gt=0, description="time scale lambda [1/s]: gains and frequency of eq. 53 times lambda (seed: 1)"
+        1.0, gt=0, description="time scale lambda [1/s]: gains and frequency of the law times lambda (1 in M'Closkey & Murray)"
     )
     length_scale: float = Field(
-        1.0, gt=0, description="length L [m] that makes eta1, eta3 dimensionless (seed: 1 m)"
+        1.0, gt=0, description="length L [m] that makes eta1, eta3 dimensionless (1 m in the textbook example)"
     )
     rho_min: float = Field(
         1e-9, gt=0, description="homogeneous norm below which the command is exactly zero [-]"
@@ -141,14 +145,14 @@ class ChainedFormParams(ControllerParams):
 
 @CONTROLLERS.register("chained_form")
 class ChainedForm(Controller):
-    """M'Closkey-Murray exponential stabilizer on the chained form (seed 003 eqs. 51-54).
+    """M'Closkey-Murray exponential stabilizer on the chained form (M'Closkey & Murray 1997).
 
-    Coordinates (eq. 51, :func:`~wmrsim.kinematics.chained_form`), in the goal frame and scaled
-    by the length L: z1 = eta1 / L, z2 = eta2 = theta, z3 = eta3 / L. Then (eq. 52)
+    Coordinates (:func:`~wmrsim.kinematics.chained_form`, Murray & Sastry 1993), in the goal frame and scaled
+    by the length L: z1 = eta1 / L, z2 = eta2 = theta, z3 = eta3 / L. Then
 
         z1' = u1 = (v - eta3 omega) / L,   z2' = u2 = omega,   z3' = z1 u2
 
-    (eta3' = eta1 omega, divided by L). The law (eqs. 53-54), time-scaled by lambda = ``rate``:
+    (eta3' = eta1 omega, divided by L). The law, time-scaled by lambda = ``rate``:
 
         u1 = lambda (-z1 + (z3 / rho) cos(lambda t))
         u2 = lambda (-z2 - (z3^2 / rho^3) sin(lambda t))
@@ -162,22 +166,22 @@ class ChainedForm(Controller):
     rho(t) <= C rho(0) exp(-gamma t). The mechanism: z1 low-pass filters (z3/rho) cos t, lagging
     it by 45 degrees, so z1 u2 contains -(z3^3/rho^4)(cos t + sin t) sin t / 2 + ..., whose average
     -(z3^3/rho^4)/4 shrinks z3. Time-scaling by lambda multiplies gamma by lambda exactly (the
-    closed loop in tau = lambda t is the seed's), and gamma(lambda = 1) = 0.119 1/s on the unit
+    closed loop in tau = lambda t is the one with lambda = 1), and gamma(lambda = 1) = 0.119 1/s on the unit
     chained form, the same from every start tried (a fit of log rho over t in [20, 60] s of an RK4
     integration; tests/test_stabilization.py fits it again on the robot). Position and heading
     errors are of order rho (z1 ~ rho cos t), so they shrink at the same rate, oscillating.
     The law is continuous at rho = 0 since |z3| <= rho^2 gives |z3|/rho <= rho and
     z3^2/rho^3 <= rho; below ``rho_min`` it returns zero.
 
-    The seed's eq. 52 prints eta3' = n1 v2: n1 is eta1 (a garbled eta). The seed's normalization
-    (L = 1 m) mixes metres and radians in rho, as does any L; L sets which counts as "large".
-    Sign convention: the seed's, all terms as printed; the heading is wrapped, so starts need
+    The textbook normalization (L = 1 m) mixes metres and radians in rho, as does any L; L sets which counts as "large".
+    Sign convention: M'Closkey and Murray's, all terms as in their law; the heading is wrapped, so starts need
     |theta - theta_goal| < pi.
     """
 
     Params = ChainedFormParams
     description = "M'Closkey-Murray homogeneous time-varying stabilization (exponential)"
-    seed_reference = "seed 003 eqs. 51-54"
+    reference = ("M'Closkey & Murray 1997, 'Exponential stabilization of driftless nonlinear control systems "
+                 "using homogeneous feedback'; chained form: Murray & Sastry 1993")
     task_types = ("pose",)
 
     def reset(self, context: ControllerContext) -> None:
@@ -197,6 +201,6 @@ class ChainedForm(Controller):
 
 
 def homogeneous_norm(pose: Pose, goal: Pose, *, length_scale: float = 1.0) -> float:
-    """rho of seed 003 eq. 54 for ``pose`` relative to ``goal`` (the chained form's distance) [-]."""
+    """The homogeneous norm rho of M'Closkey & Murray's law for ``pose`` relative to ``goal`` (the chained form's distance) [-]."""
     eta1, eta2, eta3 = chained_form(pose_in_frame(pose, goal))
     return ((eta1 / length_scale) ** 4 + eta2**4 + (eta3 / length_scale) ** 2) ** 0.25

@@ -1,4 +1,9 @@
-"""Wall following with the critically damped PD law of seed 001 ("Wall Follower")."""
+"""Wall following with a critically damped PD law on the linearized lateral error.
+
+The design is the classic one for lateral control about a straight line: linearize the unicycle's
+distance error about the wall direction (as for trajectory tracking by approximate linearization,
+Siciliano et al., "Robotics: Modelling, Planning and Control", ch. 11) and place both poles.
+"""
 
 from __future__ import annotations
 
@@ -15,7 +20,7 @@ class WallFollowerParams(ControllerParams):
     v0: float = Field(0.3, gt=0, description="constant forward speed v0 [m/s]")
     k2: float = Field(1.0, description="stiffness k2 of e'' + k1 e' + k2 e = 0 [1/s^2] (natural frequency sqrt(k2))")
     k1: float | None = Field(
-        None, description="damping k1 [1/s]; left out: sqrt(4 k2), critical damping (seed 001)"
+        None, description="damping k1 [1/s]; left out: sqrt(4 k2), critical damping"
     )
 
     @model_validator(mode="before")
@@ -44,16 +49,16 @@ class WallFollowerParams(ControllerParams):
 
 @CONTROLLERS.register("wall_follower")
 class WallFollower(Controller):
-    """Seed 001's wall follower: v = v0, omega = -k1 psi - sigma k2 e / v0, with k1 = sqrt(4 k2).
+    """Wall follower: v = v0, omega = -k1 psi - sigma k2 e / v0, with k1 = sqrt(4 k2).
 
-    Derivation (seed 001, "Wall Follower: Controller Design Example I-II"). Put the wall on the
+    Derivation (a PD design on the linearized lateral dynamics). Put the wall on the
     x axis, the robot on its left at y = d (the wall on the robot's right), heading psi relative to
     the wall. With e = d - r (r the set distance) and v = v0:
         e' = v0 sin(psi) ~ v0 psi,   e'' = v0 cos(psi) omega ~ v0 omega.
     Asking for the "damped spring" e'' + k1 e' + k2 e = 0 gives v0 omega = -k1 v0 psi - k2 e, i.e.
-    omega = -k1 psi - (k2 / v0) e, the seed's PD law. The error poles are the roots of
+    omega = -k1 psi - (k2 / v0) e, a PD law. The error poles are the roots of
     s^2 + k1 s + k2; k1^2 = 4 k2 is critical damping (double pole at -sqrt(k2), no overshoot), the
-    default here. The seed notes that a slightly under-damped k1 < sqrt(4 k2) responds faster.
+    default here. A slightly under-damped k1 < sqrt(4 k2) responds faster, with some overshoot.
     With the wall on the robot's left the picture is mirrored (e' = -v0 sin psi), which flips the
     sign of the e term: sigma = +1 for a wall on the right, -1 on the left.
 
@@ -65,7 +70,8 @@ class WallFollower(Controller):
 
     Params = WallFollowerParams
     description = "wall following with the critically damped PD law (k1 = sqrt(4 k2))"
-    seed_reference = "seed 001 'Wall Follower: Controller Design Example I-II'"
+    reference = ("PD law on the linearized lateral error e'' = v0 omega, critically damped (derived in "
+                 "wmrsim.controllers.wall); cf. Siciliano et al., ch. 11, approximate linearization")
     task_types = ("wall",)
 
     def command(self, obs: Observation, t: float) -> Twist:
