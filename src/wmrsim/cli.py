@@ -132,7 +132,43 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_BAD_INPUT if bad else EXIT_PASS
 
 
+def format_controller(name: str) -> str:
+    """``wmrsim describe NAME``: the law, its source, its conditions and every parameter.
+
+    Generated from the controller's typed parameters (Field description, unit in [...], bounds,
+    default), so it cannot drift from the code.
+    """
+    from wmrsim.controllers import CONTROLLERS
+    from wmrsim.controllers.base import describe_parameters, stability_conditions
+    from wmrsim.registry import UnknownNameError
+
+    try:
+        cls = CONTROLLERS.get(name)
+    except UnknownNameError as exc:
+        raise UsageError(str(exc)) from None
+    lines = [f"{name}: {cls.description}", f"  reference: {cls.reference or '-'}"]
+    conditions = stability_conditions(cls)
+    if conditions:
+        lines.append(f"  stability conditions (refused unless --force): {conditions}")
+    if cls.task_types:
+        lines.append(f"  tasks: {', '.join(cls.task_types)}")
+    lines.append("  parameters (controller.<name> in a scenario):")
+    for row in describe_parameters(cls):
+        lines.append(f"    {row.name} = {row.default}  [{row.unit or '-'}]  constraint: {row.constraint}")
+        lines.append(f"        {row.description}")
+        lines.append(f"        source: {row.source}")
+    return "\n".join(lines)
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    print(format_controller(args.controller))
+    return EXIT_PASS
+
+
 def cmd_list(args: argparse.Namespace) -> int:
+    if args.params:
+        print(format_controller(args.params))
+        return EXIT_PASS
     from wmrsim.controllers import CONTROLLERS
     from wmrsim.dynamics import INNER_LOOPS
     from wmrsim.robots import ROBOTS
@@ -234,6 +270,12 @@ def cmd_sweep_summarize(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def _version() -> str:
+    from wmrsim import __version__
+
+    return __version__
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's usage errors exit 2 too
         self.print_usage(sys.stderr)
@@ -243,6 +285,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="wmrsim", description="Kinematic controllers for wheeled robots against MuJoCo dynamics.")
+    parser.add_argument("--version", action="version", version=f"wmrsim {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run a scenario (a YAML path or a bundled name) and score it")
@@ -264,7 +307,13 @@ def build_parser() -> argparse.ArgumentParser:
     validate.set_defaults(func=cmd_validate)
 
     lister = sub.add_parser("list", help="bundled scenarios, controllers, inner loops, robots, tasks")
+    lister.add_argument("--params", metavar="CONTROLLER",
+                        help="one controller's parameters: default, unit, constraint, source (= wmrsim describe)")
     lister.set_defaults(func=cmd_list)
+
+    describe = sub.add_parser("describe", help="a controller's law, source, conditions and parameters")
+    describe.add_argument("controller", help="controller name (see `wmrsim list`)")
+    describe.set_defaults(func=cmd_describe)
 
     bench = sub.add_parser("bench", help="regression benchmark: run the benchmark suite, compare with the baseline")
     bench.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")

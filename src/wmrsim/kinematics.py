@@ -49,7 +49,7 @@ class Twist(NamedTuple):
 
 
 class PolarPose(NamedTuple):
-    """Polar coordinates of the goal seen from the robot (seed 000, "Coordinates Transformation").
+    """Polar coordinates of the goal seen from the robot (Aicardi et al. 1995; Siegwart & Nourbakhsh, ch. 3).
 
     rho [m]: distance to the goal; alpha [rad]: bearing of the goal from the robot's x_R axis;
     beta [rad]: -theta - alpha measured relative to the goal heading.
@@ -76,8 +76,8 @@ def sinc(x: float) -> float:
 def wheels_to_twist(w_left: float, w_right: float, *, r: float, b: float) -> Twist:
     """Differential drive forward kinematics: v = r(wR + wL)/2, omega = r(wR - wL)/(2b).
 
-    w_left, w_right [rad/s] wheel rates; r [m] wheel radius; b [m] half track (seed 001,
-    "Exercise - Open loop control", with d = 2b the distance between the wheels).
+    w_left, w_right [rad/s] wheel rates; r [m] wheel radius; b [m] half track (d = 2b is the distance between the wheels;
+    Siegwart & Nourbakhsh, "Introduction to Autonomous Mobile Robots", ch. 3, kinematic models).
     """
     return Twist(r * (w_right + w_left) / 2.0, r * (w_right - w_left) / (2.0 * b))
 
@@ -88,16 +88,18 @@ def twist_to_wheels(v: float, omega: float, *, r: float, b: float) -> tuple[floa
 
 
 def selection_matrix(theta: float, *, d: float = 0.0) -> np.ndarray:
-    """S(q) of seed 003 eq. 12: q_dot = S(q) (v, omega) for a point C at distance d ahead of P.
+    """S(q) of the kinematic model: q_dot = S(q) (v, omega) for a point C at distance d ahead of P.
 
-    With d = 0 (wmrsim's reference point P) this is the unicycle of seed 000.
+    Siciliano et al., "Robotics: Modelling, Planning and Control", ch. 11, "Kinematic model"; Fierro & Lewis 1997.
+
+    With d = 0 (wmrsim's reference point P) this is the unicycle.
     """
     c, s = math.cos(theta), math.sin(theta)
     return np.array([[c, -d * s], [s, d * c], [0.0, 1.0]])
 
 
 def constraint_matrix(theta: float, *, d: float = 0.0) -> np.ndarray:
-    """Pfaffian constraint A(q) of seed 003 eq. 11 (a 1x3 row): A(q) q_dot = 0, A(q) S(q) = 0."""
+    """Pfaffian (nonholonomic) constraint A(q) (a 1x3 row; Siciliano et al., ch. 11): A(q) q_dot = 0, A(q) S(q) = 0."""
     return np.array([[-math.sin(theta), math.cos(theta), -d]])
 
 
@@ -121,17 +123,17 @@ def integrate_unicycle(pose: Pose, v: float, omega: float, dt: float) -> Pose:
 
 
 def pose_error_in_robot_frame(pose: Pose, goal: Pose) -> tuple[float, float, float]:
-    """Goal minus pose, rotated into the robot frame: (e1, e2, e3) of seed 003 eq. 28."""
+    """Goal minus pose, rotated into the robot frame: (e1, e2, e3), the error posture of Kanayama et al. 1990."""
     c, s = math.cos(pose.theta), math.sin(pose.theta)
     dx, dy = goal.x - pose.x, goal.y - pose.y
     return (c * dx + s * dy, -s * dx + c * dy, wrap_angle(goal.theta - pose.theta))
 
 
 def polar_pose(pose: Pose, goal: Pose) -> PolarPose:
-    """(rho, alpha, beta) of seed 000 / seed 001 for a goal with arbitrary heading.
+    """(rho, alpha, beta) of the polar parking law (Aicardi et al. 1995; Siegwart & Nourbakhsh) for any goal heading.
 
     rho = |goal - P|, alpha = -theta + atan2(dy, dx), beta = -theta - alpha, where theta is measured
-    relative to the goal heading (the seed puts the goal frame at the origin with heading 0).
+    relative to the goal heading (the textbook puts the goal frame at the origin with heading 0).
     """
     dx, dy = goal.x - pose.x, goal.y - pose.y
     rho = math.hypot(dx, dy)
@@ -151,13 +153,13 @@ def pose_in_frame(pose: Pose, frame: Pose) -> Pose:
 
 
 def chained_form(pose: Pose) -> tuple[float, float, float]:
-    """Chained-form coordinates (eta1, eta2, eta3) of seed 003 eq. 51.
+    """Chained-form coordinates (eta1, eta2, eta3) (Murray & Sastry 1993; Siciliano et al., ch. 11).
 
     eta1 = x cos(theta) + y sin(theta)   [m]
     eta2 = theta                         [rad]
     eta3 = x sin(theta) - y cos(theta)   [m]
 
-    Along the unicycle q_dot = (v cos(theta), v sin(theta), omega) these obey (seed 003 eq. 52)
+    Along the unicycle q_dot = (v cos(theta), v sin(theta), omega) these obey
     eta1' = v1, eta2' = v2, eta3' = eta1 v2 with v1 = v - eta3 omega, v2 = omega:
       eta1' = v cos^2 + v sin^2 + (-x sin(theta) + y cos(theta)) omega = v - eta3 omega,
       eta3' = v cos sin - v sin cos + (x cos(theta) + y sin(theta)) omega = eta1 omega.
@@ -180,7 +182,7 @@ def chained_form_inverse(eta: tuple[float, float, float]) -> Pose:
 
 
 def twist_to_chained_inputs(eta: tuple[float, float, float], twist: Twist) -> tuple[float, float]:
-    """Chained-form inputs (v1 [m/s], v2 [rad/s]) = (v - eta3 omega, omega) (seed 003 eq. 52)."""
+    """Chained-form inputs (v1 [m/s], v2 [rad/s]) = (v - eta3 omega, omega) of the chained form."""
     return (twist.v - eta[2] * twist.omega, twist.omega)
 
 

@@ -38,7 +38,7 @@ class Polyline:
 class Arc:
     """A circular arc: centre (x, y) [m], radius [m], from angle ``start`` to ``end`` [rad] (CCW).
 
-    The goalkeeper law of seed 004 keeps the robot on such an arc of radius d around the goal.
+    The goalkeeper law (Indiveri 2002, RoboCamp notes) keeps the robot on such an arc of radius d around the goal.
     """
 
     center: tuple[float, float]

@@ -2,19 +2,20 @@
 
 Two kinds, each with its own registry of typed specifications picked by ``type`` in a scenario:
 
-- :data:`PATHS` -- geometric paths (seed 003 "Path Following"): ``line``, ``circle`` and
+- :data:`PATHS` -- geometric paths for path following (Samson 1995): ``line``, ``circle`` and
   ``polyline`` (waypoints joined by tangent arcs). A path answers, for any point, the closest point
   D, the signed distance b, the path heading and the curvature mu(s).
-- :data:`TRAJECTORIES` -- time-parametrized references (seed 003 eq. 27): the same three paths
-  travelled under a timing law s(t) (constant speed, a cubic polynomial or LSPB, seed 000
-  "Trajectory generation"), and ``figure_eight`` (a lemniscate of Gerono). A trajectory gives
+- :data:`TRAJECTORIES` -- time-parametrized references (the reference unicycle of
+  Kanayama et al. 1990): the same three paths
+  travelled under a timing law s(t) (constant speed, a cubic polynomial or LSPB; Siciliano et al., ch. 4,
+  "Trajectory planning"), and ``figure_eight`` (a lemniscate of Gerono). A trajectory gives
   x_r, y_r, theta_r, v_r, omega_r and their time derivatives analytically.
 
 Conventions (DESIGN.md): SI units, angles in rad from +x counter-clockwise. Arc length s [m]
 increases along the path's direction. The signed distance b [m] of a point is positive when the
 point lies to the LEFT of the path (seen along its direction); the curvature mu [1/m] is positive
-where the path turns left (counter-clockwise). With these signs the path-following error model of
-seed 003 eq. 42 reads b' = v sin(e_theta), e_theta' = omega - v cos(e_theta) mu / (1 - mu b), with
+where the path turns left (counter-clockwise). With these signs the Frenet-frame path-following error
+model (Samson 1995) reads b' = v sin(e_theta), e_theta' = omega - v cos(e_theta) mu / (1 - mu b), with
 e_theta = theta - path heading.
 """
 
@@ -71,7 +72,7 @@ class PathPoint:
 
 @dataclass(frozen=True)
 class ReferenceSample:
-    """The reference unicycle of seed 003 eq. 27 at time t [s].
+    """The reference unicycle (Kanayama et al. 1990) at time t [s].
 
     Pose (x, y, theta) [m, m, rad], velocities v [m/s], omega [rad/s] and their time derivatives
     dv [m/s^2], domega [rad/s^2]. The position derivatives follow from x' = v cos(theta),
@@ -103,7 +104,7 @@ class ReferenceSample:
 
 @dataclass(frozen=True)
 class PathSample:
-    """The closest point D of the path to P and the errors of seed 003 eq. 42.
+    """The closest point D of the path to P and the Frenet-frame errors (Samson 1995).
 
     s [m] arc length of D; (x, y) [m] position of D; heading [rad] of the path at D; curvature
     mu [1/m] at D (+ turning left); b [m] signed distance of P (+ left of the path);
@@ -352,7 +353,7 @@ class PolylinePath(Path):
 
 
 # ----------------------------------------------------------------------------------------------
-# timing laws s(t) (seed 000 "Trajectory generation")
+# timing laws s(t) (Siciliano et al., ch. 4 "Trajectory planning"; Spong et al., LSPB)
 # ----------------------------------------------------------------------------------------------
 class TimingLaw(ABC):
     """A scalar timing law s(t) [m]: returns (s, s', s'') at time t [s]."""
@@ -372,7 +373,7 @@ class ConstantSpeed(TimingLaw):
 
 
 class CubicTiming(TimingLaw):
-    """Cubic polynomial from rest to rest: s = s0 + D (3 tau^2 - 2 tau^3), tau = t / T (seed 000).
+    """Cubic polynomial from rest to rest: s = s0 + D (3 tau^2 - 2 tau^3), tau = t / T (Siciliano et al., ch. 4).
 
     The cubic with s(0) = s0, s(T) = s0 + D and s'(0) = s'(T) = 0. Holds s0 before 0 and s0 + D after T.
     """
@@ -391,7 +392,7 @@ class CubicTiming(TimingLaw):
 
 
 class LSPBTiming(TimingLaw):
-    """Linear segment with parabolic blends, rest to rest (seed 000).
+    """Linear segment with parabolic blends, rest to rest (LSPB; trapezoidal velocity profile).
 
     Accelerate at a = V / t_b for t_b = T - D / V, cruise at V, decelerate at -a. Needs
     D / T < V <= 2 D / T (V = 2 D / T is the bang-bang profile with no cruise).
@@ -427,7 +428,7 @@ class LSPBTiming(TimingLaw):
 # time-parametrized references
 # ----------------------------------------------------------------------------------------------
 class ReferenceTrajectory(ABC):
-    """A reference unicycle q_r(t), v_r(t) (seed 003 eq. 27)."""
+    """A reference unicycle q_r(t), v_r(t) (Kanayama et al. 1990)."""
 
     @abstractmethod
     def sample(self, t: float) -> ReferenceSample:

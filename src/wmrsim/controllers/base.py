@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import inspect
+import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import annotated_types
 from pydantic import BaseModel, ConfigDict
+from pydantic_core import PydanticUndefined
 
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandLimits
@@ -81,3 +85,56 @@ class Controller(ABC):
     @abstractmethod
     def command(self, obs: Observation, t: float) -> Twist:
         """The commanded twist (v [m/s], omega [rad/s]) before limits are applied."""
+
+
+_UNIT = re.compile(r"\s*\[([^\]]+)\]")
+_BOUNDS = ((annotated_types.Gt, "gt", ">"), (annotated_types.Ge, "ge", ">="),
+           (annotated_types.Lt, "lt", "<"), (annotated_types.Le, "le", "<="))
+
+
+@dataclass(frozen=True)
+class ParameterInfo:
+    """One controller parameter as ``wmrsim describe`` prints it, read from the typed ``Params``.
+
+    ``unit`` is the first ``[...]`` of the Field description ("-" for dimensionless, "" when the
+    parameter is structured, e.g. a list of segments); ``constraint`` the Field's bounds (refused
+    on load); ``source`` the Field's ``json_schema_extra["source"]`` or else the controller's
+    ``reference``.
+    """
+
+    name: str
+    default: str
+    unit: str
+    constraint: str
+    description: str
+    source: str
+
+
+def describe_parameters(controller: type[Controller]) -> list[ParameterInfo]:
+    """The parameters of ``controller`` with default, unit, constraint and source (cannot drift)."""
+    rows = []
+    for name, field in controller.Params.model_fields.items():
+        text = field.description or ""
+        match = _UNIT.search(text)
+        unit = match.group(1) if match else ""
+        description = (_UNIT.sub("", text, count=1) if match else text).strip()
+        bounds = [f"{op} {getattr(item, attr)}" for item in field.metadata
+                  for kind, attr, op in _BOUNDS if isinstance(item, kind)]
+        if field.default is PydanticUndefined:
+            default = "(required)"
+        else:
+            default = "(derived)" if field.default is None else repr(field.default)
+        extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+        if re.search(rf"\b{re.escape(name)}\b", stability_conditions(controller)):
+            bounds.append("stability condition")
+        rows.append(ParameterInfo(name, default, unit, ", ".join(bounds) or "-", description,
+                                  str(extra.get("source") or controller.reference)))
+    return rows
+
+
+def stability_conditions(controller: type[Controller]) -> str:
+    """What ``violated_conditions`` checks (its docstring); refused unless ``--force``. "" if none."""
+    method = controller.Params.violated_conditions
+    if method is ControllerParams.violated_conditions:
+        return ""
+    return " ".join((inspect.getdoc(method) or "").split())

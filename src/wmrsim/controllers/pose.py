@@ -17,10 +17,13 @@ from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, 
 from wmrsim.kinematics import Pose, Twist, polar_pose, pose_error_in_robot_frame, wrap_angle
 
 
+SIEGWART_GAINS = "Siegwart & Nourbakhsh, Introduction to Autonomous Mobile Robots, ch. 3: the example gains k = (3, 8, -1.5)"
+
+
 class PolarPoseParams(ControllerParams):
-    k_rho: float = Field(3.0, description="distance gain [1/s]")
-    k_alpha: float = Field(8.0, description="bearing gain [1/s]")
-    k_beta: float = Field(-1.5, description="goal-heading gain [1/s]")
+    k_rho: float = Field(3.0, description="distance gain [1/s]", json_schema_extra={"source": SIEGWART_GAINS})
+    k_alpha: float = Field(8.0, description="bearing gain [1/s]", json_schema_extra={"source": SIEGWART_GAINS})
+    k_beta: float = Field(-1.5, description="goal-heading gain [1/s]", json_schema_extra={"source": SIEGWART_GAINS})
     rho_terminal: float = Field(
         0.005, gt=0, description="distance [m] below which the terminal (heading) phase takes over"
     )

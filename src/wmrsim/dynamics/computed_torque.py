@@ -1,10 +1,12 @@
-"""Computed-torque velocity tracking (seed 003 eqs. 23-26 and 30).
+"""Computed-torque velocity tracking of the reduced (constrained) dynamics.
 
-u = dv_c/dt + K_c (v_c - v)                       (seed 003 eq. 30)
-tau = Bbar^-1 (Mbar u + Vbar v + Fbar)            (seed 003 eq. 25)
+u = dv_c/dt + K_c (v_c - v)                       (the velocity-tracking input)
+tau = Bbar^-1 (Mbar u + Vbar v + Fbar)            (computed torque)
 
 with Mbar = S^T M S, Vbar v = S^T (M S_dot v + c(q, q_dot)), Fbar = -S^T qfrc_passive and
-Bbar = S^T B (seed 003 eqs. 23-24). ``model: mjcf`` forms them from MuJoCo (M from ``mj_fullM``,
+Bbar = S^T B: the reduced dynamics of the nonholonomic platform (Fierro & Lewis 1997, "Control of
+a nonholonomic mobile robot: backstepping kinematics into dynamics"; Canudas de Wit, Siciliano &
+Bastin (eds.), "Theory of Robot Control", 1996, part II). ``model: mjcf`` forms them from MuJoCo (M from ``mj_fullM``,
 c from ``qfrc_bias``); ``model: analytic`` uses the closed form below with the parameters the robot
 adapter read from the compiled MJCF.
 """
@@ -60,8 +62,9 @@ def reduced_dynamics_mjcf(
 def reduced_dynamics_analytic(p: DiffDriveParams, twist: Twist) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closed-form (Mbar, Vbar v + Fbar, Bbar) of a differential drive about P.
 
-    Seed 003 eqs. 20-24 with the reference point moved to P (S(q) of eq. 12 with d = 0, chassis
-    centre of mass d_c ahead of P) and seed 004's wheel terms (I_w on the axles, I_m, m_w):
+    The Lagrangian model of Fierro & Lewis 1997 with the reference point moved to P (S(q) with
+    d = 0, chassis centre of mass d_c ahead of P) and the wheel terms of the wheel-coordinate model
+    (I_w on the axles, I_m, m_w; Indiveri 2002, RoboCamp notes; Canudas de Wit et al. 1996):
       Mbar = diag(m + 2 I_w / r^2,  I + 2 I_w b^2 / r^2)
       Vbar v = (-m_c d_c omega^2,  m_c d_c v omega)          (centripetal / Coriolis of the chassis)
       Fbar = (2 c v / r^2,  2 c b^2 omega / r^2)              (viscous wheel friction c)
@@ -78,10 +81,10 @@ def reduced_dynamics_analytic(p: DiffDriveParams, twist: Twist) -> tuple[np.ndar
 
 @INNER_LOOPS.register("computed_torque")
 class ComputedTorque(InnerLoop):
-    """Model-based velocity tracking: seed 003 eqs. 25 and 30."""
+    """Model-based velocity tracking: computed torque on the reduced dynamics (Fierro & Lewis 1997)."""
 
     Params = ComputedTorqueParams
-    description = "computed torque: tau = Bbar^-1 (Mbar u + Vbar v + Fbar), seed 003 eqs. 25, 30"
+    description = "computed torque: tau = Bbar^-1 (Mbar u + Vbar v + Fbar) (Fierro & Lewis 1997)"
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
         super().reset(model, data, robot)

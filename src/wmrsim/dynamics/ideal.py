@@ -1,7 +1,7 @@
 """The ideal inner loop: perfect velocity tracking, used by ``plant: kinematic``.
 
-Seed 003 (after eq. 30) calls u = v_c "perfect velocity tracking" and warns it cannot be assured on
-the real cart; with this loop the runner integrates q_dot = S(q) v_c exactly instead of stepping MuJoCo.
+Fierro & Lewis 1997 call u = v_c "perfect velocity tracking" and warn it cannot be assured on
+a real cart; with this loop the runner integrates q_dot = S(q) v_c exactly instead of stepping MuJoCo.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 A Robot adapts one MJCF model. It is bound once to the compiled model (names resolved to indices)
 and then reads pose and velocity from MjData, maps the pseudo-velocity (v, omega) to generalized
-velocities (the S(q) of seed 003 eq. 10 over MuJoCo's whole qvel), and maps actuator inputs to
+velocities (the S(q) of the kinematic model, Siciliano et al. ch. 11, over MuJoCo's whole qvel), and maps actuator inputs to
 generalized forces (B). Nothing outside ``robots/`` knows how many wheels a robot has.
 """
 

@@ -18,7 +18,8 @@ from wmrsim.robots.base import ROBOTS, Robot
 class DiffDriveParams:
     """Physical parameters of a differential drive, read from the compiled MJCF.
 
-    Seed 004's wheel-coordinate model names: m_c, I_c, d_c for the chassis (everything but the
+    The names of the wheel-coordinate dynamic model (Indiveri 2002, RoboCamp notes; Canudas de
+    Wit et al. 1996): m_c, I_c, d_c for the chassis (everything but the
     wheels: mass [kg], yaw inertia about its own centre of mass [kg m^2], distance of that centre
     ahead of P [m]); m_w, I_w, I_m for each wheel (mass, inertia about the axle including motor
     armature, inertia about a vertical diameter); r wheel radius [m]; b half track [m];
@@ -37,19 +38,19 @@ class DiffDriveParams:
 
     @property
     def m(self) -> float:
-        """Total mass m = m_c + 2 m_w [kg] (seed 004)."""
+        """Total mass m = m_c + 2 m_w [kg]."""
         return self.m_c + 2.0 * self.m_w
 
     @property
     def d(self) -> float:
-        """Distance [m] from P to the centre of mass of the whole robot (seed 003's d)."""
+        """Distance [m] from P to the centre of mass of the whole robot (the d of Fierro & Lewis 1997)."""
         return self.m_c * self.d_c / self.m
 
     @property
-    def I(self) -> float:  # noqa: E743 - the seeds' name
+    def I(self) -> float:  # noqa: E743 - the literature's name
         """Yaw inertia [kg m^2] of the rigid robot about the vertical through P.
 
-        Seed 004 writes I = I_c + 2 m_w (d^2 + b^2) + 2 I_m about the chassis centre; moved to P
+        The wheel-coordinate model writes I = I_c + 2 m_w (d^2 + b^2) + 2 I_m about the chassis centre; moved to P
         (wheels on the axle through P) it is I_c + m_c d_c^2 + 2 (m_w b^2 + I_m).
         """
         return self.I_c + self.m_c * self.d_c**2 + 2.0 * (self.m_w * self.b**2 + self.I_m)
@@ -140,8 +141,8 @@ class DiffDrive(Robot):
     def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
         """S over qvel: free-joint linear velocity in world axes, angular in the base frame, wheels.
 
-        Seed 003 eq. 12 with d = 0 (P is the reference point), extended by the wheel rows
-        (1/r, -b/r) and (1/r, b/r) of seed 004's S(q).
+        The unicycle's S(q) with d = 0 (P is the reference point), extended by the wheel rows
+        (1/r, -b/r) and (1/r, b/r) of the wheel-coordinate model.
         """
         theta = (pose or self.pose(data)).theta
         r, b = self.params.r, self.params.b
