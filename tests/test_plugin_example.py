@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -39,8 +40,10 @@ def plugin_path(tmp_path_factory) -> Path:
     if not _can_build_wheels():
         pytest.skip("building the example offline needs setuptools>=70.1 (pip install -e '.[test]')")
     target = tmp_path_factory.mktemp("plugin_site")
+    source = tmp_path_factory.mktemp("plugin_src") / EXAMPLE.name  # setuptools writes build/ next to the source
+    shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--no-build-isolation",
-                    "--target", str(target), str(EXAMPLE)], check=True, capture_output=True, text=True)
+                    "--target", str(target), str(source)], check=True, capture_output=True, text=True)
     return target
 
 
