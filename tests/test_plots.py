@@ -71,6 +71,38 @@ def test_task_shapes_from_the_overlays_hook_are_drawn(short_run, tmp_path, monke
     scenario, result = short_run
     plots.write_plots(scenario, [result.cases[0].trajectory], tmp_path)
     image = iio.imread(tmp_path / "xy.png")
-    blend = lambda rgba: tuple(0.6 * np.array(rgba[:3]) + 0.4) + (1.0,)  # noqa: E731  (alpha 0.6 on white)
+    blend = lambda rgba: tuple(0.45 * np.array(rgba[:3]) + 0.55) + (1.0,)  # noqa: E731  (alpha 0.45 on white)
     assert _has_colour(image, blend(ARC_RGBA)) and _has_colour(image, blend(REFERENCE_RGBA))
     assert not _has_colour(image, GOAL_RGBA), "the hook replaced the goal arrow"
+
+
+def _axes_region(image: np.ndarray) -> np.ndarray:
+    """The plot area only: the legend sits outside the axes on the right (x > ~70 % of the width)."""
+    return image[:, : int(0.7 * image.shape[1])]
+
+
+def test_kinematic_plant_path_shows_where_it_lies_under_the_mujoco_path(written, short_run):
+    """The two paths of the short run nearly coincide (kinematic_deviation of mm); the kinematic
+    plant is drawn as a wider light band beneath, so its colour shows beside the MuJoCo path."""
+    from matplotlib import colormaps
+
+    scenario, result = short_run
+    assert result.cases[0].metrics["kinematic_deviation"] < 0.01  # they do lie on top of each other
+    image = _axes_region(iio.imread(written[0] / "xy.png"))
+    band = plots._lighten(colormaps["tab10"](0), plots.KINEMATIC_LIGHTEN)
+    assert _has_colour(image, band, tol=6, at_least=300), "the kinematic plant's path is hidden"
+    assert _has_colour(image, colormaps["tab10"](0), at_least=100), "the MuJoCo path is hidden"
+
+
+def test_cases_with_the_same_path_can_be_told_apart(short_run, tmp_path):
+    """Two cases with identical paths: the later one must not hide the earlier one."""
+    from matplotlib import colormaps
+
+    scenario, result = short_run
+    traj = result.cases[0].trajectory
+    start = scenario.starts[0]
+    plots.plot_xy(scenario, [(0, start, traj, None), (1, start, traj, None)], tmp_path / "xy.png")
+    image = _axes_region(iio.imread(tmp_path / "xy.png"))
+    for i in (0, 1):
+        assert _has_colour(image, colormaps["tab10"](i), tol=8, at_least=15), f"case {i} cannot be seen"
+    assert plots.MARKERS[0] != plots.MARKERS[1]

@@ -3,7 +3,11 @@
 Four figures, all cases of one scenario on each (case i has the i-th colour everywhere):
 
 - ``xy.png``: the path of P against the task's shapes (goal arrow, reference, arc) from
-  ``Task.overlays(0)``, with the kinematic plant's path of the same case dashed;
+  ``Task.overlays(0)``. Layers, bottom to top: the reference (wide, faint), the kinematic plant's
+  path of each case (a wider, light band in the case's colour, so it shows as a halo where it lies
+  under the MuJoCo path and as its own band where the two part), the MuJoCo path (thin, solid),
+  and markers every ~9 % of the axes along each path, a different marker per case and staggered
+  between cases, so that cases whose paths coincide can still be told apart;
 - ``errors.png``: the task's error signals over time (``signals.error_signals``);
 - ``velocities.png``: commanded (dashed) against measured (solid) v and omega: the inner loop;
 - ``torques.png``: the wheel torques with their limits.
@@ -52,6 +56,19 @@ def _color(i: int) -> Any:
     return colormaps["tab10"](i % 10)
 
 
+#: one marker per case (cycled), drawn along the path and in the legend
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
+#: the kinematic plant's band: width [pt] and how far its colour is mixed towards white
+KINEMATIC_WIDTH, KINEMATIC_LIGHTEN = 5.0, 0.55
+PATH_WIDTH = 1.4
+
+
+def _lighten(color: Any, amount: float) -> tuple[float, float, float, float]:
+    """``color`` mixed with white: amount 0 keeps it, 1 gives white (opaque, so z-order decides)."""
+    r, g, b = color[:3]
+    return (r + (1 - r) * amount, g + (1 - g) * amount, b + (1 - b) * amount, 1.0)
+
+
 def _case_label(i: int, case: dict[str, Any] | None) -> str:
     verdict = ""
     if case is not None:
@@ -81,12 +98,20 @@ def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dic
             ax.plot([x], [y], "o", ms=9, color=shape.rgba, label=shape.label, zorder=4)
         elif isinstance(shape, (Polyline, Arc)):
             xy = shape.xy()
-            ax.plot(xy[:, 0], xy[:, 1], "-", lw=2.5, color=shape.rgba, alpha=0.6, label=shape.label, zorder=1)
-    for i, start, traj, case in cases:
+            ax.plot(xy[:, 0], xy[:, 1], "-", lw=1.8 * KINEMATIC_WIDTH, color=shape.rgba, alpha=0.45,
+                    solid_capstyle="butt", label=shape.label, zorder=1)
+    step = 0.09  # marker spacing, a fraction of the axes diagonal
+    for k, (i, start, traj, case) in enumerate(cases):
         color = _color(i)
-        ax.plot(traj.x, traj.y, "-", lw=1.6, color=color, label=_case_label(i, case), zorder=3)
+        marker = MARKERS[i % len(MARKERS)]
+        ax.plot(traj.x, traj.y, "-", lw=PATH_WIDTH, color=color, zorder=3)
+        ax.plot(traj.x, traj.y, ls="none", marker=marker, ms=5, mfc=color, mec="white", mew=0.6, zorder=4,
+                markevery=(step * (0.15 + 0.85 * k / max(len(cases), 1)), step))
+        ax.plot([], [], "-", lw=PATH_WIDTH, color=color, marker=marker, ms=5, mec="white", mew=0.6,
+                label=_case_label(i, case))
         if traj.kinematic is not None:
-            ax.plot(traj.kinematic[:, 0], traj.kinematic[:, 1], "--", lw=0.9, color=color, alpha=0.7, zorder=2)
+            ax.plot(traj.kinematic[:, 0], traj.kinematic[:, 1], "-", lw=KINEMATIC_WIDTH,
+                    color=_lighten(color, KINEMATIC_LIGHTEN), solid_capstyle="round", zorder=2)
         ax.plot([start.x], [start.y], "o", ms=6, mfc="white", mec=color, mew=1.5, zorder=5)
         ax.annotate("", xy=(start.x + 0.2 * np.cos(start.theta), start.y + 0.2 * np.sin(start.theta)),
                     xytext=(start.x, start.y), arrowprops=dict(arrowstyle="->", lw=1.2, color=color))
@@ -94,7 +119,8 @@ def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dic
         ax.plot([traj.x[-1]], [traj.y[-1]], "X" if diverged else "s", ms=8 if diverged else 5,
                 color="red" if diverged else color, zorder=5)
     if any(traj.kinematic is not None for _, _, traj, _ in cases):
-        ax.plot([], [], "--", lw=0.9, color="grey", label="kinematic plant")
+        ax.plot([], [], "-", lw=KINEMATIC_WIDTH, color=_lighten((0.3, 0.3, 0.3), KINEMATIC_LIGHTEN),
+                label="kinematic plant (light band)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.4)
     ax.set_xlabel("x [m]")
