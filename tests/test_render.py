@@ -176,7 +176,7 @@ def test_text_is_drawn_in_the_top_left_corner_only():
 
 def test_bad_options_are_refused_with_the_expected_values(short_run, tmp_path):
     scenario, traj, start = _case(short_run)
-    with pytest.raises(render.RenderError, match="top_down, tracking, free"):
+    with pytest.raises(render.RenderError, match="top_down, tracking, free, arena"):
         render.VideoOptions(camera="side")
     with pytest.raises(render.RenderError, match="positive"):
         render.VideoOptions(fps=0.0)
@@ -228,3 +228,64 @@ def test_trail_follows_the_recorded_path_one_point_per_centimetre(short_run):
     length = np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y)))
     assert len(idx) == pytest.approx(length / 0.01, abs=2)
     assert len(render.trail_samples(traj, spacing=1e-6, max_points=50)) <= 51
+
+
+class _Path:
+    """A stand-in for a Trajectory: frame_region reads only t, x and y."""
+
+    def __init__(self, x, y):
+        self.x, self.y = np.asarray(x, float), np.asarray(y, float)
+        self.t = np.linspace(0.0, 1.0, len(self.x))
+
+
+class _NoShapes:
+    def overlays(self, t):
+        return []
+
+
+def test_top_down_frames_the_covered_region_and_scales_with_it():
+    """The framed extent is the path's bounding box plus the margin, and the camera distance
+    grows in proportion to it: a 6 m path is filmed from 4x as far as a 1.5 m one."""
+    fovy, aspect = 45.0, 640 / 480
+    distances = []
+    for length in (1.5, 6.0):
+        center, half = render.frame_region(_Path([0.0, length], [1.0, 1.0 + length / 2]), _NoShapes(), margin=0.0,
+                                           min_half=0.1)
+        np.testing.assert_allclose(center, [length / 2, 1.0 + length / 4])
+        np.testing.assert_allclose(half, [length / 2, length / 4])
+        cam = render.top_down_camera(center, half, fovy_deg=fovy, aspect=aspect)
+        visible_half_height = cam.distance * math.tan(math.radians(fovy) / 2)
+        # the wider side fits exactly: x spans the frame's width, y lies inside its height
+        assert visible_half_height * aspect == pytest.approx(half[0])
+        assert visible_half_height >= half[1]
+        assert (cam.lookat[0], cam.lookat[1], cam.elevation) == (center[0], center[1], -90.0)
+        distances.append(cam.distance)
+    assert distances[1] / distances[0] == pytest.approx(4.0)
+    # a robot that barely moves: the frame keeps min_half, the goal arrow counts too
+    center, half = render.frame_region(_Path([0.0, 0.01], [0.0, 0.0]), _NoShapes())
+    np.testing.assert_allclose(half, [render.FRAME_MIN_HALF] * 2)
+    task = type("T", (), {"overlays": lambda self, t: [Arrow(Pose(2.0, 0.0, 0.0), length=0.3)]})()
+    center, half = render.frame_region(_Path([0.0, 0.01], [0.0, 0.0]), task)
+    assert center[0] - half[0] <= -render.FRAME_MARGIN + 1e-12 and center[0] + half[0] >= 2.3 + render.FRAME_MARGIN - 1e-12
+
+
+def test_top_down_shows_robot_and_goal_large_and_inside_the_frame(short_run):
+    """Against the arena's fixed 7 m camera, the framed top-down view shows the same robot and goal
+    arrow at least 10x larger in pixels, and never cuts the robot at the frame's edge."""
+    scenario, traj, start = _case(short_run)
+
+    def pixels(camera):
+        frames = list(render.render_frames(scenario, traj, start=start,
+                                           options=render.VideoOptions(camera=camera, fps=2.0, text=False, fast=True)))
+        img = np.stack(frames).astype(int)
+        red = (img[..., 0] > 150) & (img[..., 1] < 90) & (img[..., 2] < 90)  # the chassis
+        green = (img[..., 1] > 90) & (img[..., 0] < 80) & (img[..., 2] < 80)  # the goal arrow
+        return red, green
+
+    red_top, green_top = pixels("top_down")
+    red_arena, green_arena = pixels("arena")
+    assert red_arena.sum(axis=(1, 2)).min() > 0 and green_arena.sum() > 0
+    assert red_top.sum(axis=(1, 2)).min() > 10 * red_arena.sum(axis=(1, 2)).max()
+    assert green_top.sum() > 10 * green_arena.sum()
+    edges = np.concatenate([red_top[:, 0, :], red_top[:, -1, :], red_top[:, :, 0], red_top[:, :, -1]], axis=1)
+    assert not edges.any(), "the robot is cut by the frame's edge"

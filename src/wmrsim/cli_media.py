@@ -37,8 +37,9 @@ def _xy(text: str) -> tuple[float, float]:
 def add_video_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("video (MP4 needs pip install 'wmrsim[video]')")
     group.add_argument("--case", type=int, default=0, help="which case to render (default 0)")
-    group.add_argument("--camera", default="top_down", choices=["top_down", "top-down", "tracking", "free"],
-                       help="the arena's top-down camera, the robot's tracking camera, or a free orbit camera")
+    group.add_argument("--camera", default="top_down", choices=["top_down", "top-down", "tracking", "free", "arena"],
+                       help="straight down on the region the robot covers, the robot's tracking camera, a free "
+                            "orbit camera, or the arena's fixed camera (the whole floor)")
     group.add_argument("--size", type=_size, default=(640, 480), metavar="WxH", help="resolution (default 640x480)")
     group.add_argument("--fps", type=float, default=30.0, help="frames per second, resampled from the run (default 30)")
     group.add_argument("--azimuth", type=float, default=90.0, help="free camera azimuth [deg] (default 90)")

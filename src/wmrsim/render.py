@@ -47,7 +47,7 @@ from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
 from wmrsim.world import MARKER_GROUP, build_world
 
-CAMERAS = ("top_down", "tracking", "free")
+CAMERAS = ("top_down", "tracking", "free", "arena")
 VIDEO_SUFFIXES = (".mp4", ".gif")
 GL_BACKENDS = ("egl", "osmesa")
 #: renders with at least this many frames show a progress bar (on a terminal)
@@ -64,6 +64,10 @@ TRAIL_RGBA = (0.1, 0.35, 0.9, 1.0)
 FAST_SHADOWSIZE = 1024
 #: height [m] of floor overlays above the floor plane (clear of z-fighting, under the robot)
 OVERLAY_Z = 0.004
+#: ``top_down`` framing: margin [m] around the covered region (the robot's footprint and a bit),
+#: and the smallest half-extent [m] shown, so a robot that barely moves is not filmed in close-up
+FRAME_MARGIN = 0.35
+FRAME_MIN_HALF = 0.75
 
 
 class RenderError(Exception):
@@ -82,8 +86,9 @@ class BackendUnavailable(RenderError):
 class VideoOptions:
     """What a video looks like.
 
-    ``camera``: ``top_down`` (the arena's fixed camera), ``tracking`` (the robot's camera, which
-    follows it) or ``free`` (orbit camera: ``azimuth`` and ``elevation`` [deg], ``distance`` [m]
+    ``camera``: ``top_down`` (straight down, framing the region the case covers: its path and the
+    task's shapes, see :func:`frame_region`), ``arena`` (the arena's fixed camera, 7 m up, the
+    whole floor), ``tracking`` (the robot's camera, which follows it) or ``free`` (orbit camera: ``azimuth`` and ``elevation`` [deg], ``distance`` [m]
     from ``lookat`` (x, y) [m]; unset distance and lookat frame the whole path).
     ``width`` x ``height`` [px] at most the model's offscreen buffer (1280 x 960); ``fps`` [1/s].
     ``progress``: None shows a bar for long renders on a terminal. ``fast``: a 1024 shadow map and
@@ -173,8 +178,46 @@ class Replay:
         mujoco.mj_forward(self.model, self.data)
 
 
+def frame_region(traj: Trajectory, task: Task, *, margin: float = FRAME_MARGIN,
+                 min_half: float = FRAME_MIN_HALF) -> tuple[np.ndarray, np.ndarray]:
+    """(centre (x, y), half-extents (hx, hy)) [m] of what a case covers on the floor.
+
+    The bounding box of the recorded path of P and of the task's shapes (goal arrow, reference,
+    arc) at nine times over the run, grown by ``margin`` on every side (the robot's footprint),
+    and each half-extent at least ``min_half``.
+    """
+    points = [np.column_stack([traj.x, traj.y])]
+    for t in np.linspace(float(traj.t[0]), float(traj.t[-1]), 9):
+        for shape in task.overlays(float(t)):
+            if isinstance(shape, Arrow):
+                points.append(np.array([shape.pose[:2], shape.tip()], dtype=float))
+            elif isinstance(shape, (Polyline, Arc)):
+                points.append(np.asarray(shape.xy(), dtype=float).reshape(-1, 2))
+    xy = np.concatenate(points)
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    low, high = xy.min(axis=0), xy.max(axis=0)
+    return (low + high) / 2.0, np.maximum((high - low) / 2.0 + margin, min_half)
+
+
+def top_down_camera(center: np.ndarray, half: np.ndarray, *, fovy_deg: float, aspect: float) -> mujoco.MjvCamera:
+    """A camera straight down on ``center`` (+x right, +y up) at the distance that fits ``half``.
+
+    The floor seen at distance d spans d tan(fovy/2) vertically and aspect times that
+    horizontally (aspect = width / height), so d = max(hy, hx / aspect) / tan(fovy/2).
+    """
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = [float(center[0]), float(center[1]), 0.0]
+    cam.azimuth, cam.elevation = 90.0, -90.0
+    cam.distance = max(float(half[1]), float(half[0]) / aspect) / math.tan(math.radians(fovy_deg) / 2.0)
+    return cam
+
+
 def _camera(replay: Replay, options: VideoOptions) -> str | mujoco.MjvCamera:
     model = replay.model
+    if options.camera == "top_down":
+        center, half = frame_region(replay.traj, replay.task)
+        return top_down_camera(center, half, fovy_deg=model.vis.global_.fovy, aspect=options.width / options.height)
     if options.camera == "free":
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -187,7 +230,7 @@ def _camera(replay: Replay, options: VideoOptions) -> str | mujoco.MjvCamera:
         cam.distance = options.distance if options.distance is not None else 1.5 * half / math.tan(fovy / 2.0)
         cam.azimuth, cam.elevation = options.azimuth, options.elevation
         return cam
-    name = f"{replay.robot.prefix}tracking" if options.camera == "tracking" else options.camera
+    name = {"tracking": f"{replay.robot.prefix}tracking", "arena": "top_down"}[options.camera]
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
         cameras = [model.camera(i).name for i in range(model.ncam)]
         raise RenderError(f"camera {options.camera!r}: the world has no camera {name!r} (cameras: {', '.join(cameras)})")
