@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def main() -> int:
         if scenario.controller.type == "chained_form":
             poses = zip(traj.x[::step], traj.y[::step], traj.theta[::step])
             rho = np.array([homogeneous_norm(Pose(x, y, th), goal) for x, y, th in poses])
-            late = t > 10.0
+            late = t > min(10.0, t[-1] / 2)  # past the transient
             slope, offset = np.polyfit(t[late], np.log(rho[late]), 1)
             ax.semilogy(t, rho, color=colour, ls="--", lw=1, label="chained_form: rho")
             ax.semilogy(t, np.exp(offset + slope * t), color="k", ls="--", lw=0.8,
@@ -64,6 +65,7 @@ def main() -> int:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out, dpi=120)
     print(f"wrote {args.out}")
     return 0
