@@ -48,7 +48,8 @@ CHECK_SCRIPT = """<script>
 window.addEventListener('load', function () {
   var imgs = Array.from(document.images), vids = Array.from(document.querySelectorAll('video'));
   function done() {
-    var r = {images: imgs.map(function (i) { return [i.getAttribute('src'), i.naturalWidth]; }),
+    var r = {page: [document.documentElement.scrollWidth, window.innerWidth],
+             images: imgs.map(function (i) { return [i.getAttribute('src'), i.naturalWidth]; }),
              videos: vids.map(function (v) {
                return [v.getAttribute('src'), v.readyState, v.videoWidth, v.error ? v.error.code : 0]; })};
     var pre = document.createElement('pre'); pre.id = 'wmrsim-check'; pre.textContent = JSON.stringify(r);
@@ -77,7 +78,7 @@ def _loaded(directory: Path, profile: Path) -> dict:
     page = directory / "report.html"
     check = directory / "report_check.html"
     check.write_text(page.read_text().replace("</body>", CHECK_SCRIPT + "</body>"))
-    dom = _chromium("--dump-dom", check.as_uri(), profile=profile).stdout
+    dom = _chromium("--window-size=1024,1400", "--dump-dom", check.as_uri(), profile=profile).stdout
     found = re.search(r'<pre id="wmrsim-check">(.*?)</pre>', dom, re.S)
     assert found, f"the check script never reported; DOM starts {dom[:300]!r}"
     return json.loads(found.group(1))
@@ -100,6 +101,8 @@ def test_every_plot_decodes_and_the_video_loads_in_chromium(report_dir, tmp_path
     assert all(width == 800 for _, width in loaded["images"]), loaded["images"]  # the plots are 800 px wide
     ((src, ready, width, error),) = loaded["videos"]
     assert (src, error, width) == ("case_0.mp4", 0, 160) and ready >= 1  # HAVE_METADATA at least
+    scroll_width, inner_width = loaded["page"]
+    assert scroll_width <= inner_width, "the page is wider than a 1024 px window (the metrics table?)"
 
     # the same check on a copy with a broken plot and a truncated video reports both
     broken = tmp_path / "broken"

@@ -110,8 +110,9 @@ def _metrics_table(entry: ReportEntry) -> str:
     worst = ["<td colspan=3>worst case</td>", _verdict(result["passed"])]
     worst += [f"<td>{_fmt(result['metrics'].get(name))}</td>" for name in names]
     rows.append("<tr class=worst>" + "".join(worst) + "</tr>")
-    return ("<table class=metrics><thead><tr>" + "".join(head) + "</tr></thead><tbody>"
-            + "".join(rows) + "</tbody></table>")
+    # a wide table scrolls inside its box instead of widening the page
+    return ("<div class=scroll><table class=metrics><thead><tr>" + "".join(head) + "</tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table></div>")
 
 
 def _verdict(passed: bool) -> str:
@@ -164,6 +165,7 @@ h2 .pass, h2 .fail { font-size: 0.6em; padding: 0.1em 0.4em; border-radius: 0.3e
 tr.worst td { font-weight: bold; border-top: 2px solid #999; }
 .plots { display: grid; grid-template-columns: repeat(auto-fill, minmax(480px, 1fr)); gap: 0.8em; }
 .plots img { width: 100%; border: 1px solid #ddd; }
+.scroll { overflow-x: auto; max-width: 100%; }
 .videos { display: flex; flex-wrap: wrap; gap: 1em; } figure { margin: 0; }
 video, .videos img { max-width: 640px; width: 100%; border: 1px solid #ddd; }
 """
