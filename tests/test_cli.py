@@ -40,4 +40,5 @@ def test_list_shows_everything_registered(capsys):
     out = capsys.readouterr().out
     for name in ("parking", "polar_pose", "go_to_point", "computed_torque", "pid", "ideal", "diffdrive", "pose"):
         assert name in out
-    assert "seed 000" in out
+    assert "Siegwart & Nourbakhsh" in out and "Kanayama" in out  # each controller's literature reference
+    assert "seed" not in out.lower()
