@@ -1,4 +1,4 @@
-"""Chained-form coordinates (seed 003 eqs. 51-52) and goal-frame poses: pure kinematics."""
+"""Chained-form coordinates (Murray & Sastry 1993) and goal-frame poses: pure kinematics."""
 
 import math
 
@@ -34,7 +34,7 @@ def test_eq51_values():
 
 @pytest.mark.parametrize("pose", POSES[:4])
 def test_unicycle_motion_is_the_chained_form(pose):
-    """d(eta)/dt along q' = S(q) (v, omega) equals (v1, v2, eta1 v2) (seed 003 eq. 52)."""
+    """d(eta)/dt along q' = S(q) (v, omega) equals (v1, v2, eta1 v2), the chained form."""
     twist = Twist(0.37, -0.81)
     h = 1e-6
     ahead = np.array(chained_form(integrate_unicycle(pose, twist.v, twist.omega, h)))

@@ -1,4 +1,4 @@
-"""The computed-torque model: analytic (seed 003 eqs. 20-24 + seed 004 wheels) against MuJoCo."""
+"""The computed-torque model: analytic (Fierro & Lewis 1997 + the wheel-coordinate model's wheels) against MuJoCo."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def test_coriolis_terms_follow_the_centre_of_mass_offset(world):
 
 @pytest.mark.parametrize("model_source", ["mjcf", "analytic"])
 def test_velocity_error_decays_at_the_inner_loop_gain(world, model_source):
-    """With exact cancellation, e' = -K_c e (seed 003 eq. 32): a small step decays as exp(-K t)."""
+    """With exact cancellation, e' = -K_c e (Fierro & Lewis 1997): a small step decays as exp(-K t)."""
     model, data, robot = world.model, world.data, world.robot
     for _ in range(300):
         mujoco.mj_step(model, data)

@@ -1,4 +1,4 @@
-"""Kinematics against the seeds' worked example and analytic geometry."""
+"""Kinematics against a worked open-loop example and analytic geometry."""
 
 from __future__ import annotations
 
@@ -20,9 +20,9 @@ from wmrsim.kinematics import (
 
 
 def test_seed001_open_loop_exercise():
-    """Seed 001 'Exercise - Open loop control': r = 1, wheels d = 0.5 apart (b = 0.25)."""
+    """A textbook open-loop exercise: r = 1, wheels d = 0.5 apart (b = 0.25)."""
     r, b = 1.0, 0.25
-    profile = [  # (duration, w_left, w_right) read off the seed's figure
+    profile = [  # (duration, w_left, w_right) read off the exercise's figure
         (0.5, -math.pi / 2, math.pi / 2),
         (0.5, math.pi / 4, math.pi / 4),
         (1.0, 0.0, -math.pi / 4),
@@ -38,7 +38,7 @@ def test_seed001_open_loop_exercise():
 
 
 def test_seed001_rotation_rate():
-    # omega = r (wR - wL) / d = (pi/2 + pi/2) / 0.5 = 2 pi (seed 001)
+    # omega = r (wR - wL) / d = (pi/2 + pi/2) / 0.5 = 2 pi
     assert wheels_to_twist(-math.pi / 2, math.pi / 2, r=1.0, b=0.25).omega == pytest.approx(2 * math.pi)
 
 
@@ -74,7 +74,7 @@ def test_straight_line_through_zero_omega_is_continuous():
 
 @pytest.mark.parametrize("d", [0.0, 0.05, -0.3])
 def test_constraint_annihilates_selection(d):
-    """A(q) S(q) = 0 (seed 003 eqs. 9, 11, 12) at many headings."""
+    """A(q) S(q) = 0 (the Pfaffian constraint and the kinematic model) at many headings."""
     for theta in np.linspace(-math.pi, math.pi, 37):
         assert np.abs(constraint_matrix(theta, d=d) @ selection_matrix(theta, d=d)).max() < 1e-15
 

@@ -53,7 +53,7 @@ def test_robot_rests_on_three_contacts(world):
 
 
 def test_straight_acceleration_matches_reduced_dynamics(world):
-    """Equal wheel torques from rest: v' = Mbar^-1 Bbar tau (seed 003 eq. 24), to 1%."""
+    """Equal wheel torques from rest: v' = Mbar^-1 Bbar tau (the reduced dynamics), to 1%."""
     model, data, robot = world.model, world.data, world.robot
     for _ in range(300):
         mujoco.mj_step(model, data)
@@ -73,7 +73,7 @@ def test_straight_acceleration_matches_reduced_dynamics(world):
 
 @pytest.mark.parametrize("tau", [(-0.2, 0.2), (0.1, 0.3)])
 def test_mujoco_follows_the_reduced_dynamics_with_coriolis_terms(world, tau):
-    """Integrate Mbar v' + Vbar v + Fbar = Bbar tau (seed 003 eq. 24) and compare with MuJoCo.
+    """Integrate Mbar v' + Vbar v + Fbar = Bbar tau (the reduced dynamics) and compare with MuJoCo.
 
     Turning in place is the sharp case: with the centre of mass d ahead of P the robot creeps
     forward at v' = m_c d_c omega^2 / Mbar_11, which MuJoCo must reproduce (and does, because the

@@ -1,4 +1,4 @@
-"""Open-loop control (seed 001): the worked exercise, segment geometry, both plants."""
+"""Open-loop control: the worked exercise, segment geometry, both plants."""
 
 import math
 
@@ -15,7 +15,7 @@ from wmrsim.runner import simulate
 from wmrsim.scenario import Plant
 
 PI = math.pi
-#: seed 001 "Exercise - Open loop control": r = 1, d = 0.5 (b = 0.25), poses at t = 0.5, 1, 2
+#: the textbook open-loop exercise: r = 1, d = 0.5 (b = 0.25), poses at t = 0.5, 1, 2
 SEED_PROFILE = [
     {"kind": "wheels", "duration": 0.5, "left": -PI / 2, "right": PI / 2},
     {"kind": "wheels", "duration": 0.5, "left": PI / 4, "right": PI / 4},
@@ -47,7 +47,7 @@ def assert_pose(actual, expected, tol):
 
 @pytest.mark.parametrize("ramp", [0.0, 0.1])
 def test_seed_001_exercise_poses(ramp):
-    """The seed's robot and profile: steps, or rest-to-rest ramps with the same boundary poses."""
+    """The exercise's robot and profile: steps, or rest-to-rest ramps with the same boundary poses."""
     params = OpenLoopParams(segments=SEED_PROFILE, ramp=ramp)
     poses = replay(params, r=1.0, b=0.25, h=0.01, duration=2.0)
     for t, expected in SEED_POSES.items():
@@ -56,7 +56,7 @@ def test_seed_001_exercise_poses(ramp):
 
 @pytest.mark.parametrize("overrides", [
     [],  # the scenario as bundled: 0.5 s ramps, control every physics step
-    ["controller.ramp=0", "limits.a_max=1e6", "limits.alpha_max=1e6"],  # the seed's steps
+    ["controller.ramp=0", "limits.a_max=1e6", "limits.alpha_max=1e6"],  # the exercise's steps
 ])
 def test_kinematic_plant_hits_the_scaled_seed_poses(overrides):
     scenario = wmrsim.load_scenario("open_loop_exercise", overrides=["plant=kinematic", *overrides])

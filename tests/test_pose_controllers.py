@@ -1,4 +1,4 @@
-"""polar_pose and go_to_point: the seeds' laws, the direction rule, the terminal phase, limits."""
+"""polar_pose and go_to_point: the textbook laws, the direction rule, the terminal phase, limits."""
 
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def test_tie_at_the_interval_edge_goes_forward_whatever_the_sign_of_zero():
 
 @pytest.mark.parametrize("start", [Pose(1.8, 0.0, 0.0), Pose(0.0, 1.8, math.pi), Pose(-1.2728, -1.2728, 0.7854)])
 def test_kinematic_closed_loop_converges_without_reversing(start):
-    """Seed 000: v keeps one sign during the whole manoeuvre and (rho, alpha, beta) -> 0."""
+    """Siegwart & Nourbakhsh: v keeps one sign during the whole manoeuvre and (rho, alpha, beta) -> 0."""
     ctrl = _controller(start)
     pose, dt = start, 0.001
     signs = set()

@@ -91,7 +91,7 @@ def test_figure_eight_curvature_matches_heading_rate_along_the_path() -> None:
 
 def test_signed_distance_convention_left_is_positive() -> None:
     line = LinePath((0, 0), math.pi / 4)
-    point, b = line.project(3.0, 1.0)  # seed 003 Fig. 5: q0 lies right of the line
+    point, b = line.project(3.0, 1.0)  # q0 = (3, 1) lies right of the 45-degree line
     assert b == pytest.approx(-math.sqrt(2))
     assert (point.x, point.y) == pytest.approx((2.0, 2.0))
     ccw = CirclePath((0, 0), 1.0, direction=1)

@@ -1,4 +1,4 @@
-"""Time-varying point stabilization (seed 003 eqs. 46-54): convergence rates, not just convergence."""
+"""Time-varying point stabilization (Samson; M'Closkey & Murray): convergence rates, not just convergence."""
 
 import math
 
@@ -63,7 +63,7 @@ def chained_form_reference_rate(rate: float, *, duration: float, window: tuple[f
 def test_chained_form_converges_exponentially_at_the_design_rate(rate, window):
     """rho = (z1^4 + z2^4 + z3^2)^(1/4) decays as exp(-gamma t), gamma = rate * gamma_seed.
 
-    gamma_seed comes from the slow reference integration of the seed's law on the unit chained
+    gamma_seed comes from the slow reference integration of the law on the unit chained
     form; the robot run (sampled at 10 ms, through the command limits) must show the same rate.
     """
     traj = kinematic_run("parking_chained_form", [0.0, 0.5, 0.0], f"controller.rate={rate}", f"duration={window[1]}")
@@ -105,8 +105,8 @@ def test_samson_lyapunov_function_never_increases(start):
 def test_samson_sideways_error_decays_as_a_power_of_t(power):
     """Averaging (docstring): e2^(-2p) = e2(0)^(-2p) + K t, so e2 ~ t^(-1/(2p)), not exp(-t).
 
-    K = p k2 k_g^2 k3 W^2 / ((k3^2 + W^2)(k5^2 + W^2)); the seed's p = 2 gives t^(-1/4), p = 1 the
-    t^(-1/2) bound of seed 003. A pure sideways start, 200 s on the kinematic plant.
+    K = p k2 k_g^2 k3 W^2 / ((k3^2 + W^2)(k5^2 + W^2)); p = 2 gives t^(-1/4), p = 1 the
+    t^(-1/2) bound of smooth time-periodic laws. A pure sideways start, 200 s on the kinematic plant.
     """
     k1, k2, k3, k5, kg, w = 1.0, 2.0, 1.0, 1.0, 1.0, 1.0
     traj = kinematic_run(

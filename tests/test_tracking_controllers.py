@@ -57,7 +57,7 @@ def _pose_errors(traj, task) -> np.ndarray:
 ])
 @pytest.mark.parametrize("controller", ["kanayama", "lyapunov_tracking"])
 def test_lyapunov_function_never_increases(reference: dict, start: list[float], controller: str) -> None:
-    """Seed 003 eq. 33 (kanayama) and seed 004's V (lyapunov_tracking) along closed-loop runs."""
+    """Kanayama's Lyapunov function and the V of Canudas de Wit et al. (lyapunov_tracking) along closed-loop runs."""
     scenario, traj, task = _kinematic({"type": "tracking", "reference": reference}, {"type": controller},
                                       duration=12.0, start=start)
     params = scenario.controller.params
@@ -68,7 +68,7 @@ def test_lyapunov_function_never_increases(reference: dict, start: list[float], 
 
 
 def test_kanayama_lyapunov_rate_matches_the_closed_form() -> None:
-    """dV/dt = -2 k1 (k1 e1^2 + (k3/k2) v_r sin^2 e3) (seed 003 eq. 33 along eq. 29)."""
+    """dV/dt = -2 k1 (k1 e1^2 + (k3/k2) v_r sin^2 e3) (Kanayama's Lyapunov function along his control rule)."""
     scenario, traj, task = _kinematic(
         {"type": "tracking", "reference": {**CIRCLE, "timing": {"type": "constant", "speed": 0.3}}},
         {"type": "kanayama"}, duration=4.0, start=[0.0, -1.5, 0.0])
@@ -98,7 +98,7 @@ def test_lyapunov_tracking_sinc_is_continuous_at_zero_heading_error() -> None:
 # path following
 # ----------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("path, start", [
-    (LINE_45, [3.0, 1.0, 0.0]),          # seed 003 Fig. 5: b = -1.41 m, e_theta = -45 degrees
+    (LINE_45, [3.0, 1.0, 0.0]),          # the 45-degree line: b = -1.41 m, e_theta = -45 degrees
     (CIRCLE, [0.0, -0.6, 0.3]),          # inside the circle, 1 - mu b = 0.6
     (CIRCLE, [1.6, 0.0, 3.0]),           # outside, heading the wrong way round
 ])
@@ -150,7 +150,7 @@ def test_path_sample_signs() -> None:
 # ----------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("k_p, k_v", [(1.0, 2.5), (4.0, 2.0)])  # real poles -0.5, -2; complex -1 +- 1.73i
 def test_io_linearization_error_obeys_the_pd_dynamics(k_p: float, k_v: float) -> None:
-    """e = y - y_d satisfies e'' + K_v e' + K_p e = 0 (seed 003 eqs. 40-41)."""
+    """e = y - y_d satisfies e'' + K_v e' + K_p e = 0 (input/output linearization with PD)."""
     reference = {"type": "circle", "radius": 1.5, "timing": {"type": "constant", "speed": 0.3}}
     scenario, traj, task = _kinematic({"type": "tracking", "reference": reference},
                                       {"type": "io_linearization", "k_p": k_p, "k_v": k_v, "x_m": 0.2},

@@ -1,4 +1,4 @@
-"""Wall following (seed 001): the wall task's geometry and the critically damped PD law."""
+"""Wall following: the wall task's geometry and the critically damped PD law."""
 
 import math
 
@@ -17,7 +17,7 @@ from wmrsim.tasks import TASKS
 from wmrsim.tasks.wall import WallSide, WallTask, WallTaskParams
 from wmrsim.world import build_world
 
-#: no rate limits to speak of, so that v = v0 from the first step as the seed's derivation assumes
+#: no rate limits to speak of, so that v = v0 from the first step as the derivation assumes
 FAST = ["plant=kinematic", "timestep=0.01", "limits.a_max=100", "limits.alpha_max=100"]
 
 
