@@ -66,7 +66,7 @@ FAST_SHADOWSIZE = 1024
 OVERLAY_Z = 0.004
 #: ``top_down`` framing: margin [m] around the covered region (the robot's footprint and a bit),
 #: and the smallest half-extent [m] shown, so a robot that barely moves is not filmed in close-up
-FRAME_MARGIN = 0.35
+FRAME_MARGIN = 0.45
 FRAME_MIN_HALF = 0.75
 
 
