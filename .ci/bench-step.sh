@@ -6,4 +6,6 @@
 # (default: bench-summary.md; on GitHub Actions point it at $GITHUB_STEP_SUMMARY).
 set -euo pipefail
 PYTHON="${PYTHON:-python}"
-"$PYTHON" -m wmrsim.cli bench --quick --markdown "${BENCH_SUMMARY:-bench-summary.md}"
+# the committed files, named explicitly (the installed copies are the same files in an editable install)
+"$PYTHON" -m wmrsim.cli bench --quick --baseline benchmarks/baseline.json --tolerances benchmarks/tolerances.yaml \
+    --markdown "${BENCH_SUMMARY:-bench-summary.md}"

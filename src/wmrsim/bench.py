@@ -1,9 +1,12 @@
 """Regression benchmark: run the ``benchmark``-tagged scenarios and compare with a committed baseline.
 
 Every (scenario, case) pair runs as its own task on a process pool. Each metric of each case is
-compared with ``benchmarks/baseline.json``: it regresses when it is worse than the baseline by more
-than ``abs + rel * |baseline|`` (per-metric tolerances, :class:`Tolerances`), where "worse" follows
-the metric's direction (``lower_is_better``) and None (never settled) is the worst value of all.
+compared with the baseline (by default the one installed with this version of wmrsim, the
+clone's ``benchmarks/baseline.json``): it regresses when it is worse than the baseline by more than
+``abs + rel * |baseline|`` (per-metric tolerances, :class:`Tolerances`, set from the measured
+round-off noise in ``benchmarks/NOISE.md``), where "worse" follows the metric's direction (lower,
+higher, or none: then a change either way beyond the tolerance regresses) and None (never settled)
+is the worst value of all.
 A case that passed its score and now fails, or ran and now diverges, regresses too. Improvements
 are reported and never fail.
 
@@ -19,20 +22,22 @@ import platform
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from wmrsim.io import atomic_write_text
 from wmrsim.metrics import METRICS
 from wmrsim.runner import CaseResult, run_case
 from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 
-BASELINE_PATH = Path("benchmarks/baseline.json")
-TOLERANCES_PATH = Path("benchmarks/tolerances.yaml")
 BASELINE_FORMAT = 1
+#: the command that regenerates the committed baseline, run from the clone's root
+UPDATE_COMMAND = "wmrsim bench --baseline benchmarks/baseline.json --update-baseline"
 #: cases per scenario in quick mode
 QUICK_CASES = 2
 #: tolerance used where neither benchmarks/tolerances.yaml nor the metric says otherwise
@@ -92,9 +97,12 @@ class Tolerances:
     @classmethod
     def load(cls, path: Path) -> "Tolerances":
         try:
-            raw = yaml.safe_load(path.read_text()) or {}
+            raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
         except OSError as exc:
             raise BenchError(f"{path}: cannot read tolerance file: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise BenchError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); "
+                             "expected a YAML tolerance file") from None
         except yaml.YAMLError as exc:
             raise BenchError(f"{path}: invalid YAML: {exc}") from None
         try:
@@ -115,10 +123,28 @@ class Tolerances:
         return cls(base, dict(spec.metrics), {s: dict(m) for s, m in spec.scenarios.items()})
 
 
+def installed_file(name: str) -> Path:
+    """A file of the clone's ``benchmarks/`` as installed with this version (package ``wmrsim.benchmarks``)."""
+    return Path(str(resources.files("wmrsim.benchmarks").joinpath(name)))
+
+
+def installed_baseline() -> Path:
+    """The baseline installed with this version of wmrsim."""
+    return installed_file("baseline.json")
+
+
+def installed_tolerances() -> Path:
+    """The tolerance file installed with this version of wmrsim."""
+    return installed_file("tolerances.yaml")
+
+
 def load_tolerances(path: Path | None = None) -> Tolerances:
-    """Tolerances from ``path``; without one, from benchmarks/tolerances.yaml if it exists, else the defaults."""
+    """Tolerances from ``path``; without one, the installed tolerances.yaml."""
     if path is None:
-        return Tolerances.load(TOLERANCES_PATH) if TOLERANCES_PATH.exists() else Tolerances()
+        path = installed_tolerances()
+        if not path.is_file():
+            raise BenchError(f"{path}: this wmrsim install has no tolerances.yaml (reinstall wmrsim, "
+                             "or give --tolerances FILE)")
     return Tolerances.load(path)
 
 
@@ -126,12 +152,16 @@ def load_tolerances(path: Path | None = None) -> Tolerances:
 # the suite and running it
 
 
-def suite(names: Sequence[str] = ()) -> list[Scenario]:
-    """The named scenarios (paths or bundled names), or every bundled scenario tagged ``benchmark``."""
+def suite(names: Sequence[str] = (), *, overrides: Sequence[str] = ()) -> list[Scenario]:
+    """The named scenarios (paths or bundled names), or every bundled scenario tagged ``benchmark``.
+
+    ``overrides`` (``key.path=value``, as ``wmrsim run --set``) apply to every scenario of the suite.
+    """
     if names:
-        scenarios = [load_scenario(name) for name in names]
+        scenarios = [load_scenario(name, overrides=list(overrides)) for name in names]
     else:
-        scenarios = [s for s in map(load_scenario, bundled_scenarios()) if "benchmark" in s.tags]
+        tagged = [name for name in bundled_scenarios() if "benchmark" in load_scenario(name).tags]
+        scenarios = [load_scenario(name, overrides=list(overrides)) for name in tagged]
     seen: set[str] = set()
     for s in scenarios:
         if s.name in seen:
@@ -220,23 +250,47 @@ def _number(value: Any) -> float | None:
     return float(value)
 
 
+def metric_direction(metric: str) -> str:
+    """``"lower"``, ``"higher"`` or ``"none"`` (no better side: compared on both sides).
+
+    Reads ``Metric.direction`` where the metric has one, else its ``lower_is_better``; an unknown
+    metric (in an old baseline) is compared on both sides.
+    """
+    if metric not in METRICS:
+        return "none"
+    m = METRICS.get(metric)
+    direction = getattr(m, "direction", None)
+    if direction is None:
+        direction = "lower" if getattr(m, "lower_is_better", True) else "higher"
+    if direction not in ("lower", "higher", "none"):
+        raise ValueError(f"metric {metric!r}: direction {direction!r}; expected lower, higher or none")
+    return direction
+
+
 def compare_metric(scenario: str, case: int, metric: str, baseline: Any, now: Any, tol: Tolerance) -> Finding | None:
-    """A regression or improvement of one metric beyond its tolerance, or None."""
+    """A regression or improvement of one metric beyond its tolerance, or None.
+
+    A metric without a better direction regresses when it moves either way beyond its tolerance.
+    """
     b, n = _number(baseline), _number(now)
     if b is None and n is None:
         return None
+    direction = metric_direction(metric)
     if b is None:
-        return Finding("improvement", scenario, case, metric, baseline, now, "now has a value")
+        kind = "regression" if direction == "none" else "improvement"
+        return Finding(kind, scenario, case, metric, baseline, now, "now has a value")
     if n is None:
         return Finding("regression", scenario, case, metric, baseline, now, "no value now (never reached)")
-    lower = METRICS.get(metric).lower_is_better if metric in METRICS else True
-    worse_by = (n - b) if lower else (b - n)
     allowed = tol.allowed(b)
-    if abs(worse_by) <= allowed:
+    if abs(n - b) <= allowed:
         return None
-    direction = "lower" if lower else "higher"
-    detail = f"{direction} is better; allowed change {allowed:.3g} (rel {tol.rel:g}, abs {tol.abs:g})"
-    return Finding("regression" if worse_by > 0 else "improvement", scenario, case, metric, baseline, now, detail)
+    bound = f"allowed change {allowed:.3g} (rel {tol.rel:g}, abs {tol.abs:g})"
+    if direction == "none":
+        return Finding("regression", scenario, case, metric, baseline, now,
+                       f"no better direction, compared on both sides; {bound}")
+    worse_by = (n - b) if direction == "lower" else (b - n)
+    return Finding("regression" if worse_by > 0 else "improvement", scenario, case, metric, baseline, now,
+                   f"{direction} is better; {bound}")
 
 
 def compare_case(scenario: str, index: int, baseline: dict[str, Any], now: dict[str, Any], tolerances: Tolerances) -> list[Finding]:
@@ -291,6 +345,7 @@ class BenchReport:
     quick: bool
     wall_time_s: float
     sim_steps: int
+    overrides: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -306,6 +361,7 @@ class BenchReport:
         return {
             "passed": self.ok,
             "quick": self.quick,
+            "overrides": list(self.overrides),
             "wall_time_s": self.wall_time_s,
             "sim_steps": self.sim_steps,
             "environment": self.environment,
@@ -325,33 +381,56 @@ class BenchReport:
 
 
 def read_baseline(path: Path) -> dict[str, Any]:
+    """The baseline at ``path``; BenchError (exit 2) naming the file and the fix when it is not one."""
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise BenchError(f"{path}: no baseline; create it with `wmrsim bench --update-baseline`") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise BenchError(f"{path}: cannot read the baseline: {exc}") from None
+        raise BenchError(f"{path}: no baseline there; leave out --baseline to compare with the baseline installed "
+                         f"with wmrsim, or make this one with `wmrsim bench --baseline {path} --update-baseline`") from None
+    except IsADirectoryError:
+        raise BenchError(f"{path}: is a folder; --baseline expects a baseline JSON file") from None
+    except UnicodeDecodeError as exc:
+        raise BenchError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); "
+                         "expected a wmrsim baseline JSON file") from None
+    except json.JSONDecodeError as exc:
+        raise BenchError(f"{path}: not valid JSON ({exc}); expected a wmrsim baseline JSON file") from None
+    except OSError as exc:
+        raise BenchError(f"{path}: cannot read the baseline: {exc.strerror}") from None
     if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or not isinstance(data.get("scenarios"), dict):
-        raise BenchError(f"{path}: not a wmrsim baseline (format {BASELINE_FORMAT}); regenerate it with --update-baseline")
+        raise BenchError(f"{path}: not a wmrsim baseline (expected a JSON object with format {BASELINE_FORMAT} and "
+                         f"scenarios); make one with `wmrsim bench --baseline {path} --update-baseline`")
     return data
+
+
+def default_baseline() -> Path:
+    """The installed baseline, or BenchError saying what to do when this install has none."""
+    path = installed_baseline()
+    if not path.is_file():
+        raise BenchError(f"{path}: this wmrsim install has no baseline.json (reinstall wmrsim, or compare with "
+                         "a baseline file of your own: --baseline FILE)")
+    return path
 
 
 def bench(
     names: Sequence[str] = (),
     *,
-    baseline_path: Path = BASELINE_PATH,
+    baseline_path: Path | None = None,
     tolerances: Tolerances | None = None,
+    overrides: Sequence[str] = (),
     quick: bool = False,
     workers: int = 1,
     keep_trajectories: bool = False,
 ) -> BenchReport:
     """Run the suite (all cases, or the quick ones) and compare it with the baseline.
 
-    ``keep_trajectories`` keeps each case's recorded arrays (for plots and the HTML report).
+    ``baseline_path`` defaults to the installed baseline; ``tolerances`` to the installed
+    tolerances.yaml. ``overrides`` (``key.path=value``) change every scenario of the suite, e.g. to
+    see what a change of gains does to the scores. ``keep_trajectories`` keeps each case's recorded
+    arrays (for plots and the HTML report).
     """
-    baseline = read_baseline(baseline_path)
-    tolerances = tolerances or Tolerances()
-    scenarios = suite(names)
+    baseline = read_baseline(baseline_path or default_baseline())
+    tolerances = tolerances or load_tolerances()
+    scenarios = suite(names, overrides=overrides)
     picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
     began = time.perf_counter()
     done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
@@ -376,12 +455,17 @@ def bench(
                                       scenario=s, results=cases))
     return BenchReport(
         reports, environment(), baseline.get("environment", {}), quick, wall,
-        sum(c.sim_steps for c in done.values()),
+        sum(c.sim_steps for c in done.values()), tuple(overrides),
     )
 
 
-def update_baseline(names: Sequence[str] = (), *, baseline_path: Path = BASELINE_PATH, workers: int = 1) -> dict[str, Any]:
-    """Run every case of the suite and write the baseline (named scenarios replace only their entries)."""
+def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: int = 1) -> dict[str, Any]:
+    """Run every case of the suite and write the baseline at ``baseline_path`` (atomically).
+
+    Named scenarios replace only their entries. The path is always explicit: the installed baseline
+    is never rewritten behind the caller's back (the clone's is ``benchmarks/baseline.json``).
+    """
+    check_output_file(baseline_path, "--baseline")
     scenarios = suite(names)
     done = run_cases([(s, i) for s in scenarios for i in range(len(s.starts))], workers=workers)
     entries: dict[str, Any] = {}
@@ -394,9 +478,23 @@ def update_baseline(names: Sequence[str] = (), *, baseline_path: Path = BASELINE
         }
     data = {"format": BASELINE_FORMAT, "environment": environment(),
             "scenarios": {name: entries[name] for name in sorted(entries)}}
-    baseline_path.parent.mkdir(parents=True, exist_ok=True)
-    baseline_path.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+    atomic_write_text(baseline_path, json.dumps(data, indent=1, allow_nan=False) + "\n")
     return data
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """BenchError (exit 2) before any run when ``path`` cannot be written as a file."""
+    if path.is_dir():
+        raise BenchError(f"{option} {path}: is a folder; expected a file name")
+    if not path.parent.is_dir():
+        raise BenchError(f"{option} {path}: folder {path.parent} does not exist; create it first "
+                         f"(mkdir -p {path.parent})")
+
+
+def check_output_dir(path: Path, option: str) -> None:
+    """BenchError (exit 2) before any run when ``path`` is a file, not a folder."""
+    if path.exists() and not path.is_dir():
+        raise BenchError(f"{option} {path}: is a file; expected a folder (it is created if missing)")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -415,6 +513,8 @@ def format_report(report: BenchReport) -> str:
     out += [f.describe() for s in report.scenarios for f in s.improvements]
     verdict = "PASSED: no regressions" if report.ok else "FAILED: regressions against the baseline"
     mode = "quick suite" if report.quick else "full suite"
+    if report.overrides:
+        mode += ", with --set " + " ".join(report.overrides)
     out.append(f"{verdict} ({mode}, {report.sim_steps} physics steps in {report.wall_time_s:.1f} s)")
     return "\n".join(out)
 
@@ -422,6 +522,8 @@ def format_report(report: BenchReport) -> str:
 def format_markdown(report: BenchReport) -> str:
     """A Markdown summary for CI logs (e.g. ``$GITHUB_STEP_SUMMARY``)."""
     mode = "quick suite" if report.quick else "full suite"
+    if report.overrides:
+        mode += ", with --set " + " ".join(f"`{o}`" for o in report.overrides)
     out = [f"## wmrsim bench: {'passed' if report.ok else 'REGRESSED'} ({mode})", ""]
     if report.environment_differences:
         out += ["> **Warning:** the baseline was made on a different environment:", ">"]
@@ -440,7 +542,8 @@ def format_markdown(report: BenchReport) -> str:
 
 __all__ = [
     "BenchError", "BenchReport", "Finding", "Tolerance", "Tolerances", "bench", "update_baseline", "load_tolerances",
-    "quick_cases", "suite", "environment", "format_report", "format_markdown",
+    "quick_cases", "suite", "environment", "format_report", "format_markdown", "installed_baseline",
+    "installed_tolerances", "metric_direction", "compare_metric", "read_baseline",
 ]
 
 

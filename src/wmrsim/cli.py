@@ -159,25 +159,37 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from wmrsim import bench
+    from wmrsim.io import atomic_write_text
     from wmrsim.parallel import default_workers
 
     workers = args.workers or default_workers()
+    baseline = Path(args.baseline) if args.baseline else None
     if args.update_baseline:
         if args.quick:
             raise UsageError("--update-baseline runs the full suite; drop --quick")
-        data = bench.update_baseline(args.scenarios, baseline_path=Path(args.baseline), workers=workers)
+        if args.set:
+            raise UsageError("--update-baseline records the scenarios as they are; drop --set")
+        if baseline is None:
+            raise UsageError("--update-baseline writes only the file that --baseline names; to refresh the "
+                             f"committed baseline, run from the clone's root: {bench.UPDATE_COMMAND}")
+        data = bench.update_baseline(args.scenarios, baseline_path=baseline, workers=workers)
         n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
-        print(f"wrote {args.baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
+        print(f"wrote {baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
         return EXIT_PASS
+    # everything that can be refused is refused before the run
+    if args.markdown:
+        bench.check_output_file(Path(args.markdown), "--markdown")
+    if args.report:
+        bench.check_output_dir(Path(args.report), "--report")
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
-    report = bench.bench(args.scenarios, baseline_path=Path(args.baseline), tolerances=tolerances,
+    report = bench.bench(args.scenarios, baseline_path=baseline, tolerances=tolerances, overrides=args.set,
                          quick=args.quick, workers=workers, keep_trajectories=bool(args.report))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
     if args.markdown:
-        Path(args.markdown).write_text(bench.format_markdown(report))
+        atomic_write_text(Path(args.markdown), bench.format_markdown(report))
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json.dumps(report.to_dict(), indent=2, allow_nan=False))
     else:
         print(bench.format_report(report))
     if args.report:
@@ -268,9 +280,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="regression benchmark: run the benchmark suite, compare with the baseline")
     bench.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
-    bench.add_argument("--baseline", default="benchmarks/baseline.json", help="baseline file (default: %(default)s)")
-    bench.add_argument("--tolerances", help="tolerance YAML (default: benchmarks/tolerances.yaml if it exists)")
-    bench.add_argument("--update-baseline", action="store_true", help="run every case and rewrite the baseline")
+    bench.add_argument("--baseline", metavar="FILE",
+                       help="baseline file (default: the one installed with this version of wmrsim)")
+    bench.add_argument("--tolerances", metavar="FILE",
+                       help="tolerance YAML (default: the one installed with this version of wmrsim)")
+    bench.add_argument("--update-baseline", action="store_true",
+                       help="run every case and write the file named by --baseline (required); from the clone's "
+                            "root: --baseline benchmarks/baseline.json --update-baseline")
+    bench.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                       help="override a field of every scenario in the suite, as `run --set` (repeatable)")
     bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
     bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the comparison as JSON")
