@@ -1,24 +1,67 @@
 # Tolerances of `wmrsim bench`: a metric regresses when it is worse than the baseline by more than
-# abs + rel * |baseline| ("worse" follows the metric's direction; abs is in the metric's unit).
-# Precedence: built-in default (rel 0.02, abs 1e-9) <- default <- metrics.M <- scenarios.S.M; a level
-# may set rel, abs or both. The absolute floors absorb round-off across platforms and MuJoCo builds
-# on metrics whose baseline is near zero (a parked robot's final error is ~1e-13 m).
-default: {rel: 0.02, abs: 1.0e-9}
+# abs + rel * |baseline| ("worse" follows the metric's direction; a metric with no better direction
+# regresses when it moves either way; abs is in the metric's unit).
+# Precedence: built-in default <- default <- metrics.M <- scenarios.S.M; a level may set rel, abs or both.
+#
+# Set from the measured noise (benchmarks/NOISE.md, benchmarks/noise.json, made by
+# `python scripts/bench_noise.py`; tests/test_bench.py checks that every measured difference stays
+# under a tenth of its tolerance):
+# - reruns of the same tree, 1 against 2 workers, editable against non-editable installs and
+#   Python 3.11 (numpy 2.4.6) against 3.12 (numpy 2.5.5) gave bit-identical metrics (Python 3.10
+#   cannot install mujoco 4, see NOISE.md); the only differences came from the committed baseline,
+#   made by an earlier tree of the same code (floating-point operations in another order): at most
+#   3e-8 relative on values above 1e-10, 6e-6 on the smallest physical value (rms_v_tracking_error
+#   4.8e-13 m/s on wall_following), and up to 90 % on values that are round-off themselves (a robot
+#   driving straight has omega = 0 up to ~1e-11 rad/s).
+#
+# rel = 1e-3 for every metric: 170 times the largest relative change measured on a value that is
+# not round-off (6e-6), which leaves room for platforms that could not be measured here (another CPU
+# or MuJoCo build), while a change of a controller or inner loop by 0.1 % of a metric is still
+# reported; "1.5x worse" (50 %) is far outside.
+#
+# abs is a floor below which changes are not regressions; `basis` says what it is sized to:
+#   round-off:  at least 100 times the largest absolute difference measured on that metric, and
+#               below every baseline value that is not round-off itself (test_bench.py checks both);
+#   resolution: a stated physical resolution, for metrics whose baseline is round-off in some cases
+#               (a parked robot's final error of 1e-13 m): a change below it means nothing physically;
+#   quantum:    the metric's own step (one control period, one physics step).
+# The floors of today's file were up to 1e8 times some baselines (rms_v_tracking_error could grow
+# 6000x unflagged); none is above a physical baseline value now.
+default: {rel: 1.0e-3, abs: 1.0e-12}
 metrics:
-  final_position_error: {abs: 1.0e-4}      # m
-  final_heading_error: {abs: 1.0e-3}       # rad
-  settling_time: {abs: 0.05}               # s (5 control periods)
-  rms_cross_track_error: {abs: 1.0e-4}     # m
-  max_cross_track_error: {abs: 1.0e-4}     # m
-  rms_v_tracking_error: {abs: 1.0e-4}      # m/s
-  rms_omega_tracking_error: {abs: 1.0e-3}  # rad/s
-  kinematic_deviation: {abs: 1.0e-3}       # m
-  max_lateral_slip: {abs: 1.0e-3}          # m/s
-  effort: {abs: 1.0e-3}                    # N^2 m^2 s
-  peak_torque: {abs: 1.0e-3}               # N m
-  energy: {abs: 1.0e-3}                    # J
-  path_length: {abs: 1.0e-3}               # m
-  saturation_fraction: {abs: 5.0e-3}       # -
+  # m; resolution: a micrometre, far below wheel-odometry or motion-capture resolution; the parked
+  # robots end 1e-13 m from the goal (round-off), every other case 8e-5 m or more
+  final_position_error: {abs: 1.0e-6, basis: resolution}
+  # rad; resolution: 1e-7 rad (6e-6 degrees), below any heading sensor; the parked robots end at
+  # 1e-14..8e-9 rad (round-off and the exponential tail), the open-loop exercise at 1.1e-6 rad and
+  # parking_samson at 4e-6 rad, which this floor still resolves (1e-5 rad would not)
+  final_heading_error: {abs: 1.0e-7, basis: resolution}
+  # s; quantum: one control period (10 ms), the time step of the commands; measured noise 0
+  settling_time: {abs: 0.01, basis: quantum}
+  time_to_track: {abs: 0.01, basis: quantum}
+  # -; quantum: one saturated physics step of a 10 s run at 1 ms; measured noise 0; many baselines are 0
+  saturation_fraction: {abs: 1.0e-4, basis: quantum}
+  # m; round-off: measured at most 9e-16 m; smallest baseline 3.8e-5 m
+  rms_cross_track_error: {abs: 1.0e-12, basis: round-off}
+  max_cross_track_error: {abs: 1.0e-12, basis: round-off}
+  # m/s; round-off: measured at most 6e-15 m/s (on a value of 3.4e-5) and 1e-17 m/s on the smallest
+  # values; computed torque with the robot's own model tracks speed to 4.8e-13..4.4e-10 m/s, which are
+  # physical (they move by 3e-8 relative at most), so the floor sits below them
+  rms_v_tracking_error: {abs: 1.0e-14, basis: round-off}
+  # rad/s and m/s; round-off: driving straight, omega and the sideways slip are 0 up to round-off
+  # (baselines 5e-13..1.4e-11, measured differences up to 8.8e-12); the smallest physical values are
+  # 5.6e-9 rad/s (wall_following) and 2.1e-7 m/s
+  rms_omega_tracking_error: {abs: 1.0e-9, basis: round-off}
+  max_lateral_slip: {abs: 1.0e-9, basis: round-off}
+  # m; round-off: measured at most 1.3e-13 m; smallest baseline 2.2e-4 m
+  kinematic_deviation: {abs: 1.0e-12, basis: round-off}
+  # N^2 m^2 s, N m, J; round-off: measured at most 6e-14, 4e-14, 8e-13; baselines 0.1 and more
+  effort: {abs: 1.0e-12, basis: round-off}
+  peak_torque: {abs: 1.0e-12, basis: round-off}
+  energy: {abs: 1.0e-11, basis: round-off}
+  # m; round-off: measured at most 7e-15 m; baselines 0.6 m and more. No better direction: a robot
+  # that stops moving must not count as an improvement (compared on both sides)
+  path_length: {abs: 1.0e-12, basis: round-off}
 # scenarios:
 #   parking:
 #     settling_time: {rel: 0.05}

@@ -173,3 +173,270 @@ def test_html_report_shows_each_scenario_with_its_findings_and_plots(tree: Path,
     for name in ("xy.png", "errors.png", "velocities.png", "torques.png"):
         assert (out / "parking" / name).stat().st_size > 1000
         assert f"parking/{name}" in page
+
+
+# ---------------------------------------------------------------------------------------------
+# the committed baseline and tolerances (issue 8: the bench must fail a real regression and pass
+# round-off; issue 9: they are installed with the package)
+
+REPO = Path(__file__).parents[1]
+INSTALLED_BASELINE = json.loads(bench.installed_baseline().read_text())
+INSTALLED_TOLERANCES = bench.load_tolerances()
+
+
+def _entries() -> list[tuple[str, int, str, object]]:
+    """Every (scenario, case, metric, value) of the installed baseline."""
+    return [(name, i, metric, value)
+            for name, entry in INSTALLED_BASELINE["scenarios"].items()
+            for i, case in enumerate(entry["cases"])
+            for metric, value in case["metrics"].items()]
+
+
+NOISE = json.loads((REPO / "benchmarks" / "noise.json").read_text())
+#: (scenario, case, metric) whose value the noise measurement saw move by 0.1 % or more: round-off
+ROUND_OFF = {(e["scenario"], e["case"], e["metric"]) for e in NOISE["entries"] if e["max_rel"] >= 1e-3}
+
+
+def _worse_step(scenario: str, metric: str, value: float, case: int) -> float:
+    """How much worse "1.5x worse" is: 50 % of the value. Only where the value lies under the metric's
+    floor and is not physical (measured to be round-off, or under a stated physical resolution or
+    quantum, e.g. a parked robot's final error of 1e-13 m, or a saturation fraction of 0), it is
+    twice the floor instead: 1.5 x 1e-13 m is still round-off."""
+    tol = INSTALLED_TOLERANCES.get(scenario, metric)
+    below = abs(value) < tol.abs
+    if below and ((scenario, case, metric) in ROUND_OFF
+                  or INSTALLED_TOLERANCES.basis(scenario, metric) in ("resolution", "quantum")):
+        return max(0.5 * abs(value), 2.0 * tol.abs)
+    return 0.5 * abs(value)
+
+
+def _worsened(scenario: str, metric: str, value: float, case: int, side: int = 1) -> float:
+    direction = bench.metric_direction(metric)
+    step = _worse_step(scenario, metric, value, case)
+    if direction == "none":
+        return value + side * step
+    return value + step if direction == "lower" else value - step
+
+
+def test_installed_baseline_is_the_clones_file() -> None:
+    # the package data is the committed file (an editable install maps it; a wheel copies it)
+    assert INSTALLED_BASELINE == json.loads((REPO / "benchmarks" / "baseline.json").read_text())
+    assert bench.installed_tolerances().read_text() == (REPO / "benchmarks" / "tolerances.yaml").read_text()
+
+
+def test_every_baseline_value_made_1_5x_worse_is_flagged() -> None:
+    """A property over the whole installed baseline: no (scenario, case, metric) can get 1.5x worse unflagged."""
+    checked = 0
+    for scenario, case, metric, value in _entries():
+        tol = INSTALLED_TOLERANCES.get(scenario, metric)
+        if value is None:  # never reached: nothing is worse; a value now is news, never a silent pass
+            finding = bench.compare_metric(scenario, case, metric, None, 1.0, tol)
+            assert finding is not None, (scenario, case, metric)
+            continue
+        sides = (1, -1) if bench.metric_direction(metric) == "none" else (1,)
+        for side in sides:
+            now = _worsened(scenario, metric, value, case, side)
+            finding = bench.compare_metric(scenario, case, metric, value, now, tol)
+            assert finding is not None and finding.kind == "regression", (
+                f"{scenario} case {case} {metric}: {value!r} -> {now!r} not flagged with {tol}")
+            text = finding.describe()
+            assert text.startswith(f"REGRESSION: {scenario} case {case}: {metric}: baseline ")
+            assert bench._fmt(value) in text and bench._fmt(now) in text
+            checked += 1
+    assert checked >= len(_entries()) - 5  # the property really ran over the file
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_whole_baseline_worsened_exits_1_naming_each_entry(side: int, monkeypatch: pytest.MonkeyPatch,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """Through the CLI, with no simulation: every case comes back 1.5x worse on every metric at once;
+    bench exits 1 and lists each (scenario, case, metric) with baseline and now. side -1 moves the
+    metrics without a direction the other way."""
+    from wmrsim.runner import CaseResult
+
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False):  # noqa: ANN001, ANN202
+        out = {}
+        for s, i in jobs:
+            base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
+            metrics = {m: (None if v is None else _worsened(s.name, m, v, i, side)) for m, v in base["metrics"].items()}
+            out[(s.name, i)] = CaseResult(tuple(base["start"]), base["status"], base["passed"], base["failed"],
+                                          metrics, sim_steps=1)
+        return out
+
+    monkeypatch.setattr(bench, "run_cases", fake_run_cases)
+    assert main(["bench", "--json", "--workers", "1"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    flagged = {(s["name"], r["case"], r["metric"]): r for s in report["scenarios"] for r in s["regressions"]}
+    expected = [(s, c, m, v) for s, c, m, v in _entries() if v is not None]
+    assert {(s, c, m) for s, c, m, _ in expected} <= set(flagged)
+    for s, c, m, v in expected:
+        assert flagged[(s, c, m)]["baseline"] == v and flagged[(s, c, m)]["now"] == _worsened(s, m, v, c, side)
+
+
+def test_tolerances_cover_the_measured_noise_tenfold() -> None:
+    """Round-off must pass: every difference measured by scripts/bench_noise.py (reruns, 1 vs 2
+    workers, editable vs non-editable, another Python) stays under a tenth of its tolerance."""
+    from wmrsim.metrics import METRICS
+
+    checked = 0
+    for e in NOISE["entries"]:
+        if e["metric"] in ("passed", "status"):
+            assert not e["outcome_changed"], e
+            continue
+        if e["metric"] not in METRICS or e["value"] is None:
+            assert not e["outcome_changed"], e
+            continue
+        allowed = INSTALLED_TOLERANCES.get(e["scenario"], e["metric"]).allowed(e["value"])
+        assert 10 * e["max_abs"] <= allowed, e
+        checked += 1
+    assert checked > 200
+
+
+def test_round_off_floors_sit_below_every_physical_value() -> None:
+    """The bug of issue 8: floors far above the baseline let metrics grow 10x unflagged. A floor sized
+    to round-off may lie above a baseline value only where that value is round-off itself: the noise
+    measurement saw it move by 0.1 % or more. (A floor that is a stated physical resolution or the
+    metric's quantum is explained in tolerances.yaml and bounded by the 1.5x property above.)"""
+    measured = {(e["scenario"], e["case"], e["metric"]): e for e in NOISE["entries"]}
+    below = []  # today: omega and slip of parking's straight drives (cases 0 and 4)
+    for scenario, case, metric, value in _entries():
+        if value is None or INSTALLED_TOLERANCES.basis(scenario, metric) != "round-off":
+            continue
+        if abs(value) < INSTALLED_TOLERANCES.get(scenario, metric).abs:
+            e = measured.get((scenario, case, metric))
+            assert e is not None and e["max_rel"] >= 1e-3, (
+                f"{scenario} case {case} {metric}: baseline {value!r} is under its round-off floor "
+                f"{INSTALLED_TOLERANCES.get(scenario, metric).abs:g} but was not measured to be round-off "
+                "(lower the floor, or measure the noise again: python scripts/bench_noise.py)")
+            below.append((scenario, case, metric))
+
+
+def test_computed_torque_gains_25_to_5_regress_line_tracking(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 8's reproduction: a five times weaker inner loop on line_tracking (K_c 25 -> 5 1/s).
+    The RMS speed error grows ~7x (4.4e-10 -> 3.3e-9 m/s) and the omega error ~6x; bench must exit 1
+    naming both, from a folder outside the clone (the installed baseline)."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "line_tracking", "--workers", "1",
+                 "--set", "inner_loop.k_v=5", "--set", "inner_loop.k_omega=5"]) == 1
+    out = capsys.readouterr().out
+    base = INSTALLED_BASELINE["scenarios"]["line_tracking"]["cases"][0]["metrics"]
+    for metric in ("rms_v_tracking_error", "rms_omega_tracking_error"):
+        prefix = f"REGRESSION: line_tracking case 0: {metric}: baseline {bench._fmt(base[metric])}, now "
+        line = next((l for l in out.splitlines() if l.startswith(prefix)), None)
+        assert line is not None, out
+        assert float(line[len(prefix):].split()[0]) > 4 * base[metric]
+    assert "FAILED: regressions against the baseline" in out and "with --set inner_loop.k_v=5" in out
+
+
+def test_unchanged_line_tracking_passes_from_outside_the_clone(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    # the counterpart of the gains test: the same scenario as committed passes (CI runs the quick suite)
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "line_tracking", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "PASSED: no regressions" in out and "REGRESSION" not in out
+
+
+def test_direction_none_regresses_on_both_sides(monkeypatch: pytest.MonkeyPatch) -> None:
+    from wmrsim.metrics import METRICS
+
+    tol = bench.Tolerance(rel=0.01, abs=1e-9)
+    original = METRICS.get("path_length")
+
+    class WithDirection:  # the Metric of helper A's change: a direction field
+        direction = "none"
+        lower_is_better = True
+
+    monkeypatch.setitem(METRICS._items, "path_length", WithDirection())
+    for now in (5.0, 7.0):
+        finding = bench.compare_metric("s", 0, "path_length", 6.0, now, tol)
+        assert finding.kind == "regression" and "both sides" in finding.detail
+    assert bench.compare_metric("s", 0, "path_length", 6.0, 6.05, tol) is None
+    assert bench.compare_metric("s", 0, "path_length", None, 6.0, tol).kind == "regression"
+    monkeypatch.setitem(METRICS._items, "path_length", original)
+    assert bench.metric_direction("path_length") in ("lower", "none")
+    assert bench.metric_direction("not_a_metric") == "none"
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input is refused before the run (issue 9)
+
+
+@pytest.fixture
+def no_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the suite ran before the bad input was refused")
+
+    monkeypatch.setattr(bench, "run_cases", refuse)
+
+
+def test_markdown_into_missing_folder_exits_2_before_the_run(no_run: None, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    target = tmp_path / "missing" / "summary.md"
+    assert main(["bench", "parking", "--markdown", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert str(target) in err and "does not exist" in err and "mkdir -p" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("content", [b"\xff\xfe\x00\x01binary\x80", b"\x89PNG\r\n\x1a\n\x00\x00"])
+def test_binary_baseline_exits_2_before_the_run(content: bytes, no_run: None, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "baseline.json"
+    path.write_bytes(content)
+    assert main(["bench", "parking", "--baseline", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and "UTF-8" in err and "Traceback" not in err
+
+
+def test_binary_tolerances_exit_2(no_run: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "tol.yaml"
+    path.write_bytes(b"\xff\x00\xfe")
+    assert main(["bench", "parking", "--tolerances", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and "UTF-8" in err
+
+
+def test_update_baseline_needs_an_explicit_path(no_run: None, monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "--update-baseline"]) == 2
+    err = capsys.readouterr().err
+    assert "--baseline benchmarks/baseline.json --update-baseline" in err
+    assert list(tmp_path.iterdir()) == []  # nothing was created to compare against later
+    assert main(["bench", "--update-baseline", "--baseline", str(tmp_path / "no" / "b.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["bench", "--update-baseline", "--baseline", str(tmp_path / "b.json"), "--set", "duration=1"]) == 2
+    assert "--set" in capsys.readouterr().err
+
+
+def test_bad_set_exits_2(no_run: None, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "line_tracking", "--set", "inner_loop.k_v=-5"]) == 2
+    err = capsys.readouterr().err
+    assert "k_v" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------------------------------------
+# atomic writes (wmrsim.io)
+
+
+def test_atomic_write_replaces_whole_or_not_at_all(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    from wmrsim.io import atomic_write_bytes, atomic_write_text
+
+    path = tmp_path / "out.json"
+    atomic_write_text(path, "old\n")
+    assert path.read_text() == "old\n" and oct(path.stat().st_mode & 0o777) != oct(0o600)
+
+    def broken_replace(src: str, dst: str) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", broken_replace)
+    with pytest.raises(OSError):
+        atomic_write_bytes(path, b"new, longer content\n")
+    assert path.read_text() == "old\n"  # the old file is intact
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # and no temporary file is left
+    monkeypatch.undo()
+    atomic_write_bytes(path, b"new\n")
+    assert path.read_bytes() == b"new\n"

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -40,8 +40,10 @@ BASELINE_FORMAT = 1
 UPDATE_COMMAND = "wmrsim bench --baseline benchmarks/baseline.json --update-baseline"
 #: cases per scenario in quick mode
 QUICK_CASES = 2
-#: tolerance used where neither benchmarks/tolerances.yaml nor the metric says otherwise
-DEFAULT_REL, DEFAULT_ABS = 0.02, 1e-9
+#: tolerance used where the tolerance file sets no default (the committed file's default)
+DEFAULT_REL, DEFAULT_ABS = 1e-3, 1e-12
+#: what a metric's absolute floor is sized to (tolerances.yaml ``basis``; benchmarks/NOISE.md)
+FLOOR_BASES = ("round-off", "resolution", "quantum")
 
 
 class BenchError(ValueError):
@@ -67,6 +69,9 @@ class _ToleranceSpec(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     rel: float | None = Field(None, ge=0, description="relative tolerance [-]")
     abs: float | None = Field(None, ge=0, description="absolute tolerance [metric unit]")
+    basis: Literal["round-off", "resolution", "quantum"] | None = Field(
+        None, description="what abs is sized to: measured round-off, a stated physical resolution, or the "
+                          "metric's quantum (one control period, one physics step)")
 
 
 class _TolerancesFile(BaseModel):
@@ -93,6 +98,14 @@ class Tolerances:
             if spec is not None:
                 tol = Tolerance(tol.rel if spec.rel is None else spec.rel, tol.abs if spec.abs is None else spec.abs)
         return tol
+
+    def basis(self, scenario: str, metric: str) -> str:
+        """What the metric's absolute floor is sized to (``round-off`` unless the file says otherwise)."""
+        basis = "round-off"
+        for spec in (self.metrics.get(metric), self.scenarios.get(scenario, {}).get(metric)):
+            if spec is not None and spec.basis is not None:
+                basis = spec.basis
+        return basis
 
     @classmethod
     def load(cls, path: Path) -> "Tolerances":
