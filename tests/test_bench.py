@@ -440,3 +440,15 @@ def test_atomic_write_replaces_whole_or_not_at_all(tmp_path: Path, monkeypatch: 
     monkeypatch.undo()
     atomic_write_bytes(path, b"new\n")
     assert path.read_bytes() == b"new\n"
+
+
+def test_output_paths_of_the_wrong_kind_exit_2_before_the_run(no_run: None, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    a_file = tmp_path / "report"
+    a_file.write_text("not a folder")
+    assert main(["bench", "parking", "--report", str(a_file)]) == 2
+    assert "expected a folder" in capsys.readouterr().err
+    assert main(["bench", "parking", "--markdown", str(tmp_path)]) == 2
+    assert "is a folder; expected a file name" in capsys.readouterr().err
+    assert main(["bench", "parking", "--baseline", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
