@@ -19,7 +19,7 @@ set from this file (tests/test_bench.py checks that they cover it).
 
 Usage (from the clone's root, ~2 min of CPU per run)::
 
-    python scripts/bench_noise.py --python py311=python3.11 --python py310=/path/to/python3.10
+    python scripts/bench_noise.py --python py311-installed=python3.11 --python py312-installed=python3.12
 """
 
 from __future__ import annotations
@@ -35,6 +35,13 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
+#: notes for NOISE.md when no --note is given
+DEFAULT_NOTES = [
+    "Python 3.10 could not be measured: mujoco 4.x, which wmrsim needs (mujoco>=4.0.1), requires Python >= 3.11 "
+    "on PyPI (pip on 3.10.13: 'No matching distribution found for mujoco>=4.0.1'), so wmrsim cannot be installed "
+    "on 3.10 at all although pyproject says requires-python >= 3.10. Python 3.12 (a non-editable install) stands "
+    "in as the other interpreter version.",
+]
 
 
 def _run(cmd: list[str], *, cwd: Path) -> None:
@@ -234,7 +241,7 @@ def main() -> int:
         "date": time.strftime("%Y-%m-%d", time.gmtime()),
         "runs": runs,
         "comparisons": comparisons,
-        "notes": args.note,
+        "notes": args.note or DEFAULT_NOTES,
         "metrics": dict(sorted(metrics.items())),
         "entries": sorted(entries.values(), key=lambda e: (e["scenario"], e["case"], e["metric"])),
     }

@@ -42,8 +42,6 @@ UPDATE_COMMAND = "wmrsim bench --baseline benchmarks/baseline.json --update-base
 QUICK_CASES = 2
 #: tolerance used where the tolerance file sets no default (the committed file's default)
 DEFAULT_REL, DEFAULT_ABS = 1e-3, 1e-12
-#: what a metric's absolute floor is sized to (tolerances.yaml ``basis``; benchmarks/NOISE.md)
-FLOOR_BASES = ("round-off", "resolution", "quantum")
 
 
 class BenchError(ValueError):
@@ -173,8 +171,9 @@ def suite(names: Sequence[str] = (), *, overrides: Sequence[str] = ()) -> list[S
     if names:
         scenarios = [load_scenario(name, overrides=list(overrides)) for name in names]
     else:
-        tagged = [name for name in bundled_scenarios() if "benchmark" in load_scenario(name).tags]
-        scenarios = [load_scenario(name, overrides=list(overrides)) for name in tagged]
+        scenarios = [s for s in map(load_scenario, bundled_scenarios()) if "benchmark" in s.tags]
+        if overrides:
+            scenarios = [load_scenario(s.source, overrides=list(overrides)) for s in scenarios]
     seen: set[str] = set()
     for s in scenarios:
         if s.name in seen:
