@@ -32,7 +32,7 @@ def test_benchmark_scenario_is_in_the_baseline_with_its_starts(name):
 
 @pytest.mark.parametrize("name", bundled_scenarios())
 def test_two_runs_give_identical_arrays(name):
-    scenario = wmrsim.load_scenario(name, overrides=["duration=0.5"])
+    scenario = wmrsim.load_scenario(name, overrides=["duration=0.5", "task.transient=0"])
     first, _ = simulate(scenario, scenario.starts[-1])
     second, _ = simulate(scenario, scenario.starts[-1])
     for column, values in first.columns().items():

@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -78,32 +79,41 @@ def _summary(result: dict) -> str:
     return "\n".join(lines)
 
 
-def write_output(result, directory: Path, *, scenario=None) -> None:
+def write_output(result, directory: Path, *, scenario=None, overwrite: bool = False) -> None:
     """``DIR/result.json`` and one trajectory CSV per case (``DIR/case_<i>.csv``).
 
     With the ``scenario``, also ``DIR/scenario.yaml`` and ``DIR/case_<i>.npz`` (``recorded.py``),
-    from which ``wmrsim render``, ``plot`` and ``report`` work later.
+    from which ``wmrsim render``, ``plot`` and ``report`` work later. Each file is written
+    atomically, ``result.json`` last; ``overwrite`` first removes a previous run's files.
     """
+    from wmrsim.io import atomic_path, atomic_write_text
+    from wmrsim.recorded import RESULT_FILE, clear_run, result_json, write_replay
+
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / "result.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    if overwrite:
+        clear_run(directory)
     for i, case in enumerate(result.cases):
         if case.trajectory is not None:
-            case.trajectory.write_csv(directory / f"case_{i}.csv")
+            with atomic_path(directory / f"case_{i}.csv") as temp:
+                case.trajectory.write_csv(temp)
     if scenario is not None:
-        from wmrsim.recorded import write_replay
-
         write_replay(scenario, result, directory)
+    atomic_write_text(directory / RESULT_FILE, result_json(result))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     import wmrsim
 
+    from wmrsim.recorded import check_output_dir, json_safe
+
     scenario = wmrsim.load_scenario(args.scenario, overrides=args.set, force=args.force)
+    if args.output:  # refused before the run, so a bad path costs no run and mixes no runs
+        check_output_dir(Path(args.output), overwrite=args.overwrite)
     media = cli_media.check_run_options(args, scenario)
     result = wmrsim.run(scenario)
-    data = result.to_dict()
+    data = json_safe(result.to_dict())
     if args.output:
-        write_output(result, Path(args.output), scenario=scenario)
+        write_output(result, Path(args.output), scenario=scenario, overwrite=args.overwrite)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
@@ -123,7 +133,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     bad = 0
     for path in args.files:
         try:
-            scenario = load_scenario(path, force=args.force)
+            scenario = load_scenario(path, overrides=args.set, force=args.force)
         except ScenarioError as exc:
             print(str(exc), file=sys.stderr)
             bad += 1
@@ -189,14 +199,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def _axes(items: list[str]) -> dict:
     import yaml
 
+    from wmrsim.scenario import load_yaml
+
     axes = {}
     for item in items:
         path, sep, text = item.partition("=")
         if not sep:
             raise UsageError(f"--axis: expected key.path=VALUES, got {item!r}")
         try:
-            axes[path] = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
+            axes[path] = load_yaml(text)
+        except (yaml.YAMLError, RecursionError) as exc:
             raise UsageError(f"--axis {path}: {text!r} is not valid YAML: {exc}") from None
     return axes
 
@@ -252,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write DIR/result.json, DIR/case_<i>.csv, and DIR/scenario.yaml + DIR/case_<i>.npz for replay")
     run.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
                      help="override a scenario field; VALUE is parsed as YAML (repeatable)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="--output DIR may hold another run: remove its files (only wmrsim's) and write this one")
     run.add_argument("--force", action="store_true", help="run gains that break the controller's conditions")
     cli_media.add_run_options(run)
     run.set_defaults(func=cmd_run)
@@ -260,6 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check scenario files without running them")
     validate.add_argument("files", nargs="+")
+    validate.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                          help="override a field of every file, as run --set does (repeatable)")
     validate.add_argument("--force", action="store_true", help="accept gains that break the conditions")
     validate.set_defaults(func=cmd_validate)
 
@@ -325,11 +341,26 @@ def _sweep_argv(argv: list[str]) -> list[str]:
     return argv
 
 
+def _plugin_warnings(show: Callable[..., None]) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints a plugin warning as one ``wmrsim: warning:`` line."""
+    from wmrsim.registry import PluginWarning
+
+    def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+        if issubclass(category, PluginWarning):
+            print(f"wmrsim: warning: {message}", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    return show_warning
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(_sweep_argv(list(sys.argv[1:] if argv is None else argv)))
     handler: Callable[[argparse.Namespace], int] = args.func
     try:
-        return handler(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _plugin_warnings(warnings.showwarning)
+            return handler(args)
     except BrokenPipeError:  # e.g. `wmrsim list | head`: the reader left, nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_PASS
@@ -341,9 +372,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _input_errors() -> tuple[type[Exception], ...]:
     """Bad-input errors of the bench and sweep modules (exit 2)."""
     from wmrsim.bench import BenchError
+    from wmrsim.recorded import OutputError
     from wmrsim.sweep import SweepError
 
-    return (BenchError, SweepError)
+    return (BenchError, OutputError, SweepError)
 
 
 if __name__ == "__main__":

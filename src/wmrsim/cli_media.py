@@ -152,11 +152,24 @@ def _plots(scenario: Any, trajectories: list, cases: list, directory: Path) -> l
     return written
 
 
+def _check_writable(option: str, path: Path, *, folder: bool) -> None:
+    """Refuse, before anything runs, a path that cannot be written (a folder where a file goes, or
+    a file where a folder goes, or a parent that is a file)."""
+    if path.exists() and path.is_dir() != folder:
+        raise MediaError(f"{option} {path}: exists and is {'not ' if folder else ''}a folder")
+    existing = next((p for p in (path if folder else path.parent, *path.parents) if p.exists()), Path("."))
+    if not existing.is_dir():
+        raise MediaError(f"{option} {path}: {existing} is a file, so the folder cannot be made")
+
+
 def check_run_options(args: argparse.Namespace, scenario: Any) -> bool:
     """Refuse bad video/plot/report options before the run; True if any was asked for."""
     if args.report and not args.output:
         raise MediaError("--report writes DIR/report.html: give --output DIR too")
+    if args.plots:
+        _check_writable("--plots", Path(args.plots), folder=True)
     if args.video:
+        _check_writable("--video", Path(args.video), folder=False)
         _check_video_path(Path(args.video))
         _check_case(args, len(scenario.starts))
         _video_options(args)
@@ -204,6 +217,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     run = read_run(args.result_dir)
     _check_case(args, len(run.result["cases"]))
     video = Path(args.video) if args.video else Path(args.result_dir) / case_file(args.case, ".mp4")
+    _check_writable("--video", video, folder=False)
     _check_video_path(video)
     _render(args, run.scenario, run.trajectories[args.case], run.result["cases"][args.case], video,
             lambda: Path(args.result_dir))
@@ -214,6 +228,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from wmrsim.recorded import read_run
 
     run = read_run(args.result_dir)
+    if args.plots:
+        _check_writable("--plots", Path(args.plots), folder=True)
     _plots(run.scenario, run.trajectories, run.result["cases"], Path(args.plots or args.result_dir))
     return 0
 
@@ -223,6 +239,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     entries = [entry_from_dir(d) for d in args.result_dirs]
     page = Path(args.html) if args.html else Path(args.result_dirs[0]) / REPORT_FILE
+    _check_writable("--html", page, folder=False)
     title = f"wmrsim: {entries[0].result['scenario']}" if len(entries) == 1 else "wmrsim report"
     print(f"wrote {write_report(entries, page.parent, title=title, filename=page.name)}")
     return 0

@@ -65,7 +65,10 @@ def _legend(ax: Any) -> None:
 
 
 def _save(fig: Any, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
+    from wmrsim.io import atomic_path
+
+    with atomic_path(path) as temp:  # a reader never sees half a PNG
+        fig.savefig(temp, dpi=DPI)
     return path
 
 

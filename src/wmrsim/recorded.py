@@ -6,23 +6,41 @@ Layout of DIR (README "Output directory"):
 - ``case_<i>.csv``: one trajectory table per case;
 - ``scenario.yaml``: the scenario as it ran (file plus ``--set`` overrides), so the world can be rebuilt;
 - ``case_<i>.npz``: the whole recorded trajectory of case i, ``qpos`` included (``Trajectory.write_npz``).
+
+Later commands add plots (``xy.png``, ...), videos (``case_<i>.mp4``) and ``report.html``. Every
+file is written atomically (``wmrsim.io``), and ``result.json`` last, so a folder with a
+``result.json`` holds a whole run. A folder that holds a run is not written into again unless
+asked (:func:`check_output_dir`, ``--overwrite``), and then only wmrsim's own files are removed.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from wmrsim.io import atomic_path, atomic_write_text
 from wmrsim.kinematics import Pose
-from wmrsim.scenario import Scenario, ScenarioError, validate
+from wmrsim.scenario import Scenario, ScenarioError, dump_yaml, load_yaml, read_text, validate
 from wmrsim.trajectory import Trajectory
 
 SCENARIO_FILE = "scenario.yaml"
 RESULT_FILE = "result.json"
+
+
+#: the files of a run folder that wmrsim writes (the only ones ``--overwrite`` removes)
+_RUN_FILE = re.compile(r"^(result\.json|scenario\.yaml|report\.html|xy\.png|errors\.png|velocities\.png"
+                       r"|torques\.png|case_\d+\.(csv|npz|mp4|gif))$")
+
+
+class OutputError(Exception):
+    """An output path that cannot be written, or one that would mix two runs (exit 2)."""
 
 
 def case_file(i: int, suffix: str) -> str:
@@ -41,20 +59,73 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def json_safe(value: Any) -> Any:
+    """A copy of plain JSON data with every NaN or infinity replaced by None (``null``)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def result_json(result: Any) -> str:
+    """The result JSON text of a Result: strict JSON (no NaN: a missing value is ``null``)."""
+    return json.dumps(json_safe(result.to_dict()), indent=2, allow_nan=False) + "\n"
+
+
+def run_files(directory: Path) -> list[Path]:
+    """The files of ``directory`` that a wmrsim run wrote (result, scenario, cases, plots, videos, report)."""
+    if not directory.is_dir():
+        return []
+    return sorted(p for p in directory.iterdir() if _RUN_FILE.match(p.name) and p.is_file())
+
+
+def check_output_dir(directory: str | Path, *, overwrite: bool = False, option: str = "--output") -> None:
+    """Refuse, before a run, an output folder that cannot be written or holds another run.
+
+    ``overwrite`` accepts a folder that holds a run (:func:`clear_run` removes its files when the
+    new run is written).
+    """
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise OutputError(f"{option} {directory}: exists and is not a folder; give a folder for the run's files")
+    existing = next((p for p in (directory, *directory.parents) if p.exists()), Path("."))
+    if not existing.is_dir():
+        raise OutputError(f"{option} {directory}: {existing} is a file, so the folder cannot be made")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"{option} {directory}: no permission to write in {existing}")
+    found = run_files(directory)
+    if found and not overwrite:
+        names = ", ".join(p.name for p in found[:4]) + (f" and {len(found) - 4} more" if len(found) > 4 else "")
+        raise OutputError(f"{option} {directory}: the folder holds another run ({names}); pass --overwrite to "
+                          "replace it (only wmrsim's files are removed), or choose another folder")
+
+
+def clear_run(directory: Path) -> list[Path]:
+    """Remove the files of a previous run from ``directory`` (only those :func:`run_files` names)."""
+    found = run_files(directory)
+    for path in found:
+        path.unlink()
+    return found
+
+
 def write_replay(scenario: Scenario, result: Any, directory: Path) -> None:
     """``scenario.yaml`` and ``case_<i>.npz`` beside the result, enough to replay every case."""
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / SCENARIO_FILE).write_text(yaml.safe_dump(_plain(scenario.raw), sort_keys=False))
     for i, case in enumerate(result.cases):
         if case.trajectory is not None:
-            case.trajectory.write_npz(directory / case_file(i, ".npz"))
+            with atomic_path(directory / case_file(i, ".npz")) as temp:
+                case.trajectory.write_npz(temp)
+    atomic_write_text(directory / SCENARIO_FILE, dump_yaml(_plain(scenario.raw), sort_keys=False))
 
 
 def write_run(scenario: Scenario, result: Any, directory: Path) -> None:
     """``result.json`` and the replay files (no CSV): what :func:`read_run` needs."""
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / RESULT_FILE).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
     write_replay(scenario, result, directory)
+    atomic_write_text(directory / RESULT_FILE, result_json(result))
 
 
 @dataclass
@@ -85,16 +156,21 @@ def read_run(directory: str | Path) -> RecordedRun:
         raise ScenarioError(str(directory), [("", "not a directory; expected the DIR of `wmrsim run --output DIR`")])
     result_path = _need(directory / RESULT_FILE)
     try:
-        result = json.loads(result_path.read_text())
+        result = json.loads(read_text(result_path))
         cases = result["cases"]
-    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+            raise TypeError("'cases' is not a list of objects")
+    except (json.JSONDecodeError, KeyError, TypeError, RecursionError) as exc:
         raise ScenarioError(str(result_path), [("", f"not a wmrsim result JSON ({exc})")]) from None
     scenario_path = _need(directory / SCENARIO_FILE)
-    raw = yaml.safe_load(scenario_path.read_text())
+    try:
+        raw = load_yaml(read_text(scenario_path))
+    except (yaml.YAMLError, RecursionError) as exc:
+        raise ScenarioError(str(scenario_path), [("", f"invalid YAML: {exc}")]) from None
     if not isinstance(raw, dict):
         raise ScenarioError(str(scenario_path), [("", "expected a mapping of scenario keys")])
-    # it already ran, so gains outside the controller's conditions were forced then
-    scenario = validate(raw, str(scenario_path), force=True)
+    # it already ran: gains outside the controller's conditions were forced then, and the world checked
+    scenario = validate(raw, str(scenario_path), force=True, check_world=False)
     trajectories: list[Trajectory | None] = []
     for i in range(len(cases)):
         path = directory / case_file(i, ".npz")

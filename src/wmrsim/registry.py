@@ -1,12 +1,14 @@
 """Named registries (controllers, inner loops, robots, tasks) that refuse duplicates.
 
 Third-party controllers register through the entry-point group ``wmrsim.controllers``: each entry
-point names a module (or object) whose import registers its controllers.
+point names a module (or object) whose import registers its controllers. One that fails to import
+gives one :class:`PluginWarning` naming it and is skipped; the built-ins and the other plugins work.
 """
 
 from __future__ import annotations
 
 import difflib
+import warnings
 from collections.abc import Callable, Iterator
 from importlib import metadata
 from typing import Generic, TypeVar
@@ -25,6 +27,10 @@ class UnknownNameError(KeyError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class PluginWarning(UserWarning):
+    """A third-party entry point that could not be loaded (it is skipped)."""
 
 
 class Registry(Generic[T]):
@@ -52,7 +58,15 @@ class Registry(Generic[T]):
             return
         self._entry_points_loaded = True
         for entry_point in metadata.entry_points(group=self._entry_point_group):
-            entry_point.load()
+            try:
+                entry_point.load()
+            except Exception as exc:  # a broken plugin must not break wmrsim: warn once, skip it
+                dist = getattr(entry_point, "dist", None)
+                package = f" (package {dist.name} {dist.version})" if dist is not None else ""
+                warnings.warn(
+                    f"skipped the {self.kind} plugin {entry_point.name!r} = {entry_point.value!r}{package} "
+                    f"of entry-point group {self._entry_point_group!r}: importing it raised "
+                    f"{type(exc).__name__}: {exc}", PluginWarning, stacklevel=3)
 
     def get(self, name: str) -> T:
         """The object registered as ``name``; raises :class:`UnknownNameError` otherwise."""

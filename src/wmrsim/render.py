@@ -433,19 +433,22 @@ def render_case(
     frames = render_frames(scenario, traj, start=start, options=options, title=title, caption=caption)
     first = next(frames)  # opens GL before any file is created
     path.parent.mkdir(parents=True, exist_ok=True)
-    writer = _writer(path, options.fps)
+    from wmrsim.io import atomic_path
+
     bar = _progress(n_frames, options.progress, path.name)
     count = 0
-    try:
-        for frame in itertools.chain([first], frames):
-            writer.append_data(frame)
-            count += 1
+    with atomic_path(path) as temp:  # a reader never sees half a video
+        writer = _writer(temp, options.fps)
+        try:
+            for frame in itertools.chain([first], frames):
+                writer.append_data(frame)
+                count += 1
+                if bar is not None:
+                    bar.update()
+        finally:
+            writer.close()
+            frames.close()
             if bar is not None:
-                bar.update()
-    finally:
-        writer.close()
-        frames.close()
-        if bar is not None:
-            bar.close()
+                bar.close()
     return RenderInfo(path, count, options.width, options.height, options.fps, time.perf_counter() - began)
 

@@ -17,6 +17,7 @@ from typing import Any
 from urllib.parse import quote
 
 from wmrsim.metrics import METRICS
+from wmrsim.io import atomic_write_text
 from wmrsim.plots import PLOT_FILES
 from wmrsim.recorded import case_file
 from wmrsim.render import VIDEO_SUFFIXES
@@ -196,6 +197,6 @@ def write_report(
             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>\n"
             + "\n".join(body) + "\n</body></html>\n")
     path = page_dir / filename
-    path.write_text(page)
+    atomic_write_text(path, page)
     return path
 

@@ -1,14 +1,18 @@
 """YAML scenario -> validated, frozen :class:`Scenario`.
 
-Loading never evaluates anything: YAML goes through ``yaml.safe_load``, ``--set`` values too. Every
-error names the file, the key path, the value given and what was expected, with "did you mean"
-for unknown names, and is raised as :class:`ScenarioError` (the CLI turns it into exit code 2).
+Loading never evaluates anything: YAML goes through a safe loader (:class:`YamlLoader`), ``--set``
+values too. Every error names the file, the key path, the value given and what was expected, with
+"did you mean" for unknown names, and is raised as :class:`ScenarioError` (the CLI turns it into
+exit code 2). Every number must be finite, and the world is checked before anything runs
+(``preflight.py``: memory for the recording, start poses inside an obstacle).
 """
 
 from __future__ import annotations
 
+import copy
 import difflib
 import math
+import re
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -22,6 +26,7 @@ from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose
 from wmrsim.limits import CommandLimits
 from wmrsim.metrics import METRICS
+from wmrsim.preflight import world_problems
 from wmrsim.registry import UnknownNameError
 from wmrsim.resources import scenario_dir
 from wmrsim.robots import ROBOTS
@@ -39,6 +44,70 @@ class ScenarioError(ValueError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class YamlLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads YAML 1.2 floats such as ``1e6`` and ``-2E-3``.
+
+    PyYAML follows YAML 1.1, where a float needs a dot (``1.0e6``), so ``1e6`` is read as the
+    string ``'1e6'``; YAML 1.2 (and every other YAML library) reads it as a number.
+    """
+
+
+class YamlDumper(yaml.SafeDumper):
+    """``yaml.SafeDumper`` that quotes strings :class:`YamlLoader` would read as floats (``'1e6'``)."""
+
+
+_YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)
+                              |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+))$""", re.X)
+for _cls in (YamlLoader, YamlDumper):
+    _cls.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
+
+
+def load_yaml(text: str) -> Any:
+    """Parse YAML text with :class:`YamlLoader` (safe: no Python objects are built)."""
+    return yaml.load(text, Loader=YamlLoader)  # noqa: S506 - YamlLoader is a SafeLoader
+
+
+def dump_yaml(data: Any, **options: Any) -> str:
+    """YAML text of plain data that :func:`load_yaml` reads back to the same values."""
+    return yaml.dump(data, Dumper=YamlDumper, **options)
+
+
+#: deepest nesting of lists and mappings accepted in a scenario
+MAX_DEPTH = 32
+#: problems listed at most for one scenario
+_MAX_PROBLEMS = 20
+
+
+def value_problems(raw: Any) -> list[tuple[str, str]]:
+    """(key path, message) for every number that is not finite (NaN, inf, or an integer beyond
+    the float range) and every value nested deeper than :data:`MAX_DEPTH`. Iterative, so a deep
+    document cannot exhaust the stack, and each list or mapping is visited once (YAML aliases)."""
+    problems: list[tuple[str, str]] = []
+    seen: set[int] = set()
+    stack: list[tuple[tuple[str, ...], Any]] = [((), raw)]
+    while stack and len(problems) < _MAX_PROBLEMS:
+        path, value = stack.pop()
+        key = ".".join(path)
+        if isinstance(value, (dict, list, tuple)):
+            if len(path) > MAX_DEPTH:
+                problems.append((key, f"nested more than {MAX_DEPTH} levels deep"))
+                continue
+            if id(value) in seen:
+                continue
+            seen.add(id(value))
+            items = list(value.items()) if isinstance(value, dict) else list(enumerate(value))
+            stack.extend(((*path, str(k)), v) for k, v in reversed(items))
+        elif isinstance(value, float) and not math.isfinite(value):
+            problems.append((key, f"got {value!r}: expected a finite number (NaN and infinity are not allowed)"))
+        elif isinstance(value, int) and not isinstance(value, bool):
+            try:
+                float(value)
+            except OverflowError:
+                problems.append((key, f"got an integer of {len(str(abs(value)))} digits: expected a finite "
+                                 "number (at most about 1.8e308)"))
+    return problems
 
 
 class Plant(str, Enum):
@@ -95,7 +164,7 @@ class Scenario:
 
 
 class _Top(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     name: str
     description: str = ""
     tags: tuple[str, ...] = ()
@@ -121,7 +190,7 @@ class _Top(BaseModel):
 
 
 class _Limits(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     v_max: float | None = Field(None, gt=0, description="[m/s]")
     omega_max: float | None = Field(None, gt=0, description="[rad/s]")
     a_max: float | None = Field(None, gt=0, description="[m/s^2]")
@@ -130,7 +199,7 @@ class _Limits(BaseModel):
 
 
 class _Bound(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     max: float | None = None
     min: float | None = None
 
@@ -179,7 +248,7 @@ def _component(section: dict[str, Any], key: str, registry: Any, problems: list[
         return None
     params_cls = cls.Params
     try:
-        params = params_cls(**{k: v for k, v in section.items() if k != "type"})
+        params = params_cls.model_validate({k: v for k, v in section.items() if k != "type"})
     except ValidationError as exc:
         problems.extend(pydantic_problems(exc, key, params_cls))
         return None
@@ -210,9 +279,11 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> d
             raise ScenarioError(source, [("--set", f"expected key.path=value, got {item!r}")])
         path, text = item.split("=", 1)
         try:
-            value = yaml.safe_load(text)
+            value = load_yaml(text)
         except yaml.YAMLError as exc:
             raise ScenarioError(source, [(path, f"--set value {text!r} is not valid YAML: {exc}")]) from None
+        except RecursionError:
+            raise ScenarioError(source, [(path, f"--set value is nested too deeply (at most {MAX_DEPTH} levels)")]) from None
         try:
             _set_path(raw, path, value)
         except (KeyError, IndexError, ValueError):
@@ -240,13 +311,25 @@ def bundled_scenarios() -> list[str]:
     return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
 
 
-def read_yaml(path: Path) -> dict[str, Any]:
+def read_text(path: Path) -> str:
+    """The UTF-8 text of ``path``; :class:`ScenarioError` for a file that cannot be read or is not text."""
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as exc:
-        raise ScenarioError(str(path), [("", f"cannot read file: {exc.strerror}")]) from None
+        raise ScenarioError(str(path), [("", f"cannot read file: {exc.strerror or exc}")]) from None
     try:
-        raw = yaml.safe_load(text)
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), [("", f"not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset "
+                                         f"{exc.start}); expected YAML text")]) from None
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    text = read_text(path)
+    try:
+        raw = load_yaml(text)
+    except RecursionError:
+        raise ScenarioError(str(path), [("", f"nested too deeply (at most {MAX_DEPTH} levels)")]) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
@@ -260,9 +343,12 @@ def read_yaml(path: Path) -> dict[str, Any]:
 def load_scenario(
     source: str | Path | dict[str, Any], *, overrides: list[str] = (), force: bool = False
 ) -> Scenario:
-    """Load and validate a scenario from a path, a bundled name or a dict."""
+    """Load and validate a scenario from a path, a bundled name or a dict (which is left unchanged)."""
     if isinstance(source, dict):
-        raw, origin = dict(source), "<dict>"
+        problems = value_problems(source)  # before the copy: a deep dict must not exhaust the stack
+        if problems:
+            raise ScenarioError("<dict>", problems)
+        raw, origin = copy.deepcopy(source), "<dict>"
     else:
         path = resolve_path(source)
         raw, origin = read_yaml(path), str(path)
@@ -270,19 +356,24 @@ def load_scenario(
     return validate(raw, origin, force=force)
 
 
-def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenario:
-    problems: list[tuple[str, str]] = []
+def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_world: bool = True) -> Scenario:
+    """A :class:`Scenario` from its raw mapping, or :class:`ScenarioError` listing every problem.
+
+    ``check_world`` also runs the checks of ``preflight.py`` (memory, starts inside an obstacle);
+    reading back a run that already happened skips them.
+    """
+    problems = value_problems(raw)
+    if problems:
+        raise ScenarioError(origin, problems)
     try:
-        top = _Top(**raw)
+        top = _Top.model_validate(raw)
     except ValidationError as exc:
         raise ScenarioError(origin, pydantic_problems(exc, "", _Top)) from None
-    except TypeError as exc:
-        raise ScenarioError(origin, [("", str(exc))]) from None
 
     if top.robot not in ROBOTS:
         problems.append(("robot", str(UnknownNameError("robot", top.robot, ROBOTS.names()))))
     ratio = top.control_period / top.timestep
-    if abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
+    if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
         problems.append(
             ("control_period", f"got {top.control_period}: must be a whole multiple of timestep ({top.timestep})")
         )
@@ -290,6 +381,11 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
         problems.append(("duration", f"got {top.duration}: must be at least one control_period ({top.control_period} s)"))
 
     task = _component(top.task, "task", TASKS, problems)
+    # a transient the scenario sets must leave samples to score; the default one (0.5 s) on a
+    # shorter run scores the whole run instead (metrics._after_transient)
+    if task is not None and "transient" in task.params.model_fields_set and task.params.transient >= top.duration:
+        problems.append(("task.transient", f"got {task.params.transient}: must be shorter than duration "
+                         f"({top.duration} s), or no sample is left to score"))
     controller = _component(top.controller, "controller", CONTROLLERS, problems)
     inner_loop = _component(top.inner_loop, "inner_loop", INNER_LOOPS, problems)
     if controller is not None and task is not None:
@@ -313,7 +409,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
     limits = None
     wheel_torque = None
     try:
-        spec = _Limits(**top.limits)
+        spec = _Limits.model_validate(top.limits)
         robot_limits = ROBOTS.get(top.robot).default_limits if top.robot in ROBOTS else CommandLimits()
         limits = CommandLimits(
             v_max=spec.v_max or robot_limits.v_max,
@@ -339,7 +435,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
             problems.append((key, f"expected {{max: X}} or {{min: X}}, got {_describe(bound)}"))
             continue
         try:
-            b = _Bound(**bound)
+            b = _Bound.model_validate(bound)
         except ValidationError as exc:
             problems.extend(pydantic_problems(exc, key, _Bound))
             continue
@@ -348,6 +444,9 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
             continue
         score[metric_name] = Threshold(max=b.max, min=b.min)
 
+    if not problems and check_world:
+        problems = world_problems(robot=top.robot, task=task, starts=top.start, duration=top.duration,
+                                  timestep=top.timestep, mujoco_plant=top.plant is Plant.mujoco)
     if problems:
         raise ScenarioError(origin, problems)
     return Scenario(

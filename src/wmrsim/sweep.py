@@ -34,7 +34,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from wmrsim.kinematics import Pose
 from wmrsim.metrics import METRICS
-from wmrsim.scenario import Scenario, ScenarioError, apply_overrides, read_yaml, resolve_path, validate
+from wmrsim.scenario import Scenario, ScenarioError, apply_overrides, dump_yaml, read_yaml, resolve_path, validate
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 from wmrsim.tasks import TASKS, parse_pose
 
@@ -125,7 +125,7 @@ def parse_axis(path: str, value: Any, source: str) -> Axis:
 
 
 class _SweepFile(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     scenario: str = Field(description="base scenario: a path (relative to the sweep file) or a bundled name")
     set: dict[str, Any] = Field({}, description="fixed overrides, key.path: value")
     axes: dict[str, Any] = Field({}, description="key.path: grid list | {uniform: [a, b]} | {normal: [mu, sigma]}")
@@ -186,7 +186,7 @@ def load_sweep(path: str | Path, *, axes: dict[str, Any] | None = None, override
     if raw is None:
         raise SweepError(f"{path}: sweep file not found")
     try:
-        spec = _SweepFile(**raw)
+        spec = _SweepFile.model_validate(raw)
     except ValidationError as exc:
         raise SweepError("\n".join(f"{path}: {key}: {msg}" for key, msg in pydantic_problems(exc, "", _SweepFile))) from None
     fixed = [f"{k}={_yaml_text(v)}" for k, v in spec.set.items()] + list(overrides)
@@ -199,7 +199,7 @@ def load_sweep(path: str | Path, *, axes: dict[str, Any] | None = None, override
 
 def _yaml_text(value: Any) -> str:
     """``value`` as YAML text that parses back to the same value (an override's right-hand side)."""
-    return yaml.safe_dump(value, default_flow_style=True).strip()
+    return dump_yaml(value, default_flow_style=True).strip()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -268,16 +268,26 @@ def run_one(scenario: Scenario, start: Pose) -> dict[str, Any]:
 
 
 def _finite(value: Any) -> Any:
-    return None if isinstance(value, float) and not math.isfinite(value) else value
+    """``value`` with every NaN or infinity (also inside lists and mappings) replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
 
 
 def make_row(sweep_id: str, case: Case, outcome: dict[str, Any], metric_names: Sequence[str]) -> dict[str, Any]:
-    """The results-file row of a case: its index, sweep, axis values, outcome and metrics."""
+    """The results-file row of a case: its index, sweep, axis values, outcome and metrics.
+
+    Strict JSON: a value that is not finite (an axis value of ``.nan``, a metric) is ``null``.
+    """
     metrics = outcome.get("metrics", {})
     row: dict[str, Any] = {"case": case.index, "sweep": sweep_id, **case.params}
     row.update({k: outcome[k] for k in ("status", "passed", "failed", "error", "time")})
-    row.update({name: _finite(metrics.get(name)) for name in metric_names})
-    return row
+    row.update({name: metrics.get(name) for name in metric_names})
+    return _finite(row)
 
 
 def _invalid_outcome(case: Case) -> dict[str, Any]:
@@ -288,31 +298,74 @@ def _crashed_outcome(reason: str) -> dict[str, Any]:
     return {"status": "crashed", "passed": False, "failed": "", "error": reason, "time": None, "metrics": {}}
 
 
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
+
+def _row_problem(row: Any) -> str | None:
+    """Why a parsed line is not a row that ``run_sweep`` writes, or None."""
+    if not isinstance(row, dict):
+        return f"expected a JSON object (a row), got {type(row).__name__}"
+    case = row.get("case")
+    if not isinstance(case, int) or isinstance(case, bool) or case < 0:
+        return f"'case' must be a case index (an integer >= 0), got {case!r}"
+    if row.get("status") not in STATUSES:
+        return f"'status' must be one of {', '.join(STATUSES)}, got {row.get('status')!r}"
+    if not isinstance(row.get("passed"), bool):
+        return f"'passed' must be true or false, got {row.get('passed')!r}"
+    for name, value in row.items():
+        if name in METRICS and value is not None and (not isinstance(value, (int, float)) or isinstance(value, bool)):
+            return f"metric {name!r} must be a number or null, got {value!r}"
+    return None
+
+
 def read_rows(path: Path) -> list[dict[str, Any]]:
-    """The complete rows of a results file (a last line cut short by a kill is ignored)."""
-    rows = []
+    """The complete rows of a results file (a last line cut short by a kill is ignored).
+
+    Raises :class:`SweepError` (exit 2) for a file that is not a results file of ``run_sweep``.
+    """
+    rows: list[dict[str, Any]] = []
     if not path.exists():
         return rows
-    lines = path.read_text().split("\n")
+    if path.is_dir():
+        raise SweepError(f"{path}: is a folder; expected a results file (JSON lines) written by wmrsim sweep")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read the results file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{path}: not a UTF-8 text file (byte offset {exc.start}); expected the JSON-lines "
+                         "results file written by wmrsim sweep") from None
+    lines = text.split("\n")
     for number, line in enumerate(lines, 1):
         if not line.strip():
             continue
         try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError:
+            row = json.loads(line, parse_constant=_no_constant)
+        except (ValueError, RecursionError):  # JSONDecodeError is a ValueError
             if number == len(lines):  # the line being written when the sweep was killed
                 break
             raise SweepError(f"{path}: line {number} is not a JSON row") from None
+        problem = _row_problem(row)
+        if problem is not None:
+            raise SweepError(f"{path}: line {number}: {problem}; is this a results file written by wmrsim sweep?")
+        rows.append(row)
     return rows
 
 
 def _prepare(path: Path, sweep_id: str, resume: bool) -> set[int]:
     """Cases already done (on resume); refuses a file of another sweep or one that would be overwritten."""
+    if path.is_dir():
+        raise SweepError(f"{path}: is a folder; give the results file's name (e.g. {path / 'results.jsonl'})")
+    existing = next((p for p in path.parents if p.exists()), Path("."))
+    if not existing.is_dir():
+        raise SweepError(f"{path}: {existing} is a file, so the results file cannot be made")
     if not path.exists() or path.stat().st_size == 0:
         return set()
     if not resume:
         raise SweepError(f"{path}: results file exists; pass --resume to continue it, or choose another file")
-    text = path.read_text()
+    rows = read_rows(path)  # refuses a file that is not a results file before changing it
+    text = path.read_bytes().decode("utf-8")
     if not text.endswith("\n"):  # drop the row a kill cut short, so appending starts a fresh line
         with path.open("r+") as f:
             f.truncate(len(text[: text.rfind("\n") + 1].encode()))

@@ -1,0 +1,117 @@
+"""Checks of a scenario's world made before any case runs, so that nothing runs half-way.
+
+- The recording fits in memory: a case keeps one row per physics step (``Trajectory``), and a
+  MuJoCo case also runs its kinematic twin, so a case needs about
+  ``rows x (columns x 8 B + 1 B) x plants`` bytes. Above :data:`MAX_RECORDING_BYTES` it is refused.
+- No start pose puts the robot inside an obstacle: the robot is placed at each start in the
+  compiled world, ``mj_forward`` runs collision detection, and a contact between a robot geom and
+  a world geom deeper than :data:`PENETRATION_TOLERANCE` is refused. The wheels (and a caster)
+  resting on the floor plane are the normal contacts and are not counted. MuJoCo would otherwise
+  push the robot out with a large constraint force in the first steps and score a case that
+  never started where it says.
+
+The compiled world depends only on the robot and the task, so it is built once per (robot, task)
+and reused for every start (a sweep over starts or gains builds it once).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+
+from wmrsim.kinematics import Pose
+from wmrsim.trajectory import BASE_COLUMNS
+
+#: largest recording [bytes] one case may need (both plants of a MuJoCo case together)
+MAX_RECORDING_BYTES = 2 * 1024**3
+#: deepest penetration [m] of a robot geom into a world geom accepted at a start pose
+PENETRATION_TOLERANCE = 1e-3
+
+_CACHE_SIZE = 16
+_worlds: OrderedDict[tuple[str, str, str], "_Probe"] = OrderedDict()
+
+
+@dataclass
+class _Probe:
+    """A compiled world and the facts the checks need."""
+
+    model: mujoco.MjModel
+    robot: Any
+    robot_root: int
+
+
+def _probe(robot_name: str, task: Any) -> _Probe:
+    from wmrsim.robots import ROBOTS
+    from wmrsim.tasks import TASKS
+    from wmrsim.world import build_world
+
+    key = (robot_name, task.type, repr(task.params))
+    if key in _worlds:
+        _worlds.move_to_end(key)
+        return _worlds[key]
+    robot = ROBOTS.get(robot_name)()
+    task_obj = TASKS.get(task.type)(task.params)
+    world = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001, decorate=task_obj.decorate)
+    probe = _Probe(world.model, robot, int(world.model.body_rootid[robot.base_body_id]))
+    _worlds[key] = probe
+    if len(_worlds) > _CACHE_SIZE:
+        _worlds.popitem(last=False)
+    return probe
+
+
+def _size(n_bytes: float) -> str:
+    for unit, scale in (("TiB", 1024**4), ("GiB", 1024**3), ("MiB", 1024**2)):
+        if n_bytes >= scale:
+            return f"{n_bytes / scale:.3g} {unit}"
+    return f"{n_bytes:.0f} B"
+
+
+def recording_bytes(*, duration: float, timestep: float, nq: int, nu: int, mujoco_plant: bool) -> float:
+    """Estimated memory [bytes] of one case's recording (``Trajectory.allocate``), twin included."""
+    rows = duration / timestep + 1
+    columns = len(BASE_COLUMNS) + 2 * nu + nq  # base columns, inputs, joint rates, qpos
+    return rows * (8 * columns + 1) * (2 if mujoco_plant else 1)
+
+
+def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: float, timestep: float,
+                   mujoco_plant: bool) -> list[tuple[str, str]]:
+    """(key path, message) for a recording too large for memory and for starts inside an obstacle."""
+    try:
+        probe = _probe(robot, task)
+    except ValueError as exc:  # MuJoCo's compiler refuses the world the task built
+        return [("task", f"cannot build the world for this task: {exc}")]
+    model = probe.model
+    problems: list[tuple[str, str]] = []
+    need = recording_bytes(duration=duration, timestep=timestep, nq=model.nq, nu=model.nu, mujoco_plant=mujoco_plant)
+    if need > MAX_RECORDING_BYTES:
+        rows = duration / timestep + 1
+        problems.append(("duration", f"got {duration} s at timestep {timestep} s: the recording of one case "
+                         f"({rows:.3g} steps) would need {_size(need)} of memory, more than the limit of "
+                         f"{_size(MAX_RECORDING_BYTES)}; shorten duration or lengthen timestep"))
+    data = mujoco.MjData(model)
+    for i, start in enumerate(starts):
+        probe.robot.set_pose(data, start)
+        mujoco.mj_forward(model, data)
+        worst: dict[str, tuple[float, str]] = {}
+        for contact in data.contact[: data.ncon]:
+            pair = (int(contact.geom1), int(contact.geom2))
+            mine = [model.body_rootid[model.geom_bodyid[g]] == probe.robot_root for g in pair]
+            if mine[0] == mine[1]:
+                continue
+            robot_geom, other = (pair[0], pair[1]) if mine[0] else (pair[1], pair[0])
+            if model.geom_type[other] == mujoco.mjtGeom.mjGEOM_PLANE:
+                continue  # wheels and caster on the floor
+            depth = -float(contact.dist)
+            other_name = model.geom(other).name or f"geom {other}"
+            if depth > PENETRATION_TOLERANCE and depth > worst.get(other_name, (0.0, ""))[0]:
+                worst[other_name] = (depth, model.geom(robot_geom).name)
+        key = f"start.{i}" if len(starts) > 1 else "start"
+        for other_name, (depth, robot_geom) in worst.items():
+            problems.append((key, f"case {i} starts at {list(start)} with the robot inside {other_name!r}: "
+                             f"{robot_geom!r} penetrates it by {1000 * depth:.0f} mm (tolerance "
+                             f"{1000 * PENETRATION_TOLERANCE:g} mm); move the start out of the obstacle"))
+    return problems
