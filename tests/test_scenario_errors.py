@@ -59,6 +59,20 @@ CASES = {
     "ideal loop on the mujoco plant": (_with(inner_loop={"type": "ideal"}), "inner_loop.type", "plant: kinematic"),
     "negative limit": (_with(limits={"v_max": -1}), "limits.v_max", "greater than 0"),
     "controller for another task": (_with(controller={"type": "wall_follower"}), "controller.type", "works with task type 'wall'"),
+    "NaN in a start pose": (_with(start=[float("nan"), 0.0, 0.0]), "start.0", "got nan: expected a finite number"),
+    "infinite gain": (_with(controller={"type": "polar_pose", "k_rho": float("inf")}), "controller.k_rho", "finite number"),
+    "infinite limit": (_with(limits={"v_max": float("-inf")}), "limits.v_max", "finite number"),
+    "NaN in a goal": (_with(task={"type": "pose", "goal": [0.0, float("nan"), 0.0]}), "task.goal.1", "finite number"),
+    "NaN score bound": (_with(score={"final_position_error": {"max": float("nan")}}), "score.final_position_error.max",
+                        "finite number"),
+    "integer beyond the float range": (_with(duration=10**400), "duration", "integer of 401 digits"),
+    "deep nesting": (_with(task={"type": "pose", "goal": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[0]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]}),
+                     "task.goal." + ".".join(["0"] * 31), "nested more than 32 levels deep"),
+    "non-string key in a score bound": (_with(score={"path_length": {1: 2}}), "score.path_length.1", "Keys should be strings"),
+    "recording too large for memory": (_with(duration=1.0e9), "duration", "would need 322 TiB of memory"),
+    "transient not shorter than duration": (_with(task={"type": "pose", "goal": [0, 0, 0], "transient": 0.05}),
+                                            "task.transient", "shorter than duration (0.05 s)"),
+    "denormal timestep": (_with(timestep=5e-324), "control_period", "whole multiple of timestep"),
     "YAML syntax error": ("name: x\nduration: [1, 2\n", "", "invalid YAML at line"),
     "not a mapping": ("- just\n- a list\n", "", "expected a mapping"),
 }
@@ -108,3 +122,115 @@ def test_no_traceback_from_the_installed_command(tmp_path):
 
 def test_every_bundled_scenario_validates():
     assert main(["validate", *[str(p) for p in sorted(Path(__file__).parents[1].glob("scenarios/*.yaml"))]]) == 0
+
+
+def test_yaml_1_2_floats_are_numbers_in_files_and_overrides(tmp_path, capsys):
+    """PyYAML alone reads ``1e6`` as the string '1e6' (YAML 1.1); wmrsim's loader reads YAML 1.2 floats."""
+    import wmrsim
+
+    path = _write(tmp_path, _with(duration="DURATION").replace("DURATION", "5e-2"))
+    assert yaml.safe_load(path.read_text())["duration"] == "5e-2"  # what plain PyYAML does
+    scenario = wmrsim.load_scenario(path, overrides=["start=[1e6, -2E-3, .5e1]"])
+    assert scenario.duration == 0.05
+    assert tuple(scenario.starts[0]) == (1e6, -2e-3, 5.0)
+    assert main(["validate", "parking", "--set", "start=[1e6, 0, 0]"]) == 0
+    assert "ok" in capsys.readouterr().out
+
+
+def test_load_scenario_leaves_the_callers_dict_unchanged():
+    import copy
+
+    import wmrsim
+
+    data = copy.deepcopy(VALID)
+    data["controller"] = {"type": "polar_pose", "k_rho": 2.0}
+    before = copy.deepcopy(data)
+    scenario = wmrsim.load_scenario(data, overrides=["controller.k_rho=3", "start=[1, 1, 0]"])
+    assert scenario.controller.params.k_rho == 3.0 and scenario.starts[0].x == 1.0
+    assert data == before
+
+
+@pytest.mark.parametrize("command", [["run"], ["validate"], ["sweep", "--scenario"], ["render"]])
+def test_a_binary_file_exits_2_naming_it(command, tmp_path, capsys):
+    path = tmp_path / "binary.yaml"
+    path.write_bytes(b"\xff\xfe\x00\x89PNG\r\n")
+    if command == ["render"]:  # a run folder whose result.json is binary
+        (tmp_path / "result.json").write_bytes(b"\xff\xfe")
+        path = tmp_path
+    argv = [*command, str(path)] + (["--axis", "controller.k_rho=[1]", "-o", str(tmp_path / "r.jsonl")]
+                                    if command[0] == "sweep" else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "not a UTF-8 text file (byte 0xff at offset 0)" in err and str(path) in err and "Traceback" not in err
+
+
+def test_sweep_summarize_refuses_what_sweep_does_not_write(tmp_path, capsys):
+    for text, expected in [(b"\xff\xfe\n", "not a UTF-8 text file"),
+                           (b"[1, 2]\n", "line 1: expected a JSON object (a row), got list"),
+                           (b'{"case": 0, "status": "ok", "passed": true, "final_position_error": NaN}\n',
+                            "line 1 is not a JSON row"),
+                           (b'{"case": 0, "status": "ok", "passed": true, "final_position_error": "x"}\n',
+                            "metric 'final_position_error' must be a number or null")]:
+        path = tmp_path / "rows.jsonl"
+        path.write_bytes(text)
+        assert main(["sweep", "summarize", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert expected in err and "Traceback" not in err
+
+
+def _depth_mm(err: str) -> float:
+    import re
+
+    return float(re.search(r"penetrates it by ([0-9.]+) mm", err).group(1))
+
+
+def test_a_start_inside_the_wall_is_refused_with_the_depth_mujoco_measures(capsys):
+    """The robot placed at the start, mj_forward's contacts: near the face the depth follows the pose 1:1."""
+    assert main(["validate", "wall_following", "--set", "start=[[1.0, 0.5, 0.0], [1.0, -0.05, 0.0]]"]) == 2
+    err = capsys.readouterr().err
+    assert "start.1: case 1 starts at [1.0, -0.05, 0.0] with the robot inside 'wall'" in err
+    assert "'diffdrive/chassis' penetrates it by 135.0 mm" in err  # chassis half width 0.135 m, wall face at y = 0
+    assert "case 0" not in err
+    # the right tyre (an ellipsoid 0.02 m half wide, 0.19 m right of P) reaches 0.21 m from P
+    # towards the wall face at y = 0: a start at y < 0.21 puts it (0.21 - y) deep into the wall
+    for y, depth in ((0.20, 10.0), (0.195, 15.0), (0.2085, 1.5)):
+        assert main(["validate", "wall_following", "--set", f"start=[1.0, {y}, 0.0]"]) == 2
+        err = capsys.readouterr().err
+        assert "'diffdrive/wheel_right' penetrates it" in err
+        assert _depth_mm(err) == pytest.approx(depth, abs=0.051)
+    assert main(["validate", "wall_following", "--set", "start=[1.0, 0.2095, 0.0]"]) == 0  # 0.5 mm: tolerance
+    assert main(["validate", "wall_following", "--set", "start=[1.0, 0.212, 0.0]"]) == 0  # clear of the wall
+
+
+def test_a_start_inside_the_wall_is_an_error_row_and_the_sweep_carries_on(tmp_path):
+    import json
+
+    from wmrsim import sweep
+
+    spec = sweep.make_sweep("wall_following", axes={"start": [[1.0, -0.05, 0.0], [0.3, 0.5, 0.0]]},
+                            overrides=["duration=0.2", "task.transient=0"])
+    results = tmp_path / "rows.jsonl"
+    outcome = sweep.run_sweep(spec, results, workers=1, progress=False)
+    assert outcome.counts["error"] == 1 and outcome.counts["ok"] == 1
+    rows = [json.loads(line) for line in results.read_text().splitlines()]
+    assert rows[0]["status"] == "error" and "robot inside 'wall'" in rows[0]["error"]
+    assert rows[1]["status"] == "ok"
+
+
+def test_a_nan_case_is_an_error_row_and_the_rows_are_strict_json(tmp_path):
+    import json
+
+    from wmrsim import sweep
+
+    spec = sweep.make_sweep("parking", axes={"controller.k_rho": [float("nan"), 1.0]},
+                            overrides=["duration=0.1", "start=[1, 0, 0]"])
+    results = tmp_path / "rows.jsonl"
+    outcome = sweep.run_sweep(spec, results, workers=1, progress=False)
+    assert (outcome.counts["error"], outcome.counts["ok"]) == (1, 1)
+
+    def strict(name):
+        raise AssertionError(f"{name} in the results file")
+
+    rows = [json.loads(line, parse_constant=strict) for line in results.read_text().splitlines()]
+    assert rows[0]["controller.k_rho"] is None and "controller.k_rho: got nan" in rows[0]["error"]
+    assert rows[1]["controller.k_rho"] == 1.0 and rows[1]["final_position_error"] > 0

@@ -112,6 +112,6 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
         key = f"start.{i}" if len(starts) > 1 else "start"
         for other_name, (depth, robot_geom) in worst.items():
             problems.append((key, f"case {i} starts at {list(start)} with the robot inside {other_name!r}: "
-                             f"{robot_geom!r} penetrates it by {1000 * depth:.0f} mm (tolerance "
+                             f"{robot_geom!r} penetrates it by {1000 * depth:.1f} mm (tolerance "
                              f"{1000 * PENETRATION_TOLERANCE:g} mm); move the start out of the obstacle"))
     return problems
