@@ -19,11 +19,12 @@ T = TypeVar("T")
 class UnknownNameError(KeyError):
     """An unknown registry name; ``str()`` gives a did-you-mean message."""
 
-    def __init__(self, kind: str, name: str, known: list[str]) -> None:
+    def __init__(self, kind: str, name: object, known: list[str]) -> None:
         self.kind, self.name, self.known = kind, name, known
-        close = difflib.get_close_matches(name, known, n=1)
+        close = difflib.get_close_matches(name, known, n=1) if isinstance(name, str) else []
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        super().__init__(f"unknown {kind} {name!r}{hint}; known: {', '.join(sorted(known))}")
+        what = "" if isinstance(name, str) else f" (a {type(name).__name__}; expected a name)"
+        super().__init__(f"unknown {kind} {name!r}{what}{hint}; known: {', '.join(sorted(known))}")
 
     def __str__(self) -> str:
         return self.args[0]
@@ -72,6 +73,8 @@ class Registry(Generic[T]):
         """The object registered as ``name``; raises :class:`UnknownNameError` otherwise."""
         self._load_entry_points()
         try:
+            if not isinstance(name, str):  # e.g. ``type: [a]`` or ``type: false`` in a scenario
+                raise KeyError(name)
             return self._items[name]
         except KeyError:
             raise UnknownNameError(self.kind, name, list(self._items)) from None
@@ -82,7 +85,7 @@ class Registry(Generic[T]):
 
     def __contains__(self, name: object) -> bool:
         self._load_entry_points()
-        return name in self._items
+        return isinstance(name, str) and name in self._items
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())

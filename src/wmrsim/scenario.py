@@ -241,6 +241,9 @@ def _component(section: dict[str, Any], key: str, registry: Any, problems: list[
     if kind is None:
         problems.append((f"{key}.type", f"required key is missing; expected one of: {', '.join(registry.names())}"))
         return None
+    if not isinstance(kind, str):
+        problems.append((f"{key}.type", f"got {_describe(kind)}: expected a name, one of: {', '.join(registry.names())}"))
+        return None
     try:
         cls = registry.get(kind)
     except UnknownNameError as exc:

@@ -22,7 +22,7 @@ def parse_pose(value: Any) -> Pose:
     if isinstance(value, dict):
         unknown = set(value) - {"x", "y", "theta"}
         if unknown:
-            raise ValueError(f"a pose has keys x, y, theta; got unknown {sorted(unknown)}")
+            raise ValueError(f"a pose has keys x, y, theta; got unknown {sorted(map(str, unknown))}")
         value = [value.get("x", 0.0), value.get("y", 0.0), value.get("theta", 0.0)]
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ValueError(f"expected a pose [x, y, theta] (m, m, rad), got {value!r}")
