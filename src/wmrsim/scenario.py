@@ -276,7 +276,7 @@ def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
 
 
 def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> dict[str, Any]:
-    """Apply ``key.path=value`` overrides; values are parsed with ``yaml.safe_load``."""
+    """Apply ``key.path=value`` overrides; values are parsed as YAML (:func:`load_yaml`, safe)."""
     for item in overrides:
         if "=" not in item:
             raise ScenarioError(source, [("--set", f"expected key.path=value, got {item!r}")])
