@@ -106,6 +106,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from wmrsim.recorded import check_output_dir, json_safe
 
+    if args.overwrite and not args.output:
+        raise UsageError("--overwrite replaces the run in --output DIR: give --output DIR too")
     scenario = wmrsim.load_scenario(args.scenario, overrides=args.set, force=args.force)
     if args.output:  # refused before the run, so a bad path costs no run and mixes no runs
         check_output_dir(Path(args.output), overwrite=args.overwrite)

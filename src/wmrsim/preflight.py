@@ -30,6 +30,9 @@ from wmrsim.trajectory import BASE_COLUMNS
 MAX_RECORDING_BYTES = 2 * 1024**3
 #: deepest penetration [m] of a robot geom into a world geom accepted at a start pose
 PENETRATION_TOLERANCE = 1e-3
+#: farthest start [m] from the origin in x or y: float64 still resolves 1e-10 m there. (MuJoCo
+#: silently resets a state whose qpos exceeds mjMAXVAL = 1e10, and the case would run from qpos0.)
+MAX_START_COORDINATE = 1e6
 
 _CACHE_SIZE = 16
 _worlds: OrderedDict[tuple[str, str, str], "_Probe"] = OrderedDict()
@@ -94,6 +97,11 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
                          f"{_size(MAX_RECORDING_BYTES)}; shorten duration or lengthen timestep"))
     data = mujoco.MjData(model)
     for i, start in enumerate(starts):
+        key = f"start.{i}" if len(starts) > 1 else "start"
+        if max(abs(start.x), abs(start.y)) > MAX_START_COORDINATE:
+            problems.append((key, f"case {i} starts at {list(start)}: x and y must be within "
+                             f"{MAX_START_COORDINATE:g} m of the origin"))
+            continue
         probe.robot.set_pose(data, start)
         mujoco.mj_forward(model, data)
         worst: dict[str, tuple[float, str]] = {}
@@ -109,7 +117,6 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
             other_name = model.geom(other).name or f"geom {other}"
             if depth > PENETRATION_TOLERANCE and depth > worst.get(other_name, (0.0, ""))[0]:
                 worst[other_name] = (depth, model.geom(robot_geom).name)
-        key = f"start.{i}" if len(starts) > 1 else "start"
         for other_name, (depth, robot_geom) in worst.items():
             problems.append((key, f"case {i} starts at {list(start)} with the robot inside {other_name!r}: "
                              f"{robot_geom!r} penetrates it by {1000 * depth:.1f} mm (tolerance "
