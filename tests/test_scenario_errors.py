@@ -68,7 +68,7 @@ CASES = {
     "integer beyond the float range": (_with(duration=10**400), "duration", "integer of 401 digits"),
     "deep nesting": (_with(task={"type": "pose", "goal": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[0]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]}),
                      "task.goal." + ".".join(["0"] * 31), "nested more than 32 levels deep"),
-    "non-string key in a score bound": (_with(score={"path_length": {1: 2}}), "score.path_length.1", "Keys should be strings"),
+    "non-string key in a score bound": (_with(score={"path_length": {1: 2}}), "score.path_length", "expected {max: X} or {min: X}, got {1: 2}"),
     "recording too large for memory": (_with(duration=1.0e9), "duration", "would need 322 TiB of memory"),
     "transient not shorter than duration": (_with(task={"type": "pose", "goal": [0, 0, 0], "transient": 0.05}),
                                             "task.transient", "shorter than duration (0.05 s)"),

@@ -434,7 +434,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         if task_metrics is not None and metric_name not in task_metrics:
             problems.append((key, f"task {task.type!r} does not report this metric; it reports: {', '.join(task_metrics)}"))
             continue
-        if not isinstance(bound, dict):
+        if not isinstance(bound, dict) or not all(isinstance(k, str) for k in bound):
             problems.append((key, f"expected {{max: X}} or {{min: X}}, got {_describe(bound)}"))
             continue
         try:
