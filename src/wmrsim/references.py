@@ -581,7 +581,7 @@ class FigureEightTrajectory(ReferenceTrajectory):
 # typed specifications (scenario YAML) and registries
 # ----------------------------------------------------------------------------------------------
 class _Spec(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 def _point(value: Any) -> Point:

@@ -19,7 +19,7 @@ INNER_LOOPS: Registry[type["InnerLoop"]] = Registry("inner loop")
 class InnerLoopParams(BaseModel):
     """Base of every inner loop's typed parameters (frozen, unknown keys refused)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class InnerLoop(ABC):
