@@ -114,3 +114,22 @@ def test_a_plugin_that_fails_to_import_warns_once_and_builtins_work(argv, tmp_pa
 broken-wmrsim-plugin 0.1) of entry-point group 'wmrsim.controllers': importing it raised ImportError: \
 this plugin needs torch""")]
     assert ("polar_pose" in proc.stdout) if argv == ["list"] else ("ok" in proc.stdout)
+
+
+def test_a_nan_metric_is_null_in_json_output_and_result_file(tmp_path, capsys, monkeypatch):
+    import wmrsim
+
+    real_run = wmrsim.run
+
+    def run_with_a_nan_metric(scenario):
+        result = real_run(scenario)
+        result.metrics["path_length"] = float("nan")
+        result.cases[0].metrics["effort"] = float("inf")
+        return result
+
+    monkeypatch.setattr(wmrsim, "run", run_with_a_nan_metric)
+    out = tmp_path / "run"
+    assert main(["run", "parking", *SHORT, "--set", "score={}", "--json", "--output", str(out)]) == 0
+    for text in (capsys.readouterr().out, (out / "result.json").read_text()):
+        data = _strict(text)
+        assert data["metrics"]["path_length"] is None and data["cases"][0]["metrics"]["effort"] is None
