@@ -140,7 +140,7 @@ def mutated(draw: st.DrawFn, *, most: int = 3, kinds: tuple[str, ...] = MUTATION
             _set(doc, path, draw(st.sampled_from(SPECIAL_FLOATS + SPECIAL_INTS)))
         elif kind == "scale":  # a plausible but different number: other gains, poses, limits
             old = _get(doc, path)
-            if isinstance(old, (int, float)) and not isinstance(old, bool):
+            if isinstance(old, (int, float)) and not isinstance(old, bool) and abs(old) < 1e300:
                 _set(doc, path, old * draw(st.sampled_from([-1.0, 0.0, 0.5, 2.0, 10.0, 1e3])))
         elif kind == "delete":
             _delete(doc, path)
