@@ -24,7 +24,7 @@ def parse_pose(value: Any) -> Pose:
     if isinstance(value, dict):
         unknown = set(value) - {"x", "y", "theta"}
         if unknown:
-            raise ValueError(f"a pose has keys x, y, theta; got unknown {sorted(unknown)}")
+            raise ValueError(f"a pose has keys x, y, theta; got unknown {sorted(map(str, unknown))}")
         value = [value.get("x", 0.0), value.get("y", 0.0), value.get("theta", 0.0)]
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ValueError(f"expected a pose [x, y, theta] (m, m, rad), got {value!r}")
@@ -36,7 +36,7 @@ def parse_pose(value: Any) -> Pose:
 class TaskParams(BaseModel):
     """Base of every task's typed parameters (frozen, unknown keys refused)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
     transient: float = Field(
         0.5, ge=0, description="time [s] excluded from tracking-error and slip metrics"
     )
