@@ -2,7 +2,7 @@ name: circle_tracking
 description: >
   Track a reference unicycle running counter-clockwise at 0.3 m/s around a 1 m circle about the
   origin (omega_r = 0.3 rad/s), starting at (0, -1) heading +x; the robot starts 0.5 m outside
-  it at (0, -1.5, 0). Kanayama's law (seed 003 eq. 29) through computed torque.
+  it at (0, -1.5, 0). Kanayama's law (Kanayama et al. 1990) through computed torque.
 tags: [benchmark, tracking]
 robot: diffdrive
 plant: mujoco

@@ -2,7 +2,7 @@ name: circle_tracking_lyapunov
 description: >
   Track a reference unicycle running counter-clockwise at 0.3 m/s around a 1 m circle about the
   origin (omega_r = 0.3 rad/s), starting at (0, -1) heading +x; the robot starts 0.5 m outside
-  it at (0, -1.5, 0). The Canudas de Wit / Samson law of seed 004 through computed torque.
+  it at (0, -1.5, 0). The Lyapunov law of Canudas de Wit et al. 1993 through computed torque.
 tags: [benchmark, tracking]
 robot: diffdrive
 plant: mujoco

@@ -2,7 +2,7 @@ name: figure8_tracking
 description: >
   Track a figure eight (lemniscate of Gerono, half-width 1.5 m, one loop in 30 s): the reference
   starts at the crossing (0, 0) heading 45 degrees; speed 0.31-0.44 m/s, tightest turns of radius
-  0.31 m (omega_r up to 0.67 rad/s). The robot starts at (0, -0.3, 0). Kanayama's law (seed 003
+  0.31 m (omega_r up to 0.67 rad/s). The robot starts at (0, -0.3, 0). Kanayama's law (Kanayama et al. 1990
   eq. 29) through computed torque.
 tags: [benchmark, tracking]
 robot: diffdrive

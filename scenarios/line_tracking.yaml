@@ -1,9 +1,9 @@
 name: line_tracking
 description: >
-  Seed 003 Fig. 5: track a reference unicycle running at 0.3 m/s along the straight line through
+  A classic line-tracking example: track a reference unicycle running at 0.3 m/s along the straight line through
   (0, 0) at 45 degrees, from q0 = (3, 1, 0). The reference starts at (2, 2), the foot of the
   perpendicular from q0, so the robot starts 1.41 m off the line, 1 m ahead of the reference
-  along its own heading and turned 45 degrees from it. Kanayama's law (seed 003 eq. 29) through
+  along its own heading and turned 45 degrees from it. Kanayama's law (Kanayama et al. 1990) through
   computed torque (eqs. 25, 30).
 tags: [benchmark, tracking]
 robot: diffdrive

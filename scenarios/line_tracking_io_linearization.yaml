@@ -1,6 +1,6 @@
 name: line_tracking_io_linearization
 description: >
-  Seed 003 Fig. 5 with input-output feedback linearization (seed 003 eqs. 34-41): the point
+  The line-tracking example with input-output feedback linearization (Siciliano et al. 2009, ch. 11; De Luca et al. 2001): the point
   0.15 m ahead of the axle tracks the same point on the reference unicycle of line_tracking
   (0.3 m/s along the 45-degree line through (0, 0), starting at (2, 2)); PD poles at -1, -1.
 tags: [benchmark, tracking]

@@ -1,8 +1,8 @@
 name: line_tracking_path_following
 description: >
-  Seed 003 Fig. 5 as a path-following problem: converge to the straight line through (0, 0) at
+  The line-tracking example as a path-following problem: converge to the straight line through (0, 0) at
   45 degrees from q0 = (3, 1, 0) (b = -1.41 m, e_theta = -45 degrees) at v_L = 0.4 m/s, with the
-  law of seed 003 eqs. 42-45 through computed torque.
+  law (Samson 1995; Canudas de Wit et al. 1993) through computed torque.
 tags: [benchmark, path_following]
 robot: diffdrive
 plant: mujoco

@@ -1,6 +1,6 @@
 name: parking
 description: >
-  Polar-coordinate parking (seed 001's figure): the goal is the origin with heading 0 and the robot
+  Polar-coordinate parking (Siegwart & Nourbakhsh's example, gains (3, 8, -1.5)): the goal is the origin with heading 0 and the robot
   starts on a circle of radius 1.8 m, some starts facing away from the goal. Gains (3, 8, -1.5).
 tags: [benchmark, pose]
 robot: diffdrive

@@ -1,7 +1,7 @@
 name: parking_chained_form
 description: >
   Time-varying point stabilization with M'Closkey-Murray's homogeneous law on the chained form
-  (seed 003 eqs. 51-54), from the same starts as parking_samson: a pure sideways offset (the
+  (M'Closkey & Murray 1997), from the same starts as parking_samson: a pure sideways offset (the
   case no smooth time-invariant law can fix, Brockett), and two oblique starts. Exponential:
   the homogeneous norm rho decays as exp(-0.119 rate t), here exp(-0.238 t).
 tags: [benchmark, pose, parking_time_varying]
@@ -21,7 +21,7 @@ task:
   goal: [0.0, 0.0, 0.0]
 controller:
   type: chained_form
-  # twice the seed's time scale: rate 1 (the seed) ends 3-5 cm away after 20 s; rate 3 runs
+  # twice the textbook time scale: rate 1 (the textbook's) ends 3-5 cm away after 20 s; rate 3 runs
   # into the v_max / omega_max below and ends worse (up to 5 mm) than rate 2 (under 1 mm).
   rate: 2.0
   length_scale: 1.0

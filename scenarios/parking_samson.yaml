@@ -1,8 +1,8 @@
 name: parking_samson
 description: >
-  Time-varying point stabilization with Samson's smooth time-periodic law (seed 003 eqs. 46-49),
+  Time-varying point stabilization with Samson's smooth time-periodic law (Samson 1993, 1995),
   from the same starts as parking_chained_form. Slow: the sideways error decays like a power of
-  t (t^-1/4 for the seed's g = ||e_p||^2 sin t), not exponentially; one start stalls at ~3 cm.
+  t (t^-1/4 for g = ||e_p||^2 sin t), not exponentially; one start stalls at ~3 cm.
   Scored against the band this law reaches in 20 s: settled for good within 4 cm and 0.05 rad
   of the goal by 12 s (in wmrsim 0.1 a 5 cm final error passed, although it never settled
   in the default 2 cm band).
@@ -25,7 +25,7 @@ task:
 controller:
   type: samson_time_varying
   # The defaults. A larger excitation_gain converges faster from far away but drives the
-  # virtual cart into the v_max clip; the seed's k = 1 everywhere leaves 0.2-0.45 m after 20 s.
+  # virtual cart into the v_max clip; k = 1 everywhere leaves 0.2-0.45 m after 20 s.
   k1: 1.0
   k2: 10.0
   k3: 1.0

@@ -1,6 +1,6 @@
 name: wall_following
 description: >
-  Seed 001's wall follower: drive along a real wall (a 6 m box geom on the x axis, on the robot's
+  A wall follower (critically damped PD on the lateral error): drive along a real wall (a 6 m box geom on the x axis, on the robot's
   right) at 0.5 m, at v0 = 0.3 m/s, with the critically damped PD law (k2 = 1/s^2, k1 = sqrt(4 k2)
   = 2/s). The controller sees only the distance to the wall and the heading relative to it.
   Starts: 30 cm too far, 20 cm too close, and at the set distance but heading 0.3 rad away.
@@ -28,7 +28,7 @@ controller:
   type: wall_follower
   v0: 0.3
   k2: 1.0
-  # k1 left out: sqrt(4 k2) = 2/s, critical damping (seed 001)
+  # k1 left out: sqrt(4 k2) = 2/s, critical damping
 inner_loop:
   type: computed_torque
 # The robot starts at rest and v0 = 0.3 m/s: a_max 0.8 m/s^2 brings it up in 0.4 s, within the

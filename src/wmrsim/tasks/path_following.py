@@ -1,6 +1,6 @@
-"""Path following: stay on a geometric path at a speed of the controller's choosing (seed 003 eqs. 42-45).
+"""Path following: stay on a geometric path at a speed of the controller's choosing (Samson 1995; Canudas de Wit et al. 1993).
 
-At each control step the task projects P orthogonally onto the path (the point D of seed 003) and
+At each control step the task projects P orthogonally onto the path (the point D of Canudas de Wit et al. 1993) and
 puts a :class:`wmrsim.references.PathSample` in ``Observation.reference``: the signed distance b
 (+ when P is left of the path), the heading error e_theta = theta - path heading, the curvature
 mu(s) at D and s.
@@ -28,7 +28,7 @@ class PathFollowingTaskParams(PathTaskParams):
 
 @TASKS.register("path_following")
 class PathFollowingTask(PathTask):
-    """Converge to and stay on a geometric path: b -> 0 and e_theta -> 0 (seed 003 Fig. 2).
+    """Converge to and stay on a geometric path: b -> 0 and e_theta -> 0 (Siciliano et al. 2009, ch. 11).
 
     The path has no timing, so the distance from it alone would pass a robot that stops on it:
     ``mean_path_speed`` (higher is better) scores the progress along it.

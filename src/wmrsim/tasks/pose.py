@@ -1,4 +1,4 @@
-"""Pose regulation: reach and hold a goal pose (point stabilization, seed 003 Fig. 2)."""
+"""Pose regulation: reach and hold a goal pose (point stabilization, Siciliano et al. 2009, ch. 11)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ class PoseTaskParams(TaskParams):
 
 @TASKS.register("pose")
 class PoseTask(Task):
-    """Reach a goal pose and stay there (point stabilization, seed 003 Fig. 2)."""
+    """Reach a goal pose and stay there (point stabilization, Siciliano et al. 2009, ch. 11)."""
 
     Params = PoseTaskParams
     description = "reach and hold a goal pose"

@@ -1,4 +1,4 @@
-"""Trajectory tracking: follow a time-parametrized reference unicycle (seed 003 eq. 27, seed 004).
+"""Trajectory tracking: follow a time-parametrized reference unicycle (Kanayama et al. 1990; Canudas de Wit et al. 1993).
 
 The controller observes the reference sample q_r(t), v_r(t) and its derivatives
 (:class:`wmrsim.references.ReferenceSample`) in ``Observation.reference``. The cross-track error
@@ -35,7 +35,7 @@ class TrackingTaskParams(PathTaskParams):
 
 @TASKS.register("tracking")
 class TrackingTask(PathTask):
-    """Track a reference trajectory q_r(t) (seed 003 eq. 27): the pose error (eq. 28) should vanish.
+    """Track a reference trajectory q_r(t) (Kanayama et al. 1990): the error posture should vanish.
 
     Scored against the reference at the same time (:meth:`reference_errors`, Kanayama et al. 1990),
     so a robot that stays on the reference's path but falls behind it fails; and against its path

@@ -1,4 +1,4 @@
-"""Wall following: drive along a real wall at a set distance (seed 001 "Wall Follower").
+"""Wall following: drive along a real wall at a set distance (a PD law on the lateral error).
 
 The wall is a box geom in the world (it collides: a robot that hits it is stopped by contact).
 The controller does not see the wall's pose: it observes the relative measurement a range sensor
@@ -48,7 +48,7 @@ class WallTaskParams(TaskParams):
     length: float = Field(8.0, gt=0, description="wall length [m], starting at origin")
     thickness: float = Field(0.05, gt=0, description="wall thickness [m], behind the face")
     height: float = Field(0.3, gt=0, description="wall height [m]")
-    side: WallSide = Field(WallSide.right, description="side of the robot the wall is on (seed 001: right)")
+    side: WallSide = Field(WallSide.right, description="side of the robot the wall is on (default: right)")
     desired_distance: float = Field(0.5, gt=0, description="set distance r [m] from P to the wall face")
 
     @field_validator("origin", mode="before")
@@ -61,7 +61,7 @@ class WallTaskParams(TaskParams):
 
 @TASKS.register("wall")
 class WallTask(Task):
-    """Follow a wall at a set distance; cross-track error = distance - desired distance (seed 001).
+    """Follow a wall at a set distance; cross-track error = distance - desired distance.
 
     Like path following it has no timing: ``mean_path_speed`` (the speed along the wall's direction)
     scores the progress, so a robot that stops at the set distance fails.
