@@ -40,6 +40,7 @@ limits:
   a_max: 2.0
   alpha_max: 6.0
 score:
+  rms_position_error: {max: 0.03}   # against p_r(t), after the transient (issue bound)
   rms_cross_track_error: {max: 0.03}
   max_cross_track_error: {max: 0.03}
   kinematic_deviation: {max: 0.2}

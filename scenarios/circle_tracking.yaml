@@ -2,7 +2,7 @@ name: circle_tracking
 description: >
   Track a reference unicycle running counter-clockwise at 0.3 m/s around a 1 m circle about the
   origin (omega_r = 0.3 rad/s), starting at (0, -1) heading +x; the robot starts 0.5 m outside
-  it at (0, -1.5, 0). Kanayama's law (seed 003 eq. 29) through computed torque.
+  it at (0, -1.5, 0). Kanayama's law (Kanayama et al. 1990) through computed torque.
 tags: [benchmark, tracking]
 robot: diffdrive
 plant: mujoco
@@ -39,7 +39,11 @@ limits:
 # MuJoCo stabilizes the rolling constraint (see models/diffdrive.xml), and Kanayama's law settles
 # where e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_slip / v_r.
 # See README "Tracking and path following".
+# Position error against the reference at the same time, after the transient: 0.32 mm RMS, 0.82 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.005}
+  max_position_error: {max: 0.02}
   rms_cross_track_error: {max: 0.02}
   max_cross_track_error: {max: 0.02}
   time_to_track: {max: 6.0}

@@ -1,9 +1,9 @@
 name: line_tracking
 description: >
-  Seed 003 Fig. 5: track a reference unicycle running at 0.3 m/s along the straight line through
+  A classic line-tracking example: track a reference unicycle running at 0.3 m/s along the straight line through
   (0, 0) at 45 degrees, from q0 = (3, 1, 0). The reference starts at (2, 2), the foot of the
   perpendicular from q0, so the robot starts 1.41 m off the line, 1 m ahead of the reference
-  along its own heading and turned 45 degrees from it. Kanayama's law (seed 003 eq. 29) through
+  along its own heading and turned 45 degrees from it. Kanayama's law (Kanayama et al. 1990) through
   computed torque (eqs. 25, 30).
 tags: [benchmark, tracking]
 robot: diffdrive
@@ -38,7 +38,11 @@ limits:
   alpha_max: 2.0
 # Defaults reach 0.17 mm RMS after 10 s (kinematic plant 0.18 mm) and enter the 2 cm band at
 # 7.0 s; kinematic_deviation is 2.2 mm. The issue's bound is 2 mm after 10 s.
+# Position error against the reference at the same time, after the transient: 0.17 mm RMS, 0.86 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.002}
+  max_position_error: {max: 0.005}
   rms_cross_track_error: {max: 0.002}
   max_cross_track_error: {max: 0.005}
   time_to_track: {max: 8.5}

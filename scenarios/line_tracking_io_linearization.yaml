@@ -1,6 +1,6 @@
 name: line_tracking_io_linearization
 description: >
-  Seed 003 Fig. 5 with input-output feedback linearization (seed 003 eqs. 34-41): the point
+  The line-tracking example with input-output feedback linearization (Siciliano et al. 2009, ch. 11; De Luca et al. 2001): the point
   0.15 m ahead of the axle tracks the same point on the reference unicycle of line_tracking
   (0.3 m/s along the 45-degree line through (0, 0), starting at (2, 2)); PD poles at -1, -1.
 tags: [benchmark, tracking]
@@ -34,7 +34,11 @@ limits:
   alpha_max: 2.0
 # P converges more slowly than the controlled point: the heading's zero dynamics decay at
 # v_r / x_m = 2 rad/s only once the point has converged. Defaults: RMS after 10 s ~1 mm.
+# Position error against the reference at the same time, after the transient: 1.6 mm RMS, 6.6 mm max
+# (MuJoCo plant); a robot that stays on the path but falls behind the reference fails it.
 score:
+  rms_position_error: {max: 0.003}
+  max_position_error: {max: 0.01}
   rms_cross_track_error: {max: 0.003}
   max_cross_track_error: {max: 0.008}
   time_to_track: {max: 9.0}

@@ -7,6 +7,7 @@ covered without editing a list.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +33,7 @@ def test_benchmark_scenario_is_in_the_baseline_with_its_starts(name):
 
 @pytest.mark.parametrize("name", bundled_scenarios())
 def test_two_runs_give_identical_arrays(name):
-    scenario = wmrsim.load_scenario(name, overrides=["duration=0.5"])
+    scenario = wmrsim.load_scenario(name, overrides=["duration=0.5", "task.transient=0"])
     first, _ = simulate(scenario, scenario.starts[-1])
     second, _ = simulate(scenario, scenario.starts[-1])
     for column, values in first.columns().items():
@@ -41,6 +42,10 @@ def test_two_runs_give_identical_arrays(name):
 
 
 @pytest.mark.parametrize("name", [n for n in CONTROLLERS.names() if CONTROLLERS.get(n).__module__.startswith("wmrsim.")])
-def test_every_controller_is_listed_with_its_seed_reference(name):
+def test_every_controller_is_listed_with_its_literature_reference(name):
     cls = CONTROLLERS.get(name)
-    assert cls.description and cls.seed_reference.startswith("seed 00")
+    assert cls.description and cls.reference
+    # the literature (authors and a year, or a book), never the lecture-note files of the repository
+    assert re.search(r"(19|20)\d\d|Siciliano|Siegwart|Corke", cls.reference), cls.reference
+    assert "seed" not in cls.reference.lower()
+    assert "seed" not in (cls.__doc__ or "").lower()

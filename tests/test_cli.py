@@ -13,7 +13,7 @@ def test_json_is_the_result_alone_on_stdout(capsys):
     out = capsys.readouterr().out
     data = json.loads(out)
     assert code == 1  # 0.3 s is too short to park: ran, failed its score
-    assert data["passed"] is False and data["cases"][0]["failed"] == ["final_position_error"]
+    assert data["passed"] is False and data["cases"][0]["failed"] == ["final_position_error", "settling_time"]
     assert data["sim_steps"] == 300
 
 
@@ -40,4 +40,5 @@ def test_list_shows_everything_registered(capsys):
     out = capsys.readouterr().out
     for name in ("parking", "polar_pose", "go_to_point", "computed_torque", "pid", "ideal", "diffdrive", "pose"):
         assert name in out
-    assert "seed 000" in out
+    assert "Siegwart & Nourbakhsh" in out and "Kanayama" in out  # each controller's literature reference
+    assert "seed" not in out.lower()

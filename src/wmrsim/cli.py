@@ -9,21 +9,25 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from wmrsim import cli_media
 from wmrsim.scenario import ScenarioError
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
-#: metrics shown in the default table (all of them go to --json and result.json)
+#: metrics shown in the default table after the scored ones (all of them go to --json and result.json)
 TABLE_METRICS = (
     "final_position_error",
     "final_heading_error",
     "settling_time",
+    "rms_position_error",
     "rms_cross_track_error",
     "time_to_track",
+    "mean_path_speed",
     "rms_v_tracking_error",
     "rms_omega_tracking_error",
     "kinematic_deviation",
@@ -47,10 +51,28 @@ def _fmt(value: float | None) -> str:
     return f"{value:.3e}"
 
 
-def format_table(result: dict) -> str:
-    """A readable table: one row per case, the scored and main metrics as columns."""
-    names = [m for m in TABLE_METRICS if m in result["metrics"]]
-    header = ["case", "start (x, y, theta)", "status", "pass", *names]
+def _unit(name: str) -> str:
+    from wmrsim.metrics import METRICS
+
+    unit = METRICS.get(name).unit if name in METRICS else ""
+    return "" if unit == "-" else unit
+
+
+def _bound(threshold: Any) -> str:
+    """A score bound as text: ``<= 0.01``, ``>= 0.38`` or ``in [a, b]``."""
+    if threshold.min is not None and threshold.max is not None:
+        return f"in [{_fmt(threshold.min)}, {_fmt(threshold.max)}]"
+    return f"<= {_fmt(threshold.max)}" if threshold.max is not None else f">= {_fmt(threshold.min)}"
+
+
+def format_table(result: dict, score: dict[str, Any] | None = None) -> str:
+    """A readable table: one row per case; columns the scored metrics (marked ``*``), then the main
+    ones the result has, each with its unit."""
+    score = score or {}
+    names = [m for m in score if m in result["metrics"]]
+    names += [m for m in TABLE_METRICS if m in result["metrics"] and m not in names]
+    titles = [f"{m}{'*' if m in score else ''} [{_unit(m) or '-'}]" for m in names]
+    header = ["case", "start (x, y, theta)", "status", "pass", *titles]
     rows = []
     for i, case in enumerate(result["cases"]):
         start = "(" + ", ".join(f"{v:.2f}" for v in case["start"]) + ")"
@@ -61,54 +83,83 @@ def format_table(result: dict) -> str:
     widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
     line = lambda cells: "  ".join(c.rjust(w) if j >= 3 else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
     out = [line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
+    if score:
+        out.append("* scored: " + ", ".join(f"{m} {_bound(b)} {_unit(m)}".rstrip() for m, b in score.items()))
     return "\n".join(out)
 
 
-def _summary(result: dict) -> str:
+def _failure(name: str, value: float | None, threshold: Any | None) -> str:
+    """``metric = value unit (bound <= X unit)`` for one failed metric."""
+    unit = _unit(name)
+    shown = "never" if value is None else f"{_fmt(value)} {unit}".rstrip()
+    bound = f" (bound {_bound(threshold)} {unit})".replace(" )", ")") if threshold is not None else ""
+    return f"{name} = {shown}{bound}"
+
+
+def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
+    """The run's one-line summary, each failed case with its failed metrics (value and bound), PASSED/FAILED."""
+    score = score or {}
+    steps = "integration steps (kinematic plant)" if result["plant"] == "kinematic" else "physics steps"
+    twin = result.get("twin_wall_time_s") or 0.0
+    timing = f"{result['wall_time_s']:.2f} s" + (f" (kinematic twin: {twin:.2f} s more)" if twin else "")
     lines = [
         f"{result['scenario']}: robot {result['robot']}, plant {result['plant']}, controller {result['controller']}, "
-        f"{len(result['cases'])} case(s), {result['sim_steps']} physics steps in {result['wall_time_s']:.2f} s",
+        f"{len(result['cases'])} case(s), {result['sim_steps']} {steps} in {timing}",
     ]
     for i, case in enumerate(result["cases"]):
+        failures = "; ".join(_failure(m, case["metrics"].get(m), score.get(m)) for m in case["failed"])
         if case["status"] != "ok":
             lines.append(f"case {i}: {case['status']} at t={case['time']:.3f} s: {case['reason']}")
+            if failures:
+                lines.append(f"case {i}: failed {failures}")
         elif case["failed"]:
-            lines.append(f"case {i}: failed " + ", ".join(case["failed"]))
+            lines.append(f"case {i}: failed {failures}")
     lines.append("PASSED" if result["passed"] else "FAILED")
     return "\n".join(lines)
 
 
-def write_output(result, directory: Path, *, scenario=None) -> None:
+def write_output(result, directory: Path, *, scenario=None, overwrite: bool = False) -> None:
     """``DIR/result.json`` and one trajectory CSV per case (``DIR/case_<i>.csv``).
 
     With the ``scenario``, also ``DIR/scenario.yaml`` and ``DIR/case_<i>.npz`` (``recorded.py``),
-    from which ``wmrsim render``, ``plot`` and ``report`` work later.
+    from which ``wmrsim render``, ``plot`` and ``report`` work later. Each file is written
+    atomically, ``result.json`` last; ``overwrite`` first removes a previous run's files.
     """
+    from wmrsim.io import atomic_path, atomic_write_text
+    from wmrsim.recorded import RESULT_FILE, clear_run, result_json, write_replay
+
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / "result.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    if overwrite:
+        clear_run(directory)
     for i, case in enumerate(result.cases):
         if case.trajectory is not None:
-            case.trajectory.write_csv(directory / f"case_{i}.csv")
+            with atomic_path(directory / f"case_{i}.csv") as temp:
+                case.trajectory.write_csv(temp)
     if scenario is not None:
-        from wmrsim.recorded import write_replay
-
         write_replay(scenario, result, directory)
+    atomic_write_text(directory / RESULT_FILE, result_json(result))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     import wmrsim
 
+    from wmrsim.recorded import check_output_dir, json_safe
+
+    if args.overwrite and not args.output:
+        raise UsageError("--overwrite replaces the run in --output DIR: give --output DIR too")
     scenario = wmrsim.load_scenario(args.scenario, overrides=args.set, force=args.force)
+    if args.output:  # refused before the run, so a bad path costs no run and mixes no runs
+        check_output_dir(Path(args.output), overwrite=args.overwrite)
     media = cli_media.check_run_options(args, scenario)
     result = wmrsim.run(scenario)
-    data = result.to_dict()
+    data = json_safe(result.to_dict())
     if args.output:
-        write_output(result, Path(args.output), scenario=scenario)
+        write_output(result, Path(args.output), scenario=scenario, overwrite=args.overwrite)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
-        print(format_table(data))
-        print(_summary(data))
+        print(format_table(data, scenario.score))
+        print(_summary(data, scenario.score))
         if args.output:
             print(f"wrote {Path(args.output) / 'result.json'}")
     if media:
@@ -123,7 +174,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     bad = 0
     for path in args.files:
         try:
-            scenario = load_scenario(path, force=args.force)
+            scenario = load_scenario(path, overrides=args.set, force=args.force)
         except ScenarioError as exc:
             print(str(exc), file=sys.stderr)
             bad += 1
@@ -132,7 +183,43 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_BAD_INPUT if bad else EXIT_PASS
 
 
+def format_controller(name: str) -> str:
+    """``wmrsim describe NAME``: the law, its source, its conditions and every parameter.
+
+    Generated from the controller's typed parameters (Field description, unit in [...], bounds,
+    default), so it cannot drift from the code.
+    """
+    from wmrsim.controllers import CONTROLLERS
+    from wmrsim.controllers.base import describe_parameters, stability_conditions
+    from wmrsim.registry import UnknownNameError
+
+    try:
+        cls = CONTROLLERS.get(name)
+    except UnknownNameError as exc:
+        raise UsageError(str(exc)) from None
+    lines = [f"{name}: {cls.description}", f"  reference: {cls.reference or '-'}"]
+    conditions = stability_conditions(cls)
+    if conditions:
+        lines.append(f"  stability conditions (refused unless --force): {conditions}")
+    if cls.task_types:
+        lines.append(f"  tasks: {', '.join(cls.task_types)}")
+    lines.append("  parameters (controller.<name> in a scenario):")
+    for row in describe_parameters(cls):
+        lines.append(f"    {row.name} = {row.default}  [{row.unit or '-'}]  constraint: {row.constraint}")
+        lines.append(f"        {row.description}")
+        lines.append(f"        source: {row.source}")
+    return "\n".join(lines)
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    print(format_controller(args.controller))
+    return EXIT_PASS
+
+
 def cmd_list(args: argparse.Namespace) -> int:
+    if args.params:
+        print(format_controller(args.params))
+        return EXIT_PASS
     from wmrsim.controllers import CONTROLLERS
     from wmrsim.dynamics import INNER_LOOPS
     from wmrsim.robots import ROBOTS
@@ -146,7 +233,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         sections["scenarios"].append((name, f"{tags}{s.controller.type} on {s.robot}"))
     for name in CONTROLLERS.names():
         cls = CONTROLLERS.get(name)
-        sections["controllers"].append((name, f"{cls.description} ({cls.seed_reference})"))
+        sections["controllers"].append((name, f"{cls.description} ({cls.reference})"))
     for title, registry in (("inner loops", INNER_LOOPS), ("robots", ROBOTS), ("tasks", TASKS)):
         sections[title] = [(name, registry.get(name).description) for name in registry.names()]
     width = max(len(name) for rows in sections.values() for name, _ in rows) + 2
@@ -159,25 +246,37 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from wmrsim import bench
+    from wmrsim.io import atomic_write_text
     from wmrsim.parallel import default_workers
 
     workers = args.workers or default_workers()
+    baseline = Path(args.baseline) if args.baseline else None
     if args.update_baseline:
         if args.quick:
             raise UsageError("--update-baseline runs the full suite; drop --quick")
-        data = bench.update_baseline(args.scenarios, baseline_path=Path(args.baseline), workers=workers)
+        if args.set:
+            raise UsageError("--update-baseline records the scenarios as they are; drop --set")
+        if baseline is None:
+            raise UsageError("--update-baseline writes only the file that --baseline names; to refresh the "
+                             f"committed baseline, run from the clone's root: {bench.UPDATE_COMMAND}")
+        data = bench.update_baseline(args.scenarios, baseline_path=baseline, workers=workers)
         n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
-        print(f"wrote {args.baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
+        print(f"wrote {baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
         return EXIT_PASS
+    # everything that can be refused is refused before the run
+    if args.markdown:
+        bench.check_output_file(Path(args.markdown), "--markdown")
+    if args.report:
+        bench.check_output_dir(Path(args.report), "--report")
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
-    report = bench.bench(args.scenarios, baseline_path=Path(args.baseline), tolerances=tolerances,
+    report = bench.bench(args.scenarios, baseline_path=baseline, tolerances=tolerances, overrides=args.set,
                          quick=args.quick, workers=workers, keep_trajectories=bool(args.report))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
     if args.markdown:
-        Path(args.markdown).write_text(bench.format_markdown(report))
+        atomic_write_text(Path(args.markdown), bench.format_markdown(report))
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json.dumps(report.to_dict(), indent=2, allow_nan=False))
     else:
         print(bench.format_report(report))
     if args.report:
@@ -189,14 +288,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def _axes(items: list[str]) -> dict:
     import yaml
 
+    from wmrsim.scenario import load_yaml
+
     axes = {}
     for item in items:
         path, sep, text = item.partition("=")
         if not sep:
             raise UsageError(f"--axis: expected key.path=VALUES, got {item!r}")
         try:
-            axes[path] = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
+            axes[path] = load_yaml(text)
+        except (yaml.YAMLError, RecursionError) as exc:
             raise UsageError(f"--axis {path}: {text!r} is not valid YAML: {exc}") from None
     return axes
 
@@ -234,6 +335,12 @@ def cmd_sweep_summarize(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def _version() -> str:
+    from wmrsim import __version__
+
+    return __version__
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's usage errors exit 2 too
         self.print_usage(sys.stderr)
@@ -243,6 +350,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="wmrsim", description="Kinematic controllers for wheeled robots against MuJoCo dynamics.")
+    parser.add_argument("--version", action="version", version=f"wmrsim {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run a scenario (a YAML path or a bundled name) and score it")
@@ -252,6 +360,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write DIR/result.json, DIR/case_<i>.csv, and DIR/scenario.yaml + DIR/case_<i>.npz for replay")
     run.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
                      help="override a scenario field; VALUE is parsed as YAML (repeatable)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="--output DIR may hold another run: remove its files (only wmrsim's) and write this one")
     run.add_argument("--force", action="store_true", help="run gains that break the controller's conditions")
     cli_media.add_run_options(run)
     run.set_defaults(func=cmd_run)
@@ -260,17 +370,31 @@ def build_parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check scenario files without running them")
     validate.add_argument("files", nargs="+")
+    validate.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                          help="override a field of every file, as run --set does (repeatable)")
     validate.add_argument("--force", action="store_true", help="accept gains that break the conditions")
     validate.set_defaults(func=cmd_validate)
 
     lister = sub.add_parser("list", help="bundled scenarios, controllers, inner loops, robots, tasks")
+    lister.add_argument("--params", metavar="CONTROLLER",
+                        help="one controller's parameters: default, unit, constraint, source (= wmrsim describe)")
     lister.set_defaults(func=cmd_list)
+
+    describe = sub.add_parser("describe", help="a controller's law, source, conditions and parameters")
+    describe.add_argument("controller", help="controller name (see `wmrsim list`)")
+    describe.set_defaults(func=cmd_describe)
 
     bench = sub.add_parser("bench", help="regression benchmark: run the benchmark suite, compare with the baseline")
     bench.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
-    bench.add_argument("--baseline", default="benchmarks/baseline.json", help="baseline file (default: %(default)s)")
-    bench.add_argument("--tolerances", help="tolerance YAML (default: benchmarks/tolerances.yaml if it exists)")
-    bench.add_argument("--update-baseline", action="store_true", help="run every case and rewrite the baseline")
+    bench.add_argument("--baseline", metavar="FILE",
+                       help="baseline file (default: the one installed with this version of wmrsim)")
+    bench.add_argument("--tolerances", metavar="FILE",
+                       help="tolerance YAML (default: the one installed with this version of wmrsim)")
+    bench.add_argument("--update-baseline", action="store_true",
+                       help="run every case and write the file named by --baseline (required); from the clone's "
+                            "root: --baseline benchmarks/baseline.json --update-baseline")
+    bench.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                       help="override a field of every scenario in the suite, as `run --set` (repeatable)")
     bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
     bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the comparison as JSON")
@@ -325,11 +449,26 @@ def _sweep_argv(argv: list[str]) -> list[str]:
     return argv
 
 
+def _plugin_warnings(show: Callable[..., None]) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints a plugin warning as one ``wmrsim: warning:`` line."""
+    from wmrsim.registry import PluginWarning
+
+    def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+        if issubclass(category, PluginWarning):
+            print(f"wmrsim: warning: {message}", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    return show_warning
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(_sweep_argv(list(sys.argv[1:] if argv is None else argv)))
     handler: Callable[[argparse.Namespace], int] = args.func
     try:
-        return handler(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _plugin_warnings(warnings.showwarning)
+            return handler(args)
     except BrokenPipeError:  # e.g. `wmrsim list | head`: the reader left, nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_PASS
@@ -341,9 +480,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _input_errors() -> tuple[type[Exception], ...]:
     """Bad-input errors of the bench and sweep modules (exit 2)."""
     from wmrsim.bench import BenchError
+    from wmrsim.recorded import OutputError
     from wmrsim.sweep import SweepError
 
-    return (BenchError, SweepError)
+    return (BenchError, OutputError, SweepError)
 
 
 if __name__ == "__main__":

@@ -2,19 +2,20 @@
 
 Two kinds, each with its own registry of typed specifications picked by ``type`` in a scenario:
 
-- :data:`PATHS` -- geometric paths (seed 003 "Path Following"): ``line``, ``circle`` and
+- :data:`PATHS` -- geometric paths for path following (Samson 1995): ``line``, ``circle`` and
   ``polyline`` (waypoints joined by tangent arcs). A path answers, for any point, the closest point
   D, the signed distance b, the path heading and the curvature mu(s).
-- :data:`TRAJECTORIES` -- time-parametrized references (seed 003 eq. 27): the same three paths
-  travelled under a timing law s(t) (constant speed, a cubic polynomial or LSPB, seed 000
-  "Trajectory generation"), and ``figure_eight`` (a lemniscate of Gerono). A trajectory gives
+- :data:`TRAJECTORIES` -- time-parametrized references (the reference unicycle of
+  Kanayama et al. 1990): the same three paths
+  travelled under a timing law s(t) (constant speed, a cubic polynomial or LSPB; Siciliano et al., ch. 4,
+  "Trajectory planning"), and ``figure_eight`` (a lemniscate of Gerono). A trajectory gives
   x_r, y_r, theta_r, v_r, omega_r and their time derivatives analytically.
 
 Conventions (DESIGN.md): SI units, angles in rad from +x counter-clockwise. Arc length s [m]
 increases along the path's direction. The signed distance b [m] of a point is positive when the
 point lies to the LEFT of the path (seen along its direction); the curvature mu [1/m] is positive
-where the path turns left (counter-clockwise). With these signs the path-following error model of
-seed 003 eq. 42 reads b' = v sin(e_theta), e_theta' = omega - v cos(e_theta) mu / (1 - mu b), with
+where the path turns left (counter-clockwise). With these signs the Frenet-frame path-following error
+model (Samson 1995) reads b' = v sin(e_theta), e_theta' = omega - v cos(e_theta) mu / (1 - mu b), with
 e_theta = theta - path heading.
 """
 
@@ -71,7 +72,7 @@ class PathPoint:
 
 @dataclass(frozen=True)
 class ReferenceSample:
-    """The reference unicycle of seed 003 eq. 27 at time t [s].
+    """The reference unicycle (Kanayama et al. 1990) at time t [s].
 
     Pose (x, y, theta) [m, m, rad], velocities v [m/s], omega [rad/s] and their time derivatives
     dv [m/s^2], domega [rad/s^2]. The position derivatives follow from x' = v cos(theta),
@@ -103,7 +104,7 @@ class ReferenceSample:
 
 @dataclass(frozen=True)
 class PathSample:
-    """The closest point D of the path to P and the errors of seed 003 eq. 42.
+    """The closest point D of the path to P and the Frenet-frame errors (Samson 1995).
 
     s [m] arc length of D; (x, y) [m] position of D; heading [rad] of the path at D; curvature
     mu [1/m] at D (+ turning left); b [m] signed distance of P (+ left of the path);
@@ -137,6 +138,12 @@ class Path(ABC):
     @abstractmethod
     def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(b, s) for arrays of points: signed distance b [m] (+ left) and arc length s of D."""
+
+    def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, heading) [m, m, rad] at an array of arc lengths s [m]; the values of :meth:`at`."""
+        points = [self.at(float(si)) for si in np.asarray(s, dtype=float)]
+        return (np.array([p.x for p in points]), np.array([p.y for p in points]),
+                np.array([p.heading for p in points]))
 
     def project(self, x: float, y: float) -> tuple[PathPoint, float]:
         """Closest path point D of (x, y) and the signed distance b [m] (+ when (x, y) is left of the path)."""
@@ -175,6 +182,11 @@ class LinePath(Path):
         dx, dy = x - self.start[0], y - self.start[1]
         return dx * self.normal[0] + dy * self.normal[1], dx * self.direction[0] + dy * self.direction[1]
 
+    def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.asarray(s, dtype=float)
+        x, y = self.start[0] + s * self.direction[0], self.start[1] + s * self.direction[1]
+        return x, y, np.full(s.shape, self.heading)
+
     def polyline(self, *, spacing: float = 0.05, s_range: tuple[float, float] | None = None) -> np.ndarray:
         """The two ends of the segment ``s_range`` (required: the line is unbounded)."""
         if s_range is None:
@@ -208,6 +220,11 @@ class CirclePath(Path):
         y = self.center[1] + self.radius * math.sin(phi)
         heading = wrap_angle(phi + self.direction * 0.5 * math.pi)
         return PathPoint(s % self.length, float(x), float(y), heading, self.direction / self.radius)
+
+    def poses_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        phi = self.start_angle + self.direction * np.asarray(s, dtype=float) / self.radius
+        heading = np.remainder(phi + self.direction * 0.5 * math.pi + math.pi, 2.0 * math.pi) - math.pi
+        return self.center[0] + self.radius * np.cos(phi), self.center[1] + self.radius * np.sin(phi), heading
 
     def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dx, dy = x - self.center[0], y - self.center[1]
@@ -352,13 +369,17 @@ class PolylinePath(Path):
 
 
 # ----------------------------------------------------------------------------------------------
-# timing laws s(t) (seed 000 "Trajectory generation")
+# timing laws s(t) (Siciliano et al., ch. 4 "Trajectory planning"; Spong et al., LSPB)
 # ----------------------------------------------------------------------------------------------
 class TimingLaw(ABC):
     """A scalar timing law s(t) [m]: returns (s, s', s'') at time t [s]."""
 
     @abstractmethod
     def __call__(self, t: float) -> tuple[float, float, float]: ...
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """s(t) [m] at an array of times t [s]."""
+        return np.array([self(float(ti))[0] for ti in np.asarray(t, dtype=float)])
 
 
 class ConstantSpeed(TimingLaw):
@@ -370,9 +391,12 @@ class ConstantSpeed(TimingLaw):
     def __call__(self, t: float) -> tuple[float, float, float]:
         return self.s0 + self.speed * t, self.speed, 0.0
 
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        return self.s0 + self.speed * np.asarray(t, dtype=float)
+
 
 class CubicTiming(TimingLaw):
-    """Cubic polynomial from rest to rest: s = s0 + D (3 tau^2 - 2 tau^3), tau = t / T (seed 000).
+    """Cubic polynomial from rest to rest: s = s0 + D (3 tau^2 - 2 tau^3), tau = t / T (Siciliano et al., ch. 4).
 
     The cubic with s(0) = s0, s(T) = s0 + D and s'(0) = s'(T) = 0. Holds s0 before 0 and s0 + D after T.
     """
@@ -391,7 +415,7 @@ class CubicTiming(TimingLaw):
 
 
 class LSPBTiming(TimingLaw):
-    """Linear segment with parabolic blends, rest to rest (seed 000).
+    """Linear segment with parabolic blends, rest to rest (LSPB; trapezoidal velocity profile).
 
     Accelerate at a = V / t_b for t_b = T - D / V, cruise at V, decelerate at -a. Needs
     D / T < V <= 2 D / T (V = 2 D / T is the bang-bang profile with no cruise).
@@ -427,7 +451,7 @@ class LSPBTiming(TimingLaw):
 # time-parametrized references
 # ----------------------------------------------------------------------------------------------
 class ReferenceTrajectory(ABC):
-    """A reference unicycle q_r(t), v_r(t) (seed 003 eq. 27)."""
+    """A reference unicycle q_r(t), v_r(t) (Kanayama et al. 1990)."""
 
     @abstractmethod
     def sample(self, t: float) -> ReferenceSample:
@@ -436,6 +460,15 @@ class ReferenceTrajectory(ABC):
     @abstractmethod
     def trace(self) -> Path:
         """The geometric path the reference runs along (for cross-track errors and drawing)."""
+
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_r, y_r, theta_r) [m, m, rad] at an array of times t [s], for scoring a recorded run.
+
+        The same values as :meth:`sample` at each time; subclasses may vectorise it.
+        """
+        samples = [self.sample(float(ti)) for ti in np.asarray(t, dtype=float)]
+        return (np.array([r.x for r in samples]), np.array([r.y for r in samples]),
+                np.array([r.theta for r in samples]))
 
 
 class PathTrajectory(ReferenceTrajectory):
@@ -455,6 +488,9 @@ class PathTrajectory(ReferenceTrajectory):
 
     def trace(self) -> Path:
         return self.path
+
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.path.poses_at(self.timing.positions(t))
 
 
 class FigureEightPath(Path):
@@ -576,12 +612,20 @@ class FigureEightTrajectory(ReferenceTrajectory):
     def trace(self) -> Path:
         return FigureEightPath(self.center, self.size)
 
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_r, y_r, theta_r) at an array of times t [s], vectorised (theta_r = atan2(y', x'))."""
+        A, W = self.size, self.rate
+        phi = W * np.asarray(t, dtype=float) + self.phase
+        x = self.center[0] + A * np.sin(phi)
+        y = self.center[1] + 0.5 * A * np.sin(2.0 * phi)
+        return x, y, np.arctan2(A * W * np.cos(2.0 * phi), A * W * np.cos(phi))
+
 
 # ----------------------------------------------------------------------------------------------
 # typed specifications (scenario YAML) and registries
 # ----------------------------------------------------------------------------------------------
 class _Spec(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 def _point(value: Any) -> Point:

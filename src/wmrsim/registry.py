@@ -1,12 +1,14 @@
 """Named registries (controllers, inner loops, robots, tasks) that refuse duplicates.
 
 Third-party controllers register through the entry-point group ``wmrsim.controllers``: each entry
-point names a module (or object) whose import registers its controllers.
+point names a module (or object) whose import registers its controllers. One that fails to import
+gives one :class:`PluginWarning` naming it and is skipped; the built-ins and the other plugins work.
 """
 
 from __future__ import annotations
 
 import difflib
+import warnings
 from collections.abc import Callable, Iterator
 from importlib import metadata
 from typing import Generic, TypeVar
@@ -17,14 +19,19 @@ T = TypeVar("T")
 class UnknownNameError(KeyError):
     """An unknown registry name; ``str()`` gives a did-you-mean message."""
 
-    def __init__(self, kind: str, name: str, known: list[str]) -> None:
+    def __init__(self, kind: str, name: object, known: list[str]) -> None:
         self.kind, self.name, self.known = kind, name, known
-        close = difflib.get_close_matches(name, known, n=1)
+        close = difflib.get_close_matches(name, known, n=1) if isinstance(name, str) else []
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        super().__init__(f"unknown {kind} {name!r}{hint}; known: {', '.join(sorted(known))}")
+        what = "" if isinstance(name, str) else f" (a {type(name).__name__}; expected a name)"
+        super().__init__(f"unknown {kind} {name!r}{what}{hint}; known: {', '.join(sorted(known))}")
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class PluginWarning(UserWarning):
+    """A third-party entry point that could not be loaded (it is skipped)."""
 
 
 class Registry(Generic[T]):
@@ -52,12 +59,22 @@ class Registry(Generic[T]):
             return
         self._entry_points_loaded = True
         for entry_point in metadata.entry_points(group=self._entry_point_group):
-            entry_point.load()
+            try:
+                entry_point.load()
+            except Exception as exc:  # a broken plugin must not break wmrsim: warn once, skip it
+                dist = getattr(entry_point, "dist", None)
+                package = f" (package {dist.name} {dist.version})" if dist is not None else ""
+                warnings.warn(
+                    f"skipped the {self.kind} plugin {entry_point.name!r} = {entry_point.value!r}{package} "
+                    f"of entry-point group {self._entry_point_group!r}: importing it raised "
+                    f"{type(exc).__name__}: {exc}", PluginWarning, stacklevel=3)
 
     def get(self, name: str) -> T:
         """The object registered as ``name``; raises :class:`UnknownNameError` otherwise."""
         self._load_entry_points()
         try:
+            if not isinstance(name, str):  # e.g. ``type: [a]`` or ``type: false`` in a scenario
+                raise KeyError(name)
             return self._items[name]
         except KeyError:
             raise UnknownNameError(self.kind, name, list(self._items)) from None
@@ -68,7 +85,7 @@ class Registry(Generic[T]):
 
     def __contains__(self, name: object) -> bool:
         self._load_entry_points()
-        return name in self._items
+        return isinstance(name, str) and name in self._items
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())

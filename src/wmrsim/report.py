@@ -17,6 +17,7 @@ from typing import Any
 from urllib.parse import quote
 
 from wmrsim.metrics import METRICS
+from wmrsim.io import atomic_write_text
 from wmrsim.plots import PLOT_FILES
 from wmrsim.recorded import case_file
 from wmrsim.render import VIDEO_SUFFIXES
@@ -110,8 +111,9 @@ def _metrics_table(entry: ReportEntry) -> str:
     worst = ["<td colspan=3>worst case</td>", _verdict(result["passed"])]
     worst += [f"<td>{_fmt(result['metrics'].get(name))}</td>" for name in names]
     rows.append("<tr class=worst>" + "".join(worst) + "</tr>")
-    return ("<table class=metrics><thead><tr>" + "".join(head) + "</tr></thead><tbody>"
-            + "".join(rows) + "</tbody></table>")
+    # a wide table scrolls inside its box instead of widening the page
+    return ("<div class=scroll><table class=metrics><thead><tr>" + "".join(head) + "</tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table></div>")
 
 
 def _verdict(passed: bool) -> str:
@@ -125,7 +127,8 @@ def _section(entry: ReportEntry, index: int, page_dir: Path) -> str:
         f"<span class={'pass' if r['passed'] else 'fail'}>{'PASS' if r['passed'] else 'FAIL'}</span></h2>",
         f"<p class=meta>robot {html.escape(r['robot'])} &middot; plant {html.escape(r['plant'])} &middot; "
         f"controller {html.escape(r['controller'])} &middot; {len(r['cases'])} case(s) &middot; "
-        f"{r['sim_steps']} physics steps in {r['wall_time_s']:.2f} s</p>",
+        f"{r['sim_steps']} {'integration steps (kinematic plant)' if r['plant'] == 'kinematic' else 'physics steps'} "
+        f"in {r['wall_time_s']:.2f} s</p>",
     ]
     if entry.description:
         parts.append(f"<p>{html.escape(entry.description)}</p>")
@@ -164,6 +167,7 @@ h2 .pass, h2 .fail { font-size: 0.6em; padding: 0.1em 0.4em; border-radius: 0.3e
 tr.worst td { font-weight: bold; border-top: 2px solid #999; }
 .plots { display: grid; grid-template-columns: repeat(auto-fill, minmax(480px, 1fr)); gap: 0.8em; }
 .plots img { width: 100%; border: 1px solid #ddd; }
+.scroll { overflow-x: auto; max-width: 100%; }
 .videos { display: flex; flex-wrap: wrap; gap: 1em; } figure { margin: 0; }
 video, .videos img { max-width: 640px; width: 100%; border: 1px solid #ddd; }
 """
@@ -196,6 +200,6 @@ def write_report(
             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>\n"
             + "\n".join(body) + "\n</body></html>\n")
     path = page_dir / filename
-    path.write_text(page)
+    atomic_write_text(path, page)
     return path
 

@@ -60,7 +60,6 @@ class PurePursuit(Controller):
     Params = PurePursuitParams
     description = "pure pursuit: arc to a look-ahead point, L_d = k v + L_min"
     reference = "Coulter 1992 (CMU-RI-TR-92-01), 'Implementation of the Pure Pursuit Path Tracking Algorithm'"
-    seed_reference = reference
     task_types = ("path_following",)
 
     def command(self, obs: Observation, t: float) -> Twist:
@@ -100,7 +99,6 @@ class Stanley(Controller):
     Params = StanleyParams
     description = "Stanley: heading error plus atan(k e / (k_soft + v)) at the front axle"
     reference = "Thrun et al. 2006, 'Stanley: The robot that won the DARPA Grand Challenge', sec. 9"
-    seed_reference = reference
     task_types = ("path_following",)
     needs = frozenset({"front_axle"})
 
@@ -143,7 +141,6 @@ class RearWheelFeedback(Controller):
     Params = RearWheelFeedbackParams
     description = "rear-wheel feedback: curvature feed-forward, k_theta |v| e_theta, k_e v sinc(e_theta) b"
     reference = "Samson 1995; Paden et al. 2016, 'A Survey of Motion Planning and Control Techniques for Self-driving Urban Vehicles'"
-    seed_reference = reference
     task_types = ("path_following",)
 
     def command(self, obs: Observation, t: float) -> Twist:

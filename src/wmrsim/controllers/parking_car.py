@@ -132,7 +132,6 @@ class CarParking(Controller):
     Params = CarParkingParams
     description = "two-arc parallel-parking plan with a cusp, tracked forward and backward"
     reference = "Paromtchik & Laugier 1996 (two-arc parking); Kanayama et al. 1990 (tracking)"
-    seed_reference = reference
     task_types = ("pose", "parallel_parking")
 
     def reset(self, context: ControllerContext) -> None:

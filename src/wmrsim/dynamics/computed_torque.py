@@ -1,13 +1,16 @@
-"""Computed-torque velocity tracking (seed 003 eqs. 23-26 and 30).
+"""Computed-torque velocity tracking of the reduced (constrained) dynamics.
 
-u = dv_c/dt + K_c (v_c - v)                       (seed 003 eq. 30)
-tau = Bbar^-1 (Mbar u + Vbar v + Fbar)            (seed 003 eq. 25)
+u = dv_c/dt + K_c (v_c - v)                       (the velocity-tracking input)
+tau = Bbar^-1 (Mbar u + Vbar v + Fbar)            (computed torque)
 
 with Mbar = S^T M S, Vbar v = S^T (M S_dot v + c(q, q_dot)), Fbar = -S^T qfrc_passive and
-Bbar = S^T B (seed 003 eqs. 23-24). ``model: mjcf`` forms them from MuJoCo (M from ``mj_fullM``,
-c from ``qfrc_bias``); ``model: analytic`` uses the closed form the robot adapter provides
-(``Robot.reduced_model``) from the parameters it read from the compiled MJCF. The algorithm is
-the same for every robot: it reads the pseudo-velocities nu, S(q), S_dot nu and B from the adapter.
+Bbar = S^T B: the reduced dynamics of the nonholonomic platform (Fierro & Lewis 1997, "Control of
+a nonholonomic mobile robot: backstepping kinematics into dynamics"; Canudas de Wit, Siciliano &
+Bastin (eds.), "Theory of Robot Control", 1996, part II). ``model: mjcf`` forms them from MuJoCo
+(M from ``mj_fullM``, c from ``qfrc_bias``); ``model: analytic`` uses the closed form the robot
+adapter provides (``Robot.reduced_model``) from the parameters it read from the compiled MJCF.
+The algorithm is the same for every robot: it reads the pseudo-velocities nu, S(q), S_dot nu and B
+from the adapter (nothing here names a robot).
 """
 
 from __future__ import annotations
@@ -64,13 +67,14 @@ def reduced_dynamics_mjcf(
 
 @INNER_LOOPS.register("computed_torque")
 class ComputedTorque(InnerLoop):
-    """Model-based velocity tracking: seed 003 eqs. 25 and 30."""
+    """Model-based velocity tracking: computed torque on the reduced dynamics (Fierro & Lewis 1997)."""
 
     Params = ComputedTorqueParams
-    description = "computed torque: tau = Bbar^-1 (Mbar u + Vbar v + Fbar), seed 003 eqs. 25, 30"
+    description = "computed torque: tau = Bbar^-1 (Mbar u + Vbar v + Fbar) (Fierro & Lewis 1997)"
 
-    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
-        super().reset(model, data, robot)
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, *,
+              input_limits: np.ndarray | None = None) -> None:
+        super().reset(model, data, robot, input_limits=input_limits)
         n_pseudo = robot.velocity_map(data).shape[1]
         if n_pseudo != model.nu:
             raise ValueError(f"computed torque needs one input per pseudo-velocity; robot {robot.name!r} has "

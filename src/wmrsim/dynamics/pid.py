@@ -3,8 +3,10 @@
 The commanded twist is mapped to the robot's pseudo-velocity target nu_c (``Robot.velocity_target``)
 and through S (rolling without slipping) to the rates of the actuated transmissions; each
 wheel-torque input runs tau_i = k_p e_i + k_i integral(e_i) on its rate error e_i [rad/s], with
-the integral frozen while the input saturates (anti-windup). A steering-torque input tracks an
-angle instead: tau = steer_k_p (phi_c - phi) + steer_k_d (phi_dot_c - phi_dot), a PD servo.
+the integral frozen while the input saturates (anti-windup) at the limits actually applied: the
+actuator ranges narrowed by the scenario's ``limits.wheel_torque``. A steering-torque input tracks
+an angle instead: tau = steer_k_p (phi_c - phi) + steer_k_d (phi_dot_c - phi_dot), a PD servo; a
+position-servo input gets its set point.
 """
 
 from __future__ import annotations
@@ -32,11 +34,11 @@ class SpeedPI(InnerLoop):
     Params = PIDParams
     description = "per-wheel speed PI with anti-windup, steering-angle PD (model-free baseline)"
 
-    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
-        super().reset(model, data, robot)
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, *,
+              input_limits: np.ndarray | None = None) -> None:
+        super().reset(model, data, robot, input_limits=input_limits)
         self._integral = np.zeros(model.nu)
         self._dt = model.opt.timestep
-        self._limits = robot.input_limits
         self._angle = np.array([kind == STEERING_TORQUE for kind in robot.input_kinds], dtype=bool)
 
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
@@ -51,7 +53,8 @@ class SpeedPI(InnerLoop):
             tau[self._angle] = self.params.steer_k_p * angle_error + self.params.steer_k_d * error[self._angle]
         servo, set_points = robot.servo_inputs()
         tau[servo] = set_points  # position servos get their set points
-        free = (tau > self._limits[:, 0]) & (tau < self._limits[:, 1]) & ~self._angle
+        # freeze the integral where the input is clipped to the limits the runner applies
+        free = (tau > self.input_limits[:, 0]) & (tau < self.input_limits[:, 1]) & ~self._angle
         free[servo] = False
         self._integral += np.where(free, error * self._dt, 0.0)
         return tau
