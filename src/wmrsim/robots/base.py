@@ -1,9 +1,12 @@
 """The robot interface the runner, inner loops and metrics rely on.
 
 A Robot adapts one MJCF model. It is bound once to the compiled model (names resolved to indices)
-and then reads pose and velocity from MjData, maps the pseudo-velocity (v, omega) to generalized
-velocities (the S(q) of the kinematic model, Siciliano et al. ch. 11, over MuJoCo's whole qvel), and maps actuator inputs to
-generalized forces (B). Nothing outside ``robots/`` knows how many wheels a robot has.
+and then reads pose and velocity from MjData, maps its pseudo-velocities nu ((v, omega) for the
+differential drive, (v, phi_dot) for the car) to generalized velocities (the S(q) of the kinematic
+model, Siciliano et al. ch. 11, over MuJoCo's whole qvel), and maps actuator inputs to generalized
+forces (B). It also maps the universal command (v, omega) to its own inputs and describes what it
+can do (:class:`Capabilities`, ``abilities``, ``input_kinds``). Nothing outside ``robots/`` knows
+how many wheels a robot has or whether it steers.
 """
 
 from __future__ import annotations
