@@ -73,12 +73,13 @@ class ParallelParkingTask(PoseTask):
                                 pos=[box.center[0], box.center[1], 0.5 * box.height], rgba=list(SLOT_RGBA))
 
     def overlays(self, t: float) -> list[Shape]:
-        shapes = []
-        for box in self.params.boxes:
+        """The goal arrow and each slot box's outline (one legend entry; "_" labels stay out of legends)."""
+        shapes = super().overlays(t)
+        for i, box in enumerate(self.params.boxes):
             (cx, cy), (lx, ly) = box.center, box.size
             corners = np.array([[cx - lx / 2, cy - ly / 2], [cx + lx / 2, cy - ly / 2], [cx + lx / 2, cy + ly / 2],
                                 [cx - lx / 2, cy + ly / 2], [cx - lx / 2, cy - ly / 2]])
-            shapes.append(Polyline(corners, label="slot", rgba=SLOT_RGBA))
+            shapes.append(Polyline(corners, label="slot" if i == 0 else "_slot", rgba=SLOT_RGBA))
         return shapes
 
     def clearances(self, traj: Any) -> np.ndarray:
