@@ -34,7 +34,7 @@ _import_mjcf_without_gl()
 del _import_mjcf_without_gl
 
 #: the package version (the same as the installed distribution's metadata)
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from wmrsim.runner import Result, run  # noqa: E402
 from wmrsim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
