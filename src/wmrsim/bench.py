@@ -32,7 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from wmrsim.io import atomic_write_text
 from wmrsim.metrics import METRICS
 from wmrsim.runner import CaseResult, run_case
-from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario
+from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario, load_yaml
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 
 BASELINE_FORMAT = 1
@@ -107,13 +107,9 @@ class Tolerances:
 
     @classmethod
     def load(cls, path: Path) -> "Tolerances":
+        text = _read_text(path, "a YAML tolerance file")
         try:
-            raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-        except OSError as exc:
-            raise BenchError(f"{path}: cannot read tolerance file: {exc.strerror}") from None
-        except UnicodeDecodeError as exc:
-            raise BenchError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); "
-                             "expected a YAML tolerance file") from None
+            raw = load_yaml(text) or {}
         except yaml.YAMLError as exc:
             raise BenchError(f"{path}: invalid YAML: {exc}") from None
         try:
@@ -383,22 +379,28 @@ class BenchReport:
 # the two entry points
 
 
+def _read_text(path: Path, expected: str) -> str:
+    """The UTF-8 text of ``path``; BenchError (exit 2) saying what was ``expected`` when it is not one."""
+    if path.is_dir():
+        raise BenchError(f"{path}: is a folder; expected {expected}")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise BenchError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); expected {expected}") from None
+    except OSError as exc:
+        raise BenchError(f"{path}: cannot read it ({exc.strerror or exc}); expected {expected}") from None
+
+
 def read_baseline(path: Path) -> dict[str, Any]:
     """The baseline at ``path``; BenchError (exit 2) naming the file and the fix when it is not one."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
+    if not path.exists():
         raise BenchError(f"{path}: no baseline there; leave out --baseline to compare with the baseline installed "
-                         f"with wmrsim, or make this one with `wmrsim bench --baseline {path} --update-baseline`") from None
-    except IsADirectoryError:
-        raise BenchError(f"{path}: is a folder; --baseline expects a baseline JSON file") from None
-    except UnicodeDecodeError as exc:
-        raise BenchError(f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); "
-                         "expected a wmrsim baseline JSON file") from None
+                         f"with wmrsim, or make this one with `wmrsim bench --baseline {path} --update-baseline`")
+    text = _read_text(path, "a wmrsim baseline JSON file")
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise BenchError(f"{path}: not valid JSON ({exc}); expected a wmrsim baseline JSON file") from None
-    except OSError as exc:
-        raise BenchError(f"{path}: cannot read the baseline: {exc.strerror}") from None
     if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or not isinstance(data.get("scenarios"), dict):
         raise BenchError(f"{path}: not a wmrsim baseline (expected a JSON object with format {BASELINE_FORMAT} and "
                          f"scenarios); make one with `wmrsim bench --baseline {path} --update-baseline`")

@@ -34,6 +34,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from wmrsim.kinematics import Pose
 from wmrsim.metrics import METRICS
+from wmrsim.recorded import json_safe
 from wmrsim.scenario import Scenario, ScenarioError, apply_overrides, dump_yaml, read_yaml, resolve_path, validate
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 from wmrsim.tasks import TASKS, parse_pose
@@ -267,17 +268,6 @@ def run_one(scenario: Scenario, start: Pose) -> dict[str, Any]:
             "error": case.reason, "time": case.time, "metrics": case.metrics}
 
 
-def _finite(value: Any) -> Any:
-    """``value`` with every NaN or infinity (also inside lists and mappings) replaced by None."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    return value
-
-
 def make_row(sweep_id: str, case: Case, outcome: dict[str, Any], metric_names: Sequence[str]) -> dict[str, Any]:
     """The results-file row of a case: its index, sweep, axis values, outcome and metrics.
 
@@ -287,7 +277,7 @@ def make_row(sweep_id: str, case: Case, outcome: dict[str, Any], metric_names: S
     row: dict[str, Any] = {"case": case.index, "sweep": sweep_id, **case.params}
     row.update({k: outcome[k] for k in ("status", "passed", "failed", "error", "time")})
     row.update({name: metrics.get(name) for name in metric_names})
-    return _finite(row)
+    return json_safe(row)
 
 
 def _invalid_outcome(case: Case) -> dict[str, Any]:
