@@ -40,6 +40,7 @@ class PurePursuitParams(ControllerParams):
     L_min: float = Field(0.3, description="minimum look-ahead distance L_min [m] (about one wheelbase)")
 
     def violated_conditions(self) -> list[str]:
+        """v_L, L_min > 0: a positive look-ahead ahead of a car driving forward (Coulter 1992)."""
         return self.not_positive("v_L", "L_min")
 
 
@@ -81,6 +82,7 @@ class StanleyParams(ControllerParams):
         True, description="add the path's steering angle atan(L mu) at the front axle's closest point")
 
     def violated_conditions(self) -> list[str]:
+        """v_L, k, k_soft > 0: the front-axle error then decays (Thrun et al. 2006, sec. 9)."""
         return self.not_positive("v_L", "k", "k_soft")
 
 
@@ -123,6 +125,7 @@ class RearWheelFeedbackParams(ControllerParams):
     min_denominator: float = Field(0.1, gt=0, le=1, description="1 - mu b is clamped to at least this [-]")
 
     def violated_conditions(self) -> list[str]:
+        """v_L, k_e, k_theta > 0: dV/dt <= 0 for V = b^2 + e_theta^2 / k_e (Samson 1995)."""
         return self.not_positive("v_L", "k_e", "k_theta")
 
 

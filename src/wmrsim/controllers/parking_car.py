@@ -121,6 +121,8 @@ class CarParkingParams(ControllerParams):
     k3: float = Field(7.5, description="heading gain [1/m] (omega gets k3 |v_r| sin e3)")
 
     def violated_conditions(self) -> list[str]:
+        """radius, speed, accel, k1, k2, k3 > 0: a plan that exists and tracking error dynamics
+        s^2 + k3 |v_r| s + k2 v_r^2 that are stable both ways (Kanayama et al. 1990 with |v_r|)."""
         return self.not_positive("radius", "speed", "accel", "k1", "k2", "k3")
 
 
