@@ -290,8 +290,9 @@ class CarLike(Robot):
           joints' armatures on their own rates only: 1/2 a_k sum_i (delta_i' phi_dot)^2 + 1/2 a_s phi_dot^2.
         Fbar: the viscous friction of every joint projected with S. Bbar = [[1/r, 0], [0, 1]].
         It leaves out the Coriolis and centripetal terms (those of Mbar changing with phi and of the
-        base turning): zero when the steering is still and the car drives straight, and small
-        (second order in phi_dot and in omega) elsewhere.
+        base turning): zero when the steering is still and the car drives straight, but not small
+        elsewhere: over |v| <= 2 m/s, |phi_dot| <= 2 rad/s, |phi| <= 0.4 rad they reach 2.3 N on the
+        v row (about 0.6 m/s^2) and 0.003 N m on the steering row (measured against MuJoCo).
         """
         p = self.params
         phi = self.steering_angle(data)
