@@ -17,7 +17,8 @@ from wmrsim.runner import run_case
 
 
 def main(speeds: list[float]) -> None:
-    print("| v [m/s] | v^2/R [m/s^2] | kinematic_deviation [m] | max_lateral_slip [m/s] | sideslip [deg] | rms_cross_track_error [m] |")
+    print("| v [m/s] | v^2/R [m/s^2] | kinematic_deviation [m] | max_lateral_slip [m/s] | sideslip [deg] "
+          "| rms_cross_track_error [m] |")
     print("|---|---|---|---|---|---|")
     for v in speeds:
         # the scenario's reference: from rest at 1 m/s^2 to v, a move that would end at 40 s

@@ -33,7 +33,8 @@ class SoftCar(CarLike):
 
 
 def main(soft: bool) -> None:
-    print("| phi [rad] | equality violation, steering in [deg] | vs exact Ackermann [deg] | cot identity error [%] | radius error [%] |")
+    print("| phi [rad] | equality violation, steering in [deg] | vs exact Ackermann [deg] "
+          "| cot identity error [%] | radius error [%] |")
     print("|---|---|---|---|---|")
     for phi in (-0.4, -0.2, 0.1, 0.25, 0.4):
         world = build_world((SoftCar if soft else CarLike)(), Pose(0, 0, 0), timestep=0.001)

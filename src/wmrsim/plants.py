@@ -127,7 +127,8 @@ class KinematicPlant(SimPlant):
     def actuate(self, command: Twist, rate: Twist, command_limited: bool) -> Actuation:
         robot = self.robot
         self.twist = robot.kinematic_twist(command)  # the robot moves at the mapped v_c over [t, t + dt]
-        rates = robot.actuator_rates(robot.velocity_map(self.data, self.pose) @ robot.kinematic_pseudo_velocity(command))
+        qvel = robot.velocity_map(self.data, self.pose) @ robot.kinematic_pseudo_velocity(command)
+        rates = robot.actuator_rates(qvel)
         return Actuation(np.zeros(self.model.nu), command_limited, rates)
 
     def advance(self, command: Twist, dt: float) -> None:

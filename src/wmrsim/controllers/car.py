@@ -143,7 +143,8 @@ class RearWheelFeedback(Controller):
 
     Params = RearWheelFeedbackParams
     description = "rear-wheel feedback: curvature feed-forward, k_theta |v| e_theta, k_e v sinc(e_theta) b"
-    reference = "Samson 1995; Paden et al. 2016, 'A Survey of Motion Planning and Control Techniques for Self-driving Urban Vehicles'"
+    reference = ("Samson 1995; Paden et al. 2016, 'A Survey of Motion Planning and Control Techniques for "
+                 "Self-driving Urban Vehicles'")
     task_types = ("path_following",)
 
     def command(self, obs: Observation, t: float) -> Twist:
