@@ -70,6 +70,7 @@ class PolarPose(Controller):
     reference = ("Aicardi et al. 1995 / Astolfi 1999 polar (rho, alpha, beta) law; conditions and gains "
                  "k=(3, 8, -1.5): Siegwart & Nourbakhsh, Introduction to Autonomous Mobile Robots, ch. 3")
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
@@ -115,6 +116,7 @@ class GoToPoint(Controller):
     description = "steer to a goal position, ignoring the goal heading"
     reference = "'Moving to a point': Corke, Robotics, Vision and Control, ch. 4"
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params

@@ -110,6 +110,7 @@ class SamsonTimeVarying(Controller):
     reference = ("Samson 1993, 'Time-varying feedback stabilization of car-like wheeled mobile robots' "
                  "(IJRR); Samson 1995 (IEEE TAC)")
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
@@ -183,6 +184,7 @@ class ChainedForm(Controller):
     reference = ("M'Closkey & Murray 1997, 'Exponential stabilization of driftless nonlinear control systems "
                  "using homogeneous feedback'; chained form: Murray & Sastry 1993")
     task_types = ("pose",)
+    needs = frozenset({"turn_in_place"})
 
     def reset(self, context: ControllerContext) -> None:
         super().reset(context)
