@@ -148,7 +148,7 @@ def quick_cases(n_cases: int, k: int = QUICK_CASES) -> list[int]:
 
 
 def _run_one(scenario: Scenario, index: int, keep_trajectory: bool = False) -> CaseResult:
-    case = run_case(scenario, scenario.starts[index])
+    case = run_case(scenario, scenario.starts[index], case=index)
     if not keep_trajectory:
         case.trajectory = None  # workers send back the scores, not the arrays
     return case

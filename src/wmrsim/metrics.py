@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wmrsim.kinematics import Pose
 from wmrsim.registry import Registry
 from wmrsim.tasks import Task
 from wmrsim.trajectory import Trajectory
@@ -28,15 +29,22 @@ class Metric:
     lower_is_better: bool
     fn: MetricFn
     description: str
+    #: how the scenario combines the cases' values: None = the worst case (the default), or a
+    #: function of the list of case values (``mean_present``); a metric with its own aggregate is
+    #: scored on the scenario's aggregate, not per case
+    aggregate: "Callable[[list[float | None]], float | None] | None" = None
 
 
 METRICS: Registry[Metric] = Registry("metric")
 
 
-def metric(name: str, unit: str, *, lower_is_better: bool = True) -> Callable[[MetricFn], MetricFn]:
+def metric(
+    name: str, unit: str, *, lower_is_better: bool = True,
+    aggregate: "Callable[[list[float | None]], float | None] | None" = None,
+) -> Callable[[MetricFn], MetricFn]:
     def decorator(fn: MetricFn) -> MetricFn:
         doc = (fn.__doc__ or "").strip().splitlines()[0]
-        METRICS.register(name)(Metric(name, unit, lower_is_better, fn, doc))
+        METRICS.register(name)(Metric(name, unit, lower_is_better, fn, doc, aggregate))
         return fn
 
     return decorator
@@ -183,9 +191,104 @@ def compute(names: tuple[str, ...], traj: Trajectory, task: Task) -> dict[str, f
     return {name: METRICS.get(name).fn(traj, task) for name in names}
 
 
+def combine(name: str, values: list[float | None]) -> float | None:
+    """One metric over a scenario's cases: its own aggregate if it has one, else the worst case."""
+    m = METRICS.get(name)
+    return m.aggregate(values) if m.aggregate is not None else worst(name, values)
+
+
+def scored_per_case(name: str) -> bool:
+    """Whether a score bound on this metric applies to each case (True) or to the aggregate."""
+    return METRICS.get(name).aggregate is None
+
+
+def mean_present(values: list[float | None]) -> float | None:
+    """Mean of the values that are not None (a rate over the cases it applies to); None if none."""
+    present = [v for v in values if v is not None]
+    return float(np.mean(present)) if present else None
+
+
 def worst(name: str, values: list[float | None]) -> float | None:
     """The worst of one metric over cases (None = never reached, the worst of all)."""
     if any(v is None or (isinstance(v, float) and math.isnan(v)) for v in values):
         return None
     m = METRICS.get(name)
     return max(values) if m.lower_is_better else min(values)
+
+
+# ----- goalkeeper (tasks/goalkeeper.py; Indiveri 2002) ------------------------------------------------
+
+
+def _radial_errors(traj: Trajectory, task: Task) -> np.ndarray:
+    return task.ranges(traj) - task.params.arc_radius
+
+
+def _alpha_errors(traj: Trajectory, task: Task) -> np.ndarray:
+    return np.remainder(np.pi / 2.0 - task.alphas(traj) + np.pi, 2.0 * np.pi) - np.pi
+
+
+@metric("radial_error_rms", "m")
+def radial_error_rms(traj: Trajectory, task: Task) -> float:
+    """RMS of r - d (distance from the goal centre minus the arc radius) after the transient."""
+    return _rms(_radial_errors(traj, task)[_after_transient(traj, task)])
+
+
+@metric("final_radial_error", "m")
+def final_radial_error(traj: Trajectory, task: Task) -> float:
+    """|r - d| [m] at the end of the run."""
+    return float(abs(_radial_errors(traj, task)[-1]))
+
+
+@metric("alpha_error_rms", "rad")
+def alpha_error_rms(traj: Trajectory, task: Task) -> float:
+    """RMS of wrap(pi/2 - alpha) after the transient (alpha = pi/2: heading along the arc)."""
+    return _rms(_alpha_errors(traj, task)[_after_transient(traj, task)])
+
+
+@metric("time_to_arc", "s")
+def time_to_arc(traj: Trajectory, task: Task) -> float | None:
+    """First time after which |r - d| stays within the task's arc_tolerance; None if it ends outside."""
+    inside = np.abs(_radial_errors(traj, task)) <= task.params.arc_tolerance
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(traj.t[outside[-1] + 1] if len(outside) else traj.t[0])
+
+
+@metric("saved", "-", lower_is_better=False)
+def saved(traj: Trajectory, task: Task) -> float:
+    """1 if the whole ball never crossed the goal line between the posts and under the bar, else 0."""
+    return 1.0 if task.saved(traj) else 0.0
+
+
+@metric("save_rate", "-", lower_is_better=False, aggregate=mean_present)
+def save_rate(traj: Trajectory, task: Task) -> float:
+    """Fraction of the scenario's shots saved (per case: 1 or 0; the scenario: the mean)."""
+    return 1.0 if task.saved(traj) else 0.0
+
+
+@metric("reachable", "-", lower_is_better=False, aggregate=mean_present)
+def reachable(traj: Trajectory, task: Task) -> float:
+    """1 if a perfect keeper within v_max, a_max could block the shot (geometry; the scenario: the fraction)."""
+    limits = task.limits
+    start = Pose(float(traj.x[0]), float(traj.y[0]), float(traj.theta[0]))
+    return 1.0 if task.reachable(start, v_max=limits.v_max, a_max=limits.a_max) else 0.0
+
+
+@metric("reachable_save_rate", "-", lower_is_better=False, aggregate=mean_present)
+def reachable_save_rate(traj: Trajectory, task: Task) -> float | None:
+    """Fraction of the reachable shots saved (per case: 1 or 0, None for an unreachable shot)."""
+    if reachable(traj, task) == 0.0:
+        return None
+    return 1.0 if task.saved(traj) else 0.0
+
+
+def _worst_present(values: list[float | None]) -> float | None:
+    present = [v for v in values if v is not None]
+    return max(present) if present else None
+
+
+@metric("intercept_error", "m", aggregate=_worst_present)
+def intercept_error(traj: Trajectory, task: Task) -> float | None:
+    """For a save, |P - T| when the ball reaches the arc, T the arc point in front of the ball (worst save)."""
+    return task.intercept_error(traj)

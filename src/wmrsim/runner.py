@@ -26,7 +26,7 @@ from wmrsim.robots import ROBOTS, Robot
 from wmrsim.scenario import Plant, Scenario
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
-from wmrsim.world import build_world
+from wmrsim.world import WorldView, build_world
 
 #: a case diverges when |v| or |omega| exceed this multiple of their command limits
 RUNAWAY_FACTOR = 5.0
@@ -112,23 +112,39 @@ def _state_problem(robot: Robot, data: mujoco.MjData, pose: Pose, twist: Twist, 
     return None
 
 
-def _make_task(scenario: Scenario) -> Task:
-    return TASKS.get(scenario.task.type)(scenario.task.params)
+def make_task(scenario: Scenario, case: int = 0) -> Task:
+    """The scenario's task for case ``case`` (tasks with their own cases, e.g. shots, pick theirs)."""
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    task.limits = scenario.limits
+    return task.for_case(case)
 
 
-def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> tuple[Trajectory, Diverged | None]:
-    """Run one case; returns its trajectory and the divergence (None if it ran to the end)."""
+def simulate(
+    scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0
+) -> tuple[Trajectory, Diverged | None]:
+    """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence."""
     plant = plant or scenario.plant
-    task = _make_task(scenario)
+    task = make_task(scenario, case)
     robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate)
+    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate, initialize=task.initialize)
     model, data = world.model, world.data
+    task.bind(WorldView(model, data))
+    traj, diverged = _loop(scenario, start, plant, task, robot, model, data, case)
+    traj.extra.update(task.extra_columns(traj))
+    return traj, diverged
+
+
+def _loop(
+    scenario: Scenario, start: Pose, plant: Plant, task: Task, robot: Robot, model: mujoco.MjModel,
+    data: mujoco.MjData, case: int,
+) -> tuple[Trajectory, Diverged | None]:
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
     geometry = getattr(robot, "params", None)
     controller.reset(ControllerContext(
         limits=limits, start=start, goal=task.goal,
         wheel_radius=getattr(geometry, "r", None), half_track=getattr(geometry, "b", None),
+        case=case,
     ))
 
     kinematic = plant is Plant.kinematic
@@ -203,16 +219,20 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     return traj, None
 
 
-def run_case(scenario: Scenario, start: Pose) -> CaseResult:
-    """Simulate one start pose, add the kinematic twin's path, score it."""
-    task = _make_task(scenario)
-    traj, diverged = simulate(scenario, start)
+def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
+    """Simulate one case (a start pose; ``case``: its index), add the kinematic twin's path, score it.
+
+    Bounds on metrics with their own aggregate (``save_rate``) are scored by :func:`aggregate`.
+    """
+    task = make_task(scenario, case)
+    traj, diverged = simulate(scenario, start, case=case)
     if scenario.plant is Plant.mujoco:
-        twin, _ = simulate(scenario, start, plant=Plant.kinematic)
+        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case)
         traj.kinematic = np.column_stack([twin.x, twin.y])
     steps = len(traj) - 1 if diverged is None else diverged.steps
     values = metric_fns.compute(task.metrics, traj, task) if len(traj) > 1 else {m: None for m in task.metrics}
-    failed = [name for name, bound in scenario.score.items() if not bound.passes(values.get(name))]
+    failed = [name for name, bound in scenario.score.items()
+              if metric_fns.scored_per_case(name) and not bound.passes(values.get(name))]
     if diverged is not None:
         return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, steps)
     return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, sim_steps=steps)
@@ -221,20 +241,25 @@ def run_case(scenario: Scenario, start: Pose) -> CaseResult:
 def run(scenario: Scenario) -> Result:
     """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
     began = time.perf_counter()
-    cases = [run_case(scenario, start) for start in scenario.starts]
+    cases = [run_case(scenario, start, case=i) for i, start in enumerate(scenario.starts)]
     return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began)
 
 
 def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float) -> Result:
-    """The scenario's Result from its cases: pass if all pass, each metric the worst over cases."""
+    """The scenario's Result from its cases: each metric the worst over cases, or its own aggregate.
+
+    Passes if every case passes and the bounds on aggregate-scored metrics (``save_rate``) hold.
+    """
     names = list(cases[0].metrics)
-    worst = {name: metric_fns.worst(name, [c.metrics.get(name) for c in cases]) for name in names}
+    worst = {name: metric_fns.combine(name, [c.metrics.get(name) for c in cases]) for name in names}
+    scenario_level = all(bound.passes(worst.get(name)) for name, bound in scenario.score.items()
+                         if not metric_fns.scored_per_case(name))
     return Result(
         scenario=scenario.name,
         robot=scenario.robot,
         plant=scenario.plant.value,
         controller=scenario.controller.type,
-        passed=all(c.passed for c in cases),
+        passed=all(c.passed for c in cases) and scenario_level,
         sim_steps=sum(c.sim_steps for c in cases),
         wall_time_s=wall_time_s,
         metrics=worst,

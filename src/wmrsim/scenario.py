@@ -348,6 +348,15 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
             continue
         score[metric_name] = Threshold(max=b.max, min=b.min)
 
+    starts = top.start
+    n_cases = TASKS.get(task.type).case_count(task.params) if task is not None else None
+    if n_cases is not None and len(starts) != n_cases:
+        if len(starts) == 1:
+            starts = starts * n_cases  # one start pose for every case of the task (every shot)
+        else:
+            problems.append(("start", f"got {len(starts)} start poses: task {task.type!r} has {n_cases} cases; "
+                             f"give one start pose (used for all) or {n_cases}"))
+
     if problems:
         raise ScenarioError(origin, problems)
     return Scenario(
@@ -359,7 +368,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False) -> Scenar
         duration=top.duration,
         timestep=top.timestep,
         control_period=top.control_period,
-        starts=top.start,
+        starts=starts,
         task=task,
         controller=controller,
         inner_loop=inner_loop,

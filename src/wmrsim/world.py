@@ -59,16 +59,57 @@ def add_path_marker(arena: mjcf.RootElement, points: np.ndarray, *, name: str = 
                  size=[0.006], rgba=[0.15, 0.35, 0.9, 0.8], contype=0, conaffinity=0, group=MARKER_GROUP)
 
 
+class BodyView:
+    """A read-only view of one named body of a compiled world, bound once (names resolved at build time).
+
+    ``position`` [m] and ``linear_velocity`` [m/s] are world-frame copies for the current state, so
+    the holder (a task) can read the simulation without being able to change it. ``qpos_address``
+    is the start of the body's free joint in ``qpos`` (None without one), for reading a recorded
+    ``Trajectory.qpos`` afterwards.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, name: str) -> None:
+        self.name = name
+        self._model, self._data = model, data
+        self.id = model.body(name).id
+        joint = model.body_jntadr[self.id]
+        free = joint >= 0 and model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE
+        self.qpos_address: int | None = int(model.jnt_qposadr[joint]) if free else None
+        self._velocity = np.zeros(6)
+
+    @property
+    def position(self) -> np.ndarray:
+        return self._data.xpos[self.id].copy()
+
+    @property
+    def linear_velocity(self) -> np.ndarray:
+        mujoco.mj_objectVelocity(self._model, self._data, mujoco.mjtObj.mjOBJ_BODY, self.id, self._velocity, 0)
+        return self._velocity[3:].copy()
+
+
+class WorldView:
+    """What a task may see of the compiled world: read-only views of named bodies (``body(name)``)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        self._model, self._data = model, data
+
+    def body(self, name: str) -> BodyView:
+        return BodyView(self._model, self._data, name)
+
+
 def build_world(
     robot: Robot,
     start: Pose,
     *,
     timestep: float,
     decorate: Callable[[mjcf.RootElement], None] | None = None,
+    initialize: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
-    ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling.
+    ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling;
+    ``initialize(model, data)`` sets their initial state (``Task.initialize``: a kicked ball's
+    velocity) once the robot stands at ``start``.
     """
     arena = mjcf.from_path(str(model_path("arena.xml")))
     arena.option.timestep = timestep
@@ -80,5 +121,7 @@ def build_world(
     data = mujoco.MjData(model)
     robot.bind(model, base_body=robot.prefix)
     robot.set_pose(data, start)
+    if initialize is not None:
+        initialize(model, data)
     mujoco.mj_forward(model, data)
     return World(model=model, data=data, robot=robot, mjcf_root=arena)

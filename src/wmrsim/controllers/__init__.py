@@ -1,6 +1,6 @@
 """Kinematic controllers, one registry (``CONTROLLERS``); third parties use entry points."""
 
 from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, ControllerParams, Observation
-from wmrsim.controllers import open_loop, path_following, pose, stabilization, tracking, wall  # noqa: F401  (registration)
+from wmrsim.controllers import goalkeeper, open_loop, path_following, pose, stabilization, tracking, wall  # noqa: F401  (registration)
 
 __all__ = ["CONTROLLERS", "Controller", "ControllerContext", "ControllerParams", "Observation"]

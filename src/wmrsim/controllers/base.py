@@ -42,6 +42,8 @@ class ControllerContext:
     goal: Pose | None = None
     wheel_radius: float | None = None
     half_track: float | None = None
+    #: the case's index in the scenario (controllers with per-case parameters pick theirs)
+    case: int = 0
 
 
 class ControllerParams(BaseModel):

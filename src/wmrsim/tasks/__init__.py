@@ -1,6 +1,6 @@
 """Tasks, one registry (``TASKS``): pose regulation, trajectory tracking, path following."""
 
 from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams, parse_pose
-from wmrsim.tasks import path_following, pose, tracking, wall  # noqa: F401  (registration)
+from wmrsim.tasks import goalkeeper, path_following, pose, tracking, wall  # noqa: F401  (registration)
 
 __all__ = ["COMMON_METRICS", "TASKS", "Task", "TaskParams", "parse_pose"]

@@ -50,6 +50,34 @@ class Task(ABC):
 
     def __init__(self, params: TaskParams) -> None:
         self.params = params
+        #: the scenario's command limits, set by the runner (tasks that score reachability read them)
+        self.limits: Any = None
+
+    # ----- cases and the world (tasks with objects of their own: the goalkeeper's ball) -----------
+    @classmethod
+    def case_count(cls, params: TaskParams) -> int | None:
+        """How many cases the task defines itself (one per shot), or None: one per start pose.
+
+        When not None, the scenario's ``start`` is one pose (used for every case) or that many.
+        """
+        return None
+
+    def for_case(self, index: int) -> "Task":
+        """The task of case ``index`` (tasks with their own cases pick theirs; default: itself)."""
+        return self
+
+    def initialize(self, model: Any, data: Any) -> None:
+        """Set the initial state of the task's own bodies (called once, at build time, before mj_forward)."""
+
+    def bind(self, world: Any) -> None:
+        """Keep read-only views of named bodies (``world.body(name)``, a ``wmrsim.world.WorldView``).
+
+        Called once per case after the world is compiled; ``observe`` may then read them.
+        """
+
+    def extra_columns(self, traj: Any) -> dict[str, np.ndarray]:
+        """Task columns to add to a finished trajectory (e.g. the ball's path from ``traj.qpos``)."""
+        return {}
 
     @property
     def goal(self) -> Pose | None:

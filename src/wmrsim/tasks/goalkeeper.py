@@ -1,0 +1,325 @@
+"""The goalkeeper (Indiveri 2002, RoboCamp notes, "Example: goal keeper motion control").
+
+A robot keeps to an arc of radius d centred on its own goal's centre and stops in front of the
+ball. The world has a goal (posts, crossbar and net as collision geoms), field lines and, for
+``goalkeeper_shots``, a real ball (``wmrsim.field``): each shot is one case, and after the kick
+the ball is MuJoCo physics only. The controller sees only an omnidirectional camera's
+measurements (:class:`GoalkeeperReading`), never the robot's global pose.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from wmrsim.field import BallSpec, FieldSpec, GoalFrame, GoalSpec, add_ball, add_field_lines, add_goal
+from wmrsim.kinematics import Pose, wrap_angle
+from wmrsim.overlays import Arc, Polyline, Shape
+from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
+
+GRAVITY = 9.81
+#: k = I / (m R^2) of a thin spherical shell (MuJoCo's ``shellinertia``)
+SHELL_K = 2.0 / 3.0
+BALL_PATH_RGBA = (1.0, 0.55, 0.05, 1.0)
+SAVE_RGBA = (0.1, 0.65, 0.2, 1.0)
+GOAL_LINE_RGBA = (0.3, 0.3, 0.3, 1.0)
+
+
+class GoalkeeperReading(NamedTuple):
+    """What the goalkeeper tasks put in ``Observation.reference``: camera measurements only.
+
+    r [m], alpha [rad]: range to the goal centre and the angle from the ray goal -> robot to the
+    robot's heading (Indiveri 2002; the goal's bearing in the robot frame is pi - alpha).
+    ball_bearing [rad], ball_range [m]: the ball in the robot frame (None: no ball, or not seen).
+    arc_radius [m]: the task's d.
+    """
+
+    r: float
+    alpha: float
+    ball_bearing: float | None
+    ball_range: float | None
+    arc_radius: float
+
+    def ball_angle_at_goal(self) -> float | None:
+        """delta [rad]: the angle at the goal centre from the ray to the robot to the ray to the ball.
+
+        From the goal at (r, pi - alpha) and the ball at (ball_range, ball_bearing), both in the
+        robot frame; None without a ball range.
+        """
+        if self.ball_bearing is None or self.ball_range is None:
+            return None
+        beta_goal = math.pi - self.alpha
+        gx, gy = self.r * math.cos(beta_goal), self.r * math.sin(beta_goal)
+        bx, by = self.ball_range * math.cos(self.ball_bearing), self.ball_range * math.sin(self.ball_bearing)
+        return wrap_angle(math.atan2(by - gy, bx - gx) - math.atan2(-gy, -gx))
+
+
+def reading_from_poses(pose: Pose, goal_center: np.ndarray, ball: np.ndarray | None, arc_radius: float) -> GoalkeeperReading:
+    """The exact camera reading of a robot at ``pose`` (world frame), goal centre and ball [x, y] (m)."""
+    dx, dy = pose.x - goal_center[0], pose.y - goal_center[1]
+    r = math.hypot(dx, dy)
+    alpha = wrap_angle(pose.theta - math.atan2(dy, dx))
+    bearing = rng = None
+    if ball is not None:
+        bx, by = ball[0] - pose.x, ball[1] - pose.y
+        rng = math.hypot(bx, by)
+        bearing = wrap_angle(math.atan2(by, bx) - pose.theta)
+    return GoalkeeperReading(r, alpha, bearing, rng, arc_radius)
+
+
+class SensorNoise(BaseModel):
+    """Optional camera noise: Gaussian on ranges and bearings, and ball dropouts, from one seeded generator."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    range_std: float = Field(0.0, ge=0, description="standard deviation [m] added to both ranges")
+    bearing_std: float = Field(0.0, ge=0, description="standard deviation [rad] added to alpha and the ball bearing")
+    ball_dropout: float = Field(0.0, ge=0, le=1, description="probability [-] that a frame misses the ball")
+    seed: int = Field(0, description="seed of the numpy Generator (one per case: seed + case index)")
+
+
+class GoalkeeperTaskParams(TaskParams):
+    transient: float = Field(8.0, ge=0, description="time [s] excluded from the arc metrics")
+    arc_radius: float = Field(1.2, gt=0, description="arc radius d [m] around the goal centre")
+    arc_tolerance: float = Field(0.02, gt=0, description="band [m] on |r - d| for time_to_arc")
+    goal: GoalSpec = Field(GoalSpec(), description="the goal (centre, direction into the field, mouth)")
+    field: FieldSpec | None = Field(FieldSpec(), description="field lines (null: none)")
+    noise: SensorNoise = Field(SensorNoise(), description="camera noise (none by default)")
+
+
+@TASKS.register("goalkeeper")
+class GoalkeeperTask(Task):
+    """Hold the arc of radius d around the goal centre (Indiveri 2002): no ball, arc metrics only."""
+
+    Params = GoalkeeperTaskParams
+    description = "keep to an arc of radius d around the own goal's centre, from range and bearing only"
+    metrics = ("radial_error_rms", "final_radial_error", "alpha_error_rms", "time_to_arc", *COMMON_METRICS)
+
+    def __init__(self, params: GoalkeeperTaskParams) -> None:
+        super().__init__(params)
+        self.frame = GoalFrame.of(params.goal)
+        self.case_index = 0
+        self._ball_view: Any = None
+
+    # ----- world ----------------------------------------------------------------------------------
+    def decorate(self, arena: Any) -> None:
+        add_goal(arena, self.params.goal)
+        if self.params.field is not None:
+            add_field_lines(arena, self.params.goal, self.params.field)
+
+    def bind(self, world: Any) -> None:
+        self._rng = np.random.default_rng(self.params.noise.seed + self.case_index)
+
+    # ----- sensing --------------------------------------------------------------------------------
+    def ball_position(self) -> np.ndarray | None:
+        return None
+
+    def observe(self, t: float, pose: Pose) -> dict[str, Any]:
+        reading = reading_from_poses(pose, self.frame.center, self.ball_position(), self.params.arc_radius)
+        noise = self.params.noise
+        if noise.range_std or noise.bearing_std or noise.ball_dropout:
+            rng = self._rng
+            r = max(1e-3, reading.r + rng.normal(0.0, noise.range_std))
+            alpha = wrap_angle(reading.alpha + rng.normal(0.0, noise.bearing_std))
+            bearing, brange = reading.ball_bearing, reading.ball_range
+            if bearing is not None:
+                if rng.random() < noise.ball_dropout:
+                    bearing = brange = None
+                else:
+                    bearing = wrap_angle(bearing + rng.normal(0.0, noise.bearing_std))
+                    brange = max(1e-3, brange + rng.normal(0.0, noise.range_std))
+            reading = GoalkeeperReading(r, alpha, bearing, brange, reading.arc_radius)
+        return {"reference": reading}
+
+    # ----- scoring helpers ------------------------------------------------------------------------
+    def ranges(self, traj: Any) -> np.ndarray:
+        """r [m] at every sample: distance from P to the goal centre."""
+        return np.hypot(traj.x - self.frame.center[0], traj.y - self.frame.center[1])
+
+    def alphas(self, traj: Any) -> np.ndarray:
+        """alpha [rad] at every sample (heading minus the polar angle of P around the goal centre)."""
+        polar = np.arctan2(traj.y - self.frame.center[1], traj.x - self.frame.center[0])
+        return np.remainder(traj.theta - polar + np.pi, 2.0 * np.pi) - np.pi
+
+    def overlays(self, t: float) -> list[Shape]:
+        """The arc (the half in front of the goal), and the goal line between the posts."""
+        g = self.params.goal
+        mouth = self.frame.to_world(np.zeros(2), np.array([-g.width / 2.0, g.width / 2.0]))
+        return [
+            Arc(tuple(self.frame.center), self.params.arc_radius, g.direction - math.pi / 2.0, g.direction + math.pi / 2.0),
+            Polyline(mouth, label="goal mouth", rgba=GOAL_LINE_RGBA),
+        ]
+
+
+class Shot(BaseModel):
+    """One shot (one case): the ball starts at ``from`` and rolls at ``speed`` towards the goal mouth.
+
+    ``aim``: the lateral offset [m] along the goal line from the goal centre that a kick aims at
+    (positive on the goal's left, seen from the goal into the field); or ``to``: a point [x, y] (m)
+    the ball already rolls towards, for a ball rolling along any line. ``spin: true`` (default):
+    the ball rolls without slipping from the first instant; ``false``: a flat kick with no spin,
+    that slides until friction has spun it up (a shell then keeps 3/5 of the speed).
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True)
+    start: tuple[float, float] = Field(alias="from", description="ball start [x, y] (m)")
+    speed: float = Field(gt=0, description="ball speed [m/s] at t = 0")
+    aim: float | None = Field(None, description="lateral aim [m] along the goal line from its centre")
+    to: tuple[float, float] | None = Field(None, description="a point [x, y] (m) the ball rolls towards")
+    spin: bool = Field(True, description="rolling without slip at t = 0 (false: a flat kick that slides first)")
+    label: str = Field("", description="a name for tables and plots")
+
+    @model_validator(mode="after")
+    def _one_target(self) -> "Shot":
+        if (self.aim is None) == (self.to is None):
+            raise ValueError("a shot needs exactly one of 'aim' (offset along the goal line [m]) or 'to' ([x, y] m)")
+        return self
+
+
+class GoalkeeperShotsParams(GoalkeeperTaskParams):
+    transient: float = Field(0.0, ge=0, description="time [s] excluded from the arc metrics")
+    ball: BallSpec = Field(BallSpec(), description="the ball and its friction with the floor")
+    shots: tuple[Shot, ...] = Field(min_length=1, description="the shots, one case each")
+    shot_speed: float | None = Field(None, gt=0, description="if set, every shot's speed [m/s] (for speed sweeps)")
+    block_radius: float = Field(
+        0.2, gt=0, description="half-extent [m] of the robot that blocks a ball (reachability; diffdrive: 0.2 m)"
+    )
+
+
+@TASKS.register("goalkeeper_shots")
+class GoalkeeperShotsTask(GoalkeeperTask):
+    """Stop real shots on goal: per case one shot, kicked at t = 0, rolling and bouncing in MuJoCo."""
+
+    Params = GoalkeeperShotsParams
+    description = "keep goal against real rolling shots (one case each), from camera measurements only"
+    metrics = (
+        "saved", "save_rate", "reachable", "reachable_save_rate", "intercept_error",
+        "radial_error_rms", "alpha_error_rms", *COMMON_METRICS,
+    )
+
+    @classmethod
+    def case_count(cls, params: GoalkeeperShotsParams) -> int:
+        return len(params.shots)
+
+    def for_case(self, index: int) -> "GoalkeeperShotsTask":
+        task = type(self)(self.params)
+        task.case_index = index
+        task.limits = self.limits
+        return task
+
+    @property
+    def shot(self) -> Shot:
+        return self.params.shots[self.case_index]
+
+    def shot_velocity(self) -> np.ndarray:
+        """Initial ball velocity [vx, vy] (m/s) of this case's shot."""
+        shot = self.shot
+        start = np.asarray(shot.start, dtype=float)
+        target = self.frame.to_world(0.0, shot.aim) if shot.aim is not None else np.asarray(shot.to, dtype=float)
+        direction = target - start
+        speed = self.params.shot_speed or shot.speed
+        return speed * direction / np.linalg.norm(direction)
+
+    def rolling_deceleration(self) -> float:
+        """a [m/s^2] of a shell rolling without slip against MuJoCo's rolling friction: g mu_r / (R (1 + k))."""
+        b = self.params.ball
+        return GRAVITY * b.rolling_friction / (b.radius * (1.0 + SHELL_K))
+
+    # ----- world ----------------------------------------------------------------------------------
+    def decorate(self, arena: Any) -> None:
+        super().decorate(arena)
+        add_ball(arena, self.params.ball, self.shot.start)
+
+    def initialize(self, model: Any, data: Any) -> None:
+        """The kick: the ball's initial velocity, and its spin when it rolls without slip."""
+        joint = model.joint("ball")
+        adr = joint.dofadr[0]
+        v = self.shot_velocity()
+        data.qvel[adr : adr + 3] = (v[0], v[1], 0.0)
+        if self.shot.spin:  # omega = z x v / R: the contact point is at rest
+            data.qvel[adr + 3 : adr + 6] = (-v[1] / self.params.ball.radius, v[0] / self.params.ball.radius, 0.0)
+
+    def bind(self, world: Any) -> None:
+        super().bind(world)
+        self._ball_view = world.body("ball")
+
+    def ball_position(self) -> np.ndarray | None:
+        return self._ball_view.position[:2] if self._ball_view is not None else None
+
+    def extra_columns(self, traj: Any) -> dict[str, np.ndarray]:
+        """``ball_x``, ``ball_y``, ``ball_z`` [m]: the ball's centre from the recorded qpos."""
+        a = self._ball_view.qpos_address
+        return {"ball_x": traj.qpos[:, a].copy(), "ball_y": traj.qpos[:, a + 1].copy(), "ball_z": traj.qpos[:, a + 2].copy()}
+
+    # ----- outcome ----------------------------------------------------------------------------------
+    def ball_path(self, traj: Any) -> np.ndarray:
+        return np.column_stack([traj.extra["ball_x"], traj.extra["ball_y"]])
+
+    def goal_index(self, traj: Any) -> int | None:
+        """First sample at which the whole ball is behind the goal line, between the posts and under the bar."""
+        g, radius = self.params.goal, self.params.ball.radius
+        depth, lateral = self.frame.to_goal(self.ball_path(traj))
+        inside = (depth < -radius) & (np.abs(lateral) < g.width / 2.0) & (traj.extra["ball_z"] < g.height)
+        hits = np.flatnonzero(inside)
+        return int(hits[0]) if len(hits) else None
+
+    def saved(self, traj: Any) -> bool:
+        return self.goal_index(traj) is None
+
+    def arc_index(self, traj: Any) -> int | None:
+        """First sample at which the ball's centre is within d of the goal centre (it reached the arc)."""
+        dist = np.hypot(*(self.ball_path(traj) - self.frame.center).T)
+        hits = np.flatnonzero(dist <= self.params.arc_radius)
+        return int(hits[0]) if len(hits) else None
+
+    def intercept_error(self, traj: Any) -> float | None:
+        """|P - T| [m] when the ball reaches the arc, T the arc point on the ray goal -> ball (saves only)."""
+        i = self.arc_index(traj)
+        if i is None or not self.saved(traj):
+            return None
+        ball = self.ball_path(traj)[i] - self.frame.center
+        target = self.frame.center + self.params.arc_radius * ball / np.linalg.norm(ball)
+        return float(math.hypot(traj.x[i] - target[0], traj.y[i] - target[1]))
+
+    def reachable(self, start: Pose, *, v_max: float, a_max: float, dt: float = 0.005) -> bool:
+        """Could a perfect keeper within the limits reach this shot before it crosses the goal line?
+
+        The ball rolls along its line decelerating at :meth:`rolling_deceleration` (a flat kick at 3/5
+        of its speed). The perfect keeper is a point at P, at rest at t = 0, that runs straight at
+        any point with |v| <= v_max and |a| <= a_max and needs no time to turn: it covers
+        a t^2 / 2 up to v_max, then v_max per second. It blocks the ball at time t if it can be within
+        block_radius + R of the ball's centre by t. A shot that stops before the line is reachable.
+        Optimistic for the keeper (no turning, no reaction time), so the save threshold is strict.
+        """
+        v0 = self.shot_velocity()
+        speed0 = float(np.linalg.norm(v0)) * (1.0 if self.shot.spin else 1.0 / (1.0 + SHELL_K))
+        unit = v0 / np.linalg.norm(v0)
+        a_ball = self.rolling_deceleration()
+        t_stop = speed0 / a_ball
+        ts = np.arange(0.0, t_stop + dt, dt)
+        ts = np.minimum(ts, t_stop)
+        s = speed0 * ts - 0.5 * a_ball * ts**2
+        ball = np.asarray(self.shot.start, dtype=float) + s[:, None] * unit
+        depth, lateral = self.frame.to_goal(ball)
+        crossed = np.flatnonzero(depth <= 0.0)
+        if len(crossed) == 0:
+            return True
+        t_line = int(crossed[0])
+        t = ts[: t_line + 1]
+        reach = np.where(t <= v_max / a_max, 0.5 * a_max * t**2, v_max**2 / (2 * a_max) + v_max * (t - v_max / a_max))
+        gap = np.hypot(ball[: t_line + 1, 0] - start.x, ball[: t_line + 1, 1] - start.y)
+        gap = np.maximum(0.0, gap - (self.params.block_radius + self.params.ball.radius))
+        return bool(np.any(reach >= gap))
+
+    def overlays(self, t: float) -> list[Shape]:
+        """The arc and the goal mouth, and the shot's line from its start to the goal line."""
+        shapes = super().overlays(t)
+        start = np.asarray(self.shot.start, dtype=float)
+        v = self.shot_velocity()
+        depth0, _ = self.frame.to_goal(start)
+        along = float(v @ self.frame.normal)
+        end = start + v * (-depth0 / along) if along < 0 else start + v
+        shapes.append(Polyline(np.array([start, end]), label="shot", rgba=BALL_PATH_RGBA))
+        return shapes
