@@ -71,11 +71,16 @@ class GoalkeeperParams(ControllerParams):
     u0: float = Field(0.35, description="constant speed u0 [m/s] (u_law: constant; notes: 35 cm/s)")
     u_max: float = Field(0.8, gt=0, description="largest |u| [m/s] (ball and sine laws)")
     f: float = Field(0.5, gt=0, description="angular frequency f [rad/s] of u = u_max sin(f t) (u_law: sine)")
-    k_s: float = Field(2.0, gt=0, description="arc-distance gain [1/s] of the ball law: u = k_s d delta")
+    k_s: float = Field(2.0, gt=0, description="gain [1/s] of the ball law: u = k_s (d delta sin(alpha) + (d - r) cos(alpha))")
     u_floor: float = Field(
         0.1, ge=0, description="smallest |u| [m/s] of the ball law while |r - d| > band (the proof needs u != 0)"
     )
     band: float = Field(0.03, gt=0, description="radial band [m] inside which the ball law's floor is released")
+    lead: bool = Field(
+        False, description="ball law: aim where the ball's path will cross the arc, not at the ray to the ball"
+    )
+    lead_filter: float = Field(0.05, gt=0, description="time constant [s] of the ball-velocity filter (lead)")
+    lead_min_speed: float = Field(0.2, ge=0, description="ball speed [m/s] below which lead aims at the ball itself")
     cases: tuple[dict[str, Any], ...] = Field(
         (), description="per-case parameter values: case i uses these keys of cases[i] over the others"
     )
@@ -132,24 +137,37 @@ class Goalkeeper(Controller):
         omega = + (u / r) sin(alpha) + gamma (pi/2 - alpha) - h u (d - r) cos(alpha) / (pi/2 - alpha)
     cancels the u sin(alpha) / r term and the h term and leaves V' = -gamma (pi/2 - alpha)^2 <= 0.
     The notes print this term with a + sign on one page and a - sign on the next; the polar
-    kinematics above require +, and the notes' own limit omega -> u/r + h u (d - r) as
-    alpha -> pi/2 agrees with + only. With - the residual -2 (pi/2 - alpha) (u / r) sin(alpha)
-    stays in V' (a test checks both). cos(alpha) / (pi/2 - alpha) tends to 1 at alpha = pi/2
+    kinematics above require +: with - the residual -2 (pi/2 - alpha) (u / r) sin(alpha) stays in
+    V' (a test checks both). The notes' limit as alpha -> pi/2 starts with +u/r, as + gives, but
+    prints + h u (d - r); the law above tends to u/r - h u (d - r). That sign is the right one: a
+    robot inside the arc (r < d) on the tangent must turn outwards, alpha' = omega - u/r < 0. cos(alpha) / (pi/2 - alpha) tends to 1 at alpha = pi/2
     and is evaluated there with a series (:func:`cos_over_offset`). pi/2 - alpha is wrapped to
     (-pi, pi], so V is continuous in alpha and the heading error is never larger than pi.
-    By Barbalat's lemma alpha -> pi/2, then alpha' -> 0 gives omega -> u/r and so h u (d - r) -> 0:
+    By Barbalat's lemma alpha -> pi/2, then alpha' -> 0 gives omega -> u/r, so h u (d - r) -> 0:
     r -> d as long as u does not tend to zero.
 
     u (``u_law: ball``, this benchmark's choice). Let delta be the angle at G from the ray G -> P
     to the ray G -> ball, wrapped, computed from the camera's goal and ball range and bearing. The
     point in front of the ball is the point of the arc at polar angle theta + delta; along the
     arc it lies d delta away, counter-clockwise for delta > 0, which is where u > 0 takes a robot
-    with alpha = pi/2. So u = clip(k_s d delta, -u_max, u_max): P slows to a stop in front of the
-    ball. Near the target that speed goes to zero, but the proof needs u != 0 while r is not yet
-    d: while |r - d| > band, |u| is kept at least u_floor (in the direction of delta, forward when
-    delta = 0); inside the band the floor is released and u -> 0 in front of the ball, where the
-    law turns P in place to alpha = pi/2 (omega = gamma (pi/2 - alpha)). Without a ball reading
-    (none yet, or a dropout) u is the floor while off the band and 0 on it.
+    with alpha = pi/2; the arc itself is d - r away along the ray. The speed is the projection
+    of the polar velocity k_s (d delta, d - r) (along the arc, along the ray) on the heading,
+    whose polar components are (sin alpha, cos alpha):
+        u = clip(k_s (d delta sin(alpha) + (d - r) cos(alpha)), -u_max, u_max).
+    On the arc (alpha = pi/2) that is k_s d delta: P slows to a stop in front of the ball; a robot
+    that still faces along the ray drives towards the arc, not past it. Near the target that speed goes to zero, but the proof needs u != 0 while r is not yet
+    d: while |r - d| > band, |u| is kept at least u_floor, in the direction of the last speed that
+    was above the floor (forward at first). That sign only flips once k_s d |delta| exceeds the
+    floor the other way, so a robot off the arc in front of the ball sweeps slowly past it and
+    back (by u_floor / k_s along the arc) instead of chattering between +-u_floor, while the law
+    takes it to r = d. Inside the band the floor is released and u -> 0 in front of the ball,
+    where the law turns P in place to alpha = pi/2 (omega = gamma (pi/2 - alpha)). Without a ball
+    reading (none yet, or a dropout) the last delta is used.
+
+    Gains. Linearized about the arc (rho = r - d, e = pi/2 - alpha): rho' = u e,
+    e' = -gamma e - h u rho, i.e. s^2 + gamma s + h u^2 = 0: natural frequency u sqrt(h) and
+    damping gamma / (2 u sqrt(h)). The notes' gains (gamma = 1/2, h = 2.17 m^-2) suit their slow
+    35 cm/s; against shots that arrive in 2 s the scenario uses larger ones (in its YAML).
 
     ``u_law: constant`` and ``sine`` are the notes' two simulations (u = 35 cm/s; u = u_max sin(f t)).
     Nothing here names a robot: a car-like robot receives the same (u, omega) and its adapter's
@@ -166,6 +184,10 @@ class Goalkeeper(Controller):
         super().reset(context)
         self.case_params = self.params.for_case(context.case)
         self._last_delta: float | None = None
+        self._floor_sign = 1.0
+        self._q_prev: tuple[float, float] | None = None
+        self._t_prev = -math.inf
+        self._w = (0.0, 0.0)
 
     def arc_radius(self, obs: Observation) -> float:
         p = self.case_params
@@ -179,15 +201,60 @@ class Goalkeeper(Controller):
         if p.u_law is SpeedLaw.sine:
             return p.u_max * math.sin(p.f * t)
         reading = obs.reference
-        delta = reading.ball_angle_at_goal()
+        delta = self._lead_angle(obs, t, d) if p.lead else reading.ball_angle_at_goal()
         if delta is None:
             delta = self._last_delta
         else:
             self._last_delta = delta
-        u = 0.0 if delta is None else max(-p.u_max, min(p.u_max, p.k_s * d * delta))
-        if abs(reading.r - d) > p.band and abs(u) < p.u_floor:
-            u = math.copysign(p.u_floor, u) if u != 0.0 else p.u_floor
+        radial = (d - reading.r) * math.cos(reading.alpha)
+        along = 0.0 if delta is None else d * delta * math.sin(reading.alpha)
+        u = max(-p.u_max, min(p.u_max, p.k_s * (along + radial)))
+        if abs(u) >= p.u_floor:
+            self._floor_sign = math.copysign(1.0, u)
+        elif abs(reading.r - d) > p.band:
+            u = self._floor_sign * p.u_floor
         return u
+
+    def _lead_angle(self, obs: Observation, t: float, d: float) -> float | None:
+        """delta [rad] to the point where the ball's path will cross the arc (``lead: true``).
+
+        The ball's position relative to the goal, q = ball - goal, is known in the robot frame. Its
+        velocity comes from successive readings: the previous q is turned by the robot's own yaw
+        since then (-omega dt, the measured yaw rate in ``obs.twist``, no global heading) and
+        differenced, then low-passed (time constant ``lead_filter``). The crossing of the line
+        q + w tau with |q| = d (the first tau > 0) gives the target. A ball slower than
+        ``lead_min_speed``, inside the arc, or not heading for it gives delta to the ball itself.
+        """
+        reading = obs.reference
+        if reading.ball_bearing is None or reading.ball_range is None:
+            return None
+        beta_goal = math.pi - reading.alpha
+        g = (reading.r * math.cos(beta_goal), reading.r * math.sin(beta_goal))
+        q = (reading.ball_range * math.cos(reading.ball_bearing) - g[0],
+             reading.ball_range * math.sin(reading.ball_bearing) - g[1])
+        if self._q_prev is not None and t > self._t_prev:
+            dt = t - self._t_prev
+            turn = -obs.twist.omega * dt
+            c, s = math.cos(turn), math.sin(turn)
+            prev = (c * self._q_prev[0] - s * self._q_prev[1], s * self._q_prev[0] + c * self._q_prev[1])
+            raw = ((q[0] - prev[0]) / dt, (q[1] - prev[1]) / dt)
+            k = dt / (self.case_params.lead_filter + dt)
+            w = self._w
+            # the filtered velocity is kept in the current frame: turn it with the robot too
+            w = (c * w[0] - s * w[1], s * w[0] + c * w[1])
+            self._w = (w[0] + k * (raw[0] - w[0]), w[1] + k * (raw[1] - w[1]))
+        self._q_prev, self._t_prev = q, t
+        target = q
+        wx, wy = self._w
+        a = wx * wx + wy * wy
+        c0 = q[0] * q[0] + q[1] * q[1] - d * d
+        if a > self.case_params.lead_min_speed ** 2 and c0 > 0.0:
+            b = 2.0 * (q[0] * wx + q[1] * wy)
+            disc = b * b - 4.0 * a * c0
+            if b < 0.0 and disc >= 0.0:
+                tau = (-b - math.sqrt(disc)) / (2.0 * a)
+                target = (q[0] + wx * tau, q[1] + wy * tau)
+        return wrap_angle(math.atan2(target[1], target[0]) - math.atan2(-g[1], -g[0]))
 
     def command(self, obs: Observation, t: float) -> Twist:
         reading = obs.reference

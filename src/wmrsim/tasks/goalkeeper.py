@@ -194,9 +194,11 @@ class GoalkeeperShotsTask(GoalkeeperTask):
 
     Params = GoalkeeperShotsParams
     description = "keep goal against real rolling shots (one case each), from camera measurements only"
+    #: the kinematic plant does not simulate the ball (its world stands still but for the robot), so
+    #: the kinematic twin of a shot is not comparable and kinematic_deviation is left out
     metrics = (
         "saved", "save_rate", "reachable", "reachable_save_rate", "intercept_error",
-        "radial_error_rms", "alpha_error_rms", *COMMON_METRICS,
+        "radial_error_rms", "alpha_error_rms", *(m for m in COMMON_METRICS if m != "kinematic_deviation"),
     )
 
     @classmethod
@@ -269,13 +271,19 @@ class GoalkeeperShotsTask(GoalkeeperTask):
         return self.goal_index(traj) is None
 
     def arc_index(self, traj: Any) -> int | None:
-        """First sample at which the ball's centre is within d of the goal centre (it reached the arc)."""
+        """First sample at which the ball reaches the keeper on the arc.
+
+        That is when its centre comes within d + block_radius + R of the goal centre: a keeper on
+        the arc stops the ball there, before its centre reaches the arc itself.
+        """
+        p = self.params
         dist = np.hypot(*(self.ball_path(traj) - self.frame.center).T)
-        hits = np.flatnonzero(dist <= self.params.arc_radius)
+        hits = np.flatnonzero(dist <= p.arc_radius + p.block_radius + p.ball.radius)
         return int(hits[0]) if len(hits) else None
 
     def intercept_error(self, traj: Any) -> float | None:
-        """|P - T| [m] when the ball reaches the arc, T the arc point on the ray goal -> ball (saves only)."""
+        """|P - T| [m] when the ball reaches the arc (:meth:`arc_index`), T the arc point on the ray
+        goal -> ball; None for a goal, or a ball that never came that close."""
         i = self.arc_index(traj)
         if i is None or not self.saved(traj):
             return None
