@@ -61,8 +61,8 @@ controller:
   u_floor: 0.3
   band: 0.03
   # lead: aim where the ball's path crosses the arc (ball velocity from successive camera readings
-  # and the measured yaw rate). Aiming at the ray to the ball itself (lead: false) saves 7 of the 13
-  # reachable shots: a cross shot's bearing sweeps across the goal in its last 0.5 s.
+  # and the measured yaw rate). Aiming at the ray to the ball itself (lead: false) saves 10 of the 13
+  # reachable shots (77%, below the 80% bar): a cross shot's bearing sweeps across the goal in its last 0.5 s.
   lead: true
 inner_loop:
   type: computed_torque

@@ -24,6 +24,8 @@ LINE_RGBA = [1.0, 1.0, 1.0, 0.9]
 POST_RGBA = [0.95, 0.95, 0.95, 1.0]
 NET_RGBA = [0.6, 0.6, 0.65, 0.35]
 BALL_RGBA = [1.0, 0.55, 0.05, 1.0]
+#: damping ratio of the ball-post contact (MuJoCo solref); restitution ~ exp(-pi z / sqrt(1 - z^2))
+POST_DAMPING_RATIO = 0.12
 
 
 class GoalSpec(BaseModel):
@@ -128,7 +130,10 @@ def add_goal(arena: mjcf.RootElement, goal: GoalSpec) -> None:
         body.add("geom", name="goal_mouth", type="capsule", fromto=[0, -half, 0.002, 0, half, 0.002], size=[0.03],
                  rgba=POST_RGBA, contype=0, conaffinity=0, group=MARKER_GROUP)
         return
-    solid = dict(condim=3, friction=[0.5, 0.005, 0.0001], rgba=POST_RGBA)
+    # aluminium posts: priority 2, so their contact parameters win over the ball's; an underdamped
+    # contact (damping ratio 0.12) returns about 0.7 of the normal speed, a football off a post
+    solid = dict(condim=3, friction=[0.5, 0.005, 0.0001], rgba=POST_RGBA, priority=2,
+                 solref=[0.01, POST_DAMPING_RATIO])
     # posts stand just behind the line so that their inner faces bound the mouth at +-width/2
     for side, name in ((-1.0, "goal_post_right"), (1.0, "goal_post_left")):
         body.add("geom", name=name, type="cylinder", fromto=[-pr, side * (half + pr), 0.0, -pr, side * (half + pr), top + 2 * pr],
