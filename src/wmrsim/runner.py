@@ -40,7 +40,12 @@ _BAD_STATE_WARNINGS = [
 
 @dataclass
 class CaseResult:
-    """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail."""
+    """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail.
+
+    ``wall_time_s`` [s] is the simulation of the scenario's plant and the scoring;
+    ``twin_wall_time_s`` [s] the kinematic twin's run (0 on the kinematic plant). Neither is in
+    ``to_dict()`` (the case JSON, which the baseline stores, holds no timings).
+    """
 
     start: Pose
     status: str
@@ -51,6 +56,8 @@ class CaseResult:
     time: float | None = None
     trajectory: Trajectory | None = field(default=None, repr=False)
     sim_steps: int = 0
+    wall_time_s: float = 0.0
+    twin_wall_time_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -68,7 +75,13 @@ class CaseResult:
 
 @dataclass
 class Result:
-    """A scenario's result; ``to_dict()`` is the result JSON of DESIGN.md."""
+    """A scenario's result; ``to_dict()`` is the result JSON of DESIGN.md.
+
+    ``wall_time_s`` [s] is the run on the scenario's plant (with scoring); the kinematic twin
+    that ``kinematic_deviation`` needs on the MuJoCo plant is timed apart, ``twin_wall_time_s``.
+    ``sim_steps`` counts the plant's steps (physics steps on MuJoCo, integration steps on the
+    kinematic plant).
+    """
 
     scenario: str
     robot: str
@@ -79,6 +92,7 @@ class Result:
     wall_time_s: float
     metrics: dict[str, float | None]
     cases: list[CaseResult]
+    twin_wall_time_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -89,6 +103,7 @@ class Result:
             "passed": self.passed,
             "sim_steps": self.sim_steps,
             "wall_time_s": self.wall_time_s,
+            "twin_wall_time_s": self.twin_wall_time_s,
             "metrics": self.metrics,
             "cases": [case.to_dict() for case in self.cases],
         }
@@ -110,6 +125,16 @@ def _state_problem(robot: Robot, data: mujoco.MjData, pose: Pose, twist: Twist, 
         return (f"runaway state (v={twist.v:.3g} m/s, omega={twist.omega:.3g} rad/s beyond "
                 f"{RUNAWAY_FACTOR:g}x the limits)")
     return None
+
+
+def _free_body_addresses(model: mujoco.MjModel, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """qpos and qvel indices of the free joints of the named bodies (the task's ball)."""
+    q, v = [], []
+    for name in names:
+        joint = model.body_jntadr[model.body(name).id]
+        q.extend(range(model.jnt_qposadr[joint], model.jnt_qposadr[joint] + 7))
+        v.extend(range(model.jnt_dofadr[joint], model.jnt_dofadr[joint] + 6))
+    return np.array(q, dtype=int), np.array(v, dtype=int)
 
 
 def make_task(scenario: Scenario, case: int = 0) -> Task:
@@ -151,11 +176,10 @@ def _loop(
     inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
         None if kinematic else scenario.inner_loop.params
     )
-    inner.reset(model, data, robot)
-
     input_limits = robot.input_limits.copy()
     if scenario.wheel_torque is not None:
         input_limits = np.clip(input_limits, -scenario.wheel_torque, scenario.wheel_torque)
+    inner.reset(model, data, robot, input_limits=input_limits)
     low, high = input_limits[:, 0], input_limits[:, 1]
     input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
 
@@ -167,6 +191,7 @@ def _loop(
     pose, twist = start, Twist(0.0, 0.0)
     lateral = 0.0
     shaper = CommandShaper(limits, steps_per_update=every, dt=dt)
+    world_q, world_v = _free_body_addresses(model, task.free_bodies)
     tau = np.zeros(model.nu)
     for i in range(n_steps + 1):
         t = i * dt
@@ -209,7 +234,15 @@ def _loop(
             break
         if kinematic:
             pose = robot.integrate(pose, command, dt)
-            robot.set_kinematic_state(data, pose, twist, dt)
+            if len(world_v):  # the task's free bodies (a ball) stay physical: step, then put the robot back
+                robot_q = data.qpos.copy()
+                mujoco.mj_step(model, data)
+                moved_q, moved_v = data.qpos[world_q], data.qvel[world_v]
+                data.qpos[:] = robot_q
+                robot.set_kinematic_state(data, pose, twist, dt)
+                data.qpos[world_q], data.qvel[world_v] = moved_q, moved_v
+            else:
+                robot.set_kinematic_state(data, pose, twist, dt)
         else:
             mujoco.mj_step2(model, data)
             if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
@@ -224,31 +257,38 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
 
     Bounds on metrics with their own aggregate (``save_rate``) are scored by :func:`aggregate`.
     """
+    began = time.perf_counter()
     task = make_task(scenario, case)
     traj, diverged = simulate(scenario, start, case=case)
+    twin_time = 0.0
     if scenario.plant is Plant.mujoco:
+        twin_began = time.perf_counter()
         twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case)
         traj.kinematic = np.column_stack([twin.x, twin.y])
+        twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps
     values = metric_fns.compute(task.metrics, traj, task) if len(traj) > 1 else {m: None for m in task.metrics}
     failed = [name for name, bound in scenario.score.items()
               if metric_fns.scored_per_case(name) and not bound.passes(values.get(name))]
+    timing = {"sim_steps": steps, "wall_time_s": time.perf_counter() - began - twin_time, "twin_wall_time_s": twin_time}
     if diverged is not None:
-        return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, steps)
-    return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, sim_steps=steps)
+        return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, **timing)
+    return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, **timing)
 
 
 def run(scenario: Scenario) -> Result:
     """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
     began = time.perf_counter()
     cases = [run_case(scenario, start, case=i) for i, start in enumerate(scenario.starts)]
-    return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began)
+    twin = sum(c.twin_wall_time_s for c in cases)
+    return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began - twin)
 
 
 def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float) -> Result:
     """The scenario's Result from its cases: each metric the worst over cases, or its own aggregate.
 
     Passes if every case passes and the bounds on aggregate-scored metrics (``save_rate``) hold.
+    ``wall_time_s`` [s] is the plant's run; the twins' time is summed from the cases.
     """
     names = list(cases[0].metrics)
     worst = {name: metric_fns.combine(name, [c.metrics.get(name) for c in cases]) for name in names}
@@ -264,4 +304,5 @@ def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float
         wall_time_s=wall_time_s,
         metrics=worst,
         cases=cases,
+        twin_wall_time_s=sum(c.twin_wall_time_s for c in cases),
     )

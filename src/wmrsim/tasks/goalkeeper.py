@@ -194,12 +194,13 @@ class GoalkeeperShotsTask(GoalkeeperTask):
 
     Params = GoalkeeperShotsParams
     description = "keep goal against real rolling shots (one case each), from camera measurements only"
-    #: the kinematic plant does not simulate the ball (its world stands still but for the robot), so
-    #: the kinematic twin of a shot is not comparable and kinematic_deviation is left out
     metrics = (
         "saved", "save_rate", "reachable", "reachable_save_rate", "intercept_error",
-        "radial_error_rms", "alpha_error_rms", *(m for m in COMMON_METRICS if m != "kinematic_deviation"),
+        "radial_error_rms", "alpha_error_rms", *COMMON_METRICS,
     )
+    #: the ball is physics on both plants: on the kinematic one it rolls and bounces off a robot
+    #: that is put where the kinematics say at every step
+    free_bodies = ("ball",)
 
     @classmethod
     def case_count(cls, params: GoalkeeperShotsParams) -> int:
