@@ -4,6 +4,7 @@ the perfect keeper's reachability, and save_rate scored over the scenario's case
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -166,3 +167,33 @@ def test_one_start_serves_every_shot_and_a_wrong_count_is_refused():
         wmrsim.load_scenario("goalkeeper_shots", overrides=["start=[[1, 0, 0], [1, 1, 0]]"])
     with pytest.raises(ScenarioError, match=r"task.shots.0.*exactly one of 'aim'"):
         wmrsim.load_scenario("goalkeeper_shots", overrides=["task.shots=[{from: [5, 0], speed: 3}]"])
+
+
+def test_a_speed_sweep_runs_every_shot_of_each_start():
+    from wmrsim.sweep import cases, load_sweep
+
+    sweep = load_sweep(Path(__file__).parents[1] / "sweeps" / "goalkeeper_speed.yaml")
+    todo = cases(sweep)
+    n_shots = len(wmrsim.load_scenario("goalkeeper_shots").task.params.shots)
+    assert len(todo) == 8 * n_shots
+    assert [c.task_case for c in todo[:n_shots]] == list(range(n_shots))
+    assert {c.params["task.shot_speed"] for c in todo[:n_shots]} == {2.0}
+    task = make_task(todo[3].scenario, todo[3].task_case)
+    assert np.linalg.norm(task.shot_velocity()) == pytest.approx(2.0)
+    assert task.shot.label == "right-corner"
+
+
+def test_the_ball_path_is_drawn_and_the_caption_names_the_outcome():
+    from wmrsim.render import case_caption
+
+    scenario = wmrsim.load_scenario("goalkeeper_shots", overrides=["start=[3.0, 5.5, 0.0]", "duration=2.0"])
+    traj, _ = simulate(scenario, scenario.starts[1], case=1)
+    task = make_task(scenario, 1)
+    (path,) = task.run_overlays(traj, 500)
+    assert path.label == "ball"
+    np.testing.assert_allclose(path.xy()[-1], [traj.extra["ball_x"][500], traj.extra["ball_y"][500]])
+    np.testing.assert_allclose(path.xy()[0], task.shot.start, atol=1e-9)
+    metrics_ = {"saved": 0.0, "reachable": 1.0, "reachable_save_rate": 0.0}
+    caption = case_caption(scenario, {"metrics": metrics_, "passed": True, "status": "ok"})
+    assert caption.endswith("GOAL")
+    assert task.outcome({"saved": 1.0, "reachable": 0.0}) == "SAVED (unreachable)"

@@ -131,6 +131,7 @@ def _render(args: argparse.Namespace, scenario: Any, traj: Any, case: dict, vide
     try:
         info = render.render_or_fallback(
             lambda: render.render_case(scenario, traj, video, start=scenario.starts[args.case], options=options,
+                                       case=args.case,
                                        title=f"{scenario.name}  case {args.case}",
                                        caption=render.case_caption(scenario, case)),
             lambda: _video_argv(args, replay_dir(), video))

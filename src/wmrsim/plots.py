@@ -85,6 +85,10 @@ def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dic
     for i, start, traj, case in cases:
         color = _color(i)
         ax.plot(traj.x, traj.y, "-", lw=1.6, color=color, label=_case_label(i, case), zorder=3)
+        for shape in task.for_case(i).run_overlays(traj, None):  # e.g. the ball's path, dotted
+            xy = shape.xy()
+            ax.plot(xy[:, 0], xy[:, 1], ":", lw=1.4, color=color, zorder=2)
+            ax.plot(xy[-1:, 0], xy[-1:, 1], "o", ms=4, color=color, zorder=2)
         if traj.kinematic is not None:
             ax.plot(traj.kinematic[:, 0], traj.kinematic[:, 1], "--", lw=0.9, color=color, alpha=0.7, zorder=2)
         ax.plot([start.x], [start.y], "o", ms=6, mfc="white", mec=color, mew=1.5, zorder=5)

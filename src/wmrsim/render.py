@@ -149,15 +149,16 @@ def trail_samples(traj: Trajectory, *, spacing: float = 0.01, max_points: int = 
     return np.unique(np.concatenate([[0], idx]))
 
 
-def make_task(scenario: Scenario) -> Task:
-    return TASKS.get(scenario.task.type)(scenario.task.params)
+def make_task(scenario: Scenario, case: int = 0) -> Task:
+    """The scenario's task for case ``case`` (a goalkeeper shot picks its shot)."""
+    return TASKS.get(scenario.task.type)(scenario.task.params).for_case(case)
 
 
 class Replay:
     """The scenario's world rebuilt for one case, set to recorded states by ``show(i)``."""
 
-    def __init__(self, scenario: Scenario, traj: Trajectory, start: Pose) -> None:
-        self.task = make_task(scenario)
+    def __init__(self, scenario: Scenario, traj: Trajectory, start: Pose, case: int = 0) -> None:
+        self.task = make_task(scenario, case)
         self.robot = ROBOTS.get(scenario.robot)()
         world = build_world(self.robot, start, timestep=scenario.timestep, decorate=self.task.decorate)
         self.model, self.data, self.traj = world.model, world.data, traj
@@ -267,7 +268,8 @@ def case_caption(scenario: Scenario, case: dict[str, Any]) -> str:
     value = case["metrics"].get(name)
     shown = "never" if value is None else f"{value:.4g} {METRICS.get(name).unit}"
     verdict = "PASS" if case["passed"] else ("DIVERGED" if case["status"] != "ok" else "FAIL")
-    return f"{name} {shown}  {verdict}"
+    outcome = make_task(scenario).outcome(case["metrics"])
+    return f"{name} {shown}  {verdict}" + (f"  {outcome}" if outcome else "")
 
 
 # ----- GL --------------------------------------------------------------------------------------
@@ -346,13 +348,14 @@ def render_frames(
     options: VideoOptions = VideoOptions(),
     title: str = "",
     caption: str | None = None,
+    case: int = 0,
 ) -> Iterator[np.ndarray]:
     """Frames (height, width, 3) uint8 of one case, one per :func:`frame_samples` index.
 
     ``title`` and ``caption`` are the first and last lines of the text block (with the time and
     the main error signal between them).
     """
-    replay = Replay(scenario, traj, start)
+    replay = Replay(scenario, traj, start, case)
     samples = frame_samples(traj.t, options.fps)
     camera = _camera(replay, options)
     signal = next(iter(error_signals(traj, replay.task)), None) if options.text else None
@@ -368,7 +371,7 @@ def render_frames(
             replay.show(int(i))
             renderer.update_scene(replay.data, camera=camera, scene_option=scene_option)
             scene = renderer.scene
-            for shape in replay.task.overlays(float(traj.t[i])):
+            for shape in [*replay.task.overlays(float(traj.t[i])), *replay.task.run_overlays(traj, int(i))]:
                 add_shape(scene, shape, width_px=width_px)
             if options.trail and i > 0:
                 past = trail[: np.searchsorted(trail, i)]
@@ -423,6 +426,7 @@ def render_case(
     options: VideoOptions = VideoOptions(),
     title: str = "",
     caption: str | None = None,
+    case: int = 0,
 ) -> RenderInfo:
     """Render one recorded case to ``path`` (.mp4 or .gif); see :func:`render_frames`."""
     path = Path(path)
@@ -430,7 +434,7 @@ def render_case(
         raise RenderError(f"resolution {options.width}x{options.height}: MP4 (yuv420p) needs an even width and height")
     n_frames = len(frame_samples(traj.t, options.fps))
     began = time.perf_counter()
-    frames = render_frames(scenario, traj, start=start, options=options, title=title, caption=caption)
+    frames = render_frames(scenario, traj, start=start, options=options, title=title, caption=caption, case=case)
     first = next(frames)  # opens GL before any file is created
     path.parent.mkdir(parents=True, exist_ok=True)
     writer = _writer(path, options.fps)

@@ -214,6 +214,8 @@ class Case:
     params: dict[str, Any]
     scenario: Scenario | None
     error: str | None = None
+    #: for tasks with cases of their own (the goalkeeper's shots): which one (a ``task_case`` column)
+    task_case: int | None = None
 
     @property
     def start(self) -> Pose:
@@ -225,41 +227,43 @@ def cases(sweep: Sweep) -> list[Case]:
     grid = [a for a in sweep.axes if a.values is not None and a.path != "start"]
     random_axes = [a for a in sweep.axes if a.draw is not None]
     start_axis = next((a for a in sweep.axes if a.path == "start"), None)
+    base = validate(copy.deepcopy(sweep.base_raw), sweep.origin, force=sweep.force)
+    own = TASKS.get(base.task.type).case_count(base.task.params)  # shots: each start runs every shot
     if start_axis is not None:
-        starts = [list(s) for s in start_axis.values]
+        pairs = [(list(s), k) for s in start_axis.values for k in (range(own) if own is not None else [None])]
     else:
-        starts = [list(s) for s in validate(copy.deepcopy(sweep.base_raw), sweep.origin, force=sweep.force).starts]
+        pairs = [(list(s), k if own is not None else None) for k, s in enumerate(base.starts)]
     rng = np.random.default_rng(sweep.seed)
     draws = [{a.path: a.draw.draw(rng) for a in random_axes} for _ in range(sweep.samples)]
 
     out: list[Case] = []
     for point in itertools.product(*(a.values for a in grid)):
         for draw in draws:
-            for start in starts:
+            for start, task_case in pairs:
                 params = {**dict(zip((a.path for a in grid), point)), **draw, "start": start}
-                out.append(_case(sweep, len(out), params))
+                out.append(_case(sweep, len(out), params, task_case))
     return out
 
 
-def _case(sweep: Sweep, index: int, params: dict[str, Any]) -> Case:
+def _case(sweep: Sweep, index: int, params: dict[str, Any], task_case: int | None = None) -> Case:
     raw = copy.deepcopy(sweep.base_raw)
     try:
         apply_overrides(raw, [f"{path}={_yaml_text(value)}" for path, value in params.items()], sweep.origin)
-        return Case(index, params, validate(raw, sweep.origin, force=sweep.force))
+        return Case(index, params, validate(raw, sweep.origin, force=sweep.force), task_case=task_case)
     except ScenarioError as exc:
-        return Case(index, params, None, str(exc))
+        return Case(index, params, None, str(exc), task_case=task_case)
 
 
 # ---------------------------------------------------------------------------------------------
 # running one case (in a worker) and the rows
 
 
-def run_one(scenario: Scenario, start: Pose) -> dict[str, Any]:
+def run_one(scenario: Scenario, start: Pose, task_case: int | None = None) -> dict[str, Any]:
     """Run one case and return the outcome part of its row. Never raises: a crash is a row."""
     from wmrsim.runner import run_case
 
     try:
-        case = run_case(scenario, start)
+        case = run_case(scenario, start, case=task_case or 0)
     except Exception as exc:  # a case that crashes is recorded, and the sweep carries on
         return {"status": "error", "passed": False, "failed": "", "error": f"{type(exc).__name__}: {exc}",
                 "time": None, "metrics": {}}
@@ -275,6 +279,8 @@ def make_row(sweep_id: str, case: Case, outcome: dict[str, Any], metric_names: S
     """The results-file row of a case: its index, sweep, axis values, outcome and metrics."""
     metrics = outcome.get("metrics", {})
     row: dict[str, Any] = {"case": case.index, "sweep": sweep_id, **case.params}
+    if case.task_case is not None:
+        row["task_case"] = case.task_case
     row.update({k: outcome[k] for k in ("status", "passed", "failed", "error", "time")})
     row.update({name: _finite(metrics.get(name)) for name in metric_names})
     return row
@@ -381,7 +387,7 @@ def _run_local(todo: list[Case], writer: _Writer, workers: int) -> None:
     try:
         while True:
             while len(in_flight) < workers and (case := next(queue, None)) is not None:
-                in_flight[pool.submit(run_one, case.scenario, case.start)] = case
+                in_flight[pool.submit(run_one, case.scenario, case.start, case.task_case)] = case
             if not in_flight:
                 break
             finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
@@ -410,7 +416,7 @@ def _run_isolated(case: Case) -> dict[str, Any]:
 
     with process_pool(1) as pool:
         try:
-            return pool.submit(run_one, case.scenario, case.start).result()
+            return pool.submit(run_one, case.scenario, case.start, case.task_case).result()
         except BrokenProcessPool:
             return _crashed_outcome("the worker process died running this case (a crash or out of memory)")
 
@@ -429,7 +435,7 @@ def _run_ray(todo: list[Case], writer: _Writer, workers: int | None, address: st
         ray.init(**options)
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(run_one)
-        pending = {task.remote(case.scenario, case.start): case for case in todo}
+        pending = {task.remote(case.scenario, case.start, case.task_case): case for case in todo}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:

@@ -108,6 +108,14 @@ class Task(ABC):
         """
         return [Arrow(self.goal)] if self.goal is not None else []
 
+    def run_overlays(self, traj: Any, i: int | None) -> list[Shape]:
+        """Shapes from the recorded run up to sample i (None: all of it), e.g. the ball's path."""
+        return []
+
+    def outcome(self, metrics: dict[str, Any]) -> str | None:
+        """A word for a case's outcome in captions (the goalkeeper: SAVED or GOAL), or None."""
+        return None
+
     def cross_track_errors(self, traj: Any) -> np.ndarray:
         """Signed distance [m] of P from the task's path at every sample (path and tracking tasks)."""
         raise NotImplementedError(f"task {type(self).__name__} has no path")

@@ -24,7 +24,6 @@ GRAVITY = 9.81
 #: k = I / (m R^2) of a thin spherical shell (MuJoCo's ``shellinertia``)
 SHELL_K = 2.0 / 3.0
 BALL_PATH_RGBA = (1.0, 0.55, 0.05, 1.0)
-SAVE_RGBA = (0.1, 0.65, 0.2, 1.0)
 GOAL_LINE_RGBA = (0.3, 0.3, 0.3, 1.0)
 
 
@@ -322,13 +321,19 @@ class GoalkeeperShotsTask(GoalkeeperTask):
         gap = np.maximum(0.0, gap - (self.params.block_radius + self.params.ball.radius))
         return bool(np.any(reach >= gap))
 
-    def overlays(self, t: float) -> list[Shape]:
-        """The arc and the goal mouth, and the shot's line from its start to the goal line."""
-        shapes = super().overlays(t)
-        start = np.asarray(self.shot.start, dtype=float)
-        v = self.shot_velocity()
-        depth0, _ = self.frame.to_goal(start)
-        along = float(v @ self.frame.normal)
-        end = start + v * (-depth0 / along) if along < 0 else start + v
-        shapes.append(Polyline(np.array([start, end]), label="shot", rgba=BALL_PATH_RGBA))
-        return shapes
+    def run_overlays(self, traj: Any, i: int | None) -> list[Shape]:
+        """The ball's path up to sample i (all of it for None)."""
+        if "ball_x" not in traj.extra:
+            return []
+        end = len(traj) if i is None else i + 1
+        step = max(1, end // 200)
+        path = np.column_stack([traj.extra["ball_x"][:end:step], traj.extra["ball_y"][:end:step]])
+        path = np.vstack([path, [traj.extra["ball_x"][end - 1], traj.extra["ball_y"][end - 1]]])
+        return [Polyline(path, label="ball", rgba=BALL_PATH_RGBA)]
+
+    def outcome(self, metrics: dict[str, Any]) -> str | None:
+        saved = metrics.get("saved")
+        if saved is None:
+            return None
+        reach = "" if metrics.get("reachable") != 0.0 else " (unreachable)"
+        return ("SAVED" if saved == 1.0 else "GOAL") + reach
