@@ -19,6 +19,11 @@ metrics:
   energy: {abs: 1.0e-3}                    # J
   path_length: {abs: 1.0e-3}               # m
   saturation_fraction: {abs: 5.0e-3}       # -
+  radial_error_rms: {abs: 1.0e-4}          # m (goalkeeper)
+  final_radial_error: {abs: 1.0e-4}        # m
+  alpha_error_rms: {abs: 1.0e-3}           # rad
+  time_to_arc: {abs: 0.05}                 # s
+  intercept_error: {abs: 1.0e-3}           # m
 # scenarios:
 #   parking:
 #     settling_time: {rel: 0.05}
