@@ -171,7 +171,43 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_BAD_INPUT if bad else EXIT_PASS
 
 
+def format_controller(name: str) -> str:
+    """``wmrsim describe NAME``: the law, its source, its conditions and every parameter.
+
+    Generated from the controller's typed parameters (Field description, unit in [...], bounds,
+    default), so it cannot drift from the code.
+    """
+    from wmrsim.controllers import CONTROLLERS
+    from wmrsim.controllers.base import describe_parameters, stability_conditions
+    from wmrsim.registry import UnknownNameError
+
+    try:
+        cls = CONTROLLERS.get(name)
+    except UnknownNameError as exc:
+        raise UsageError(str(exc)) from None
+    lines = [f"{name}: {cls.description}", f"  reference: {cls.reference or '-'}"]
+    conditions = stability_conditions(cls)
+    if conditions:
+        lines.append(f"  stability conditions (refused unless --force): {conditions}")
+    if cls.task_types:
+        lines.append(f"  tasks: {', '.join(cls.task_types)}")
+    lines.append("  parameters (controller.<name> in a scenario):")
+    for row in describe_parameters(cls):
+        lines.append(f"    {row.name} = {row.default}  [{row.unit or '-'}]  constraint: {row.constraint}")
+        lines.append(f"        {row.description}")
+        lines.append(f"        source: {row.source}")
+    return "\n".join(lines)
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    print(format_controller(args.controller))
+    return EXIT_PASS
+
+
 def cmd_list(args: argparse.Namespace) -> int:
+    if args.params:
+        print(format_controller(args.params))
+        return EXIT_PASS
     from wmrsim.controllers import CONTROLLERS
     from wmrsim.dynamics import INNER_LOOPS
     from wmrsim.robots import ROBOTS
@@ -185,7 +221,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         sections["scenarios"].append((name, f"{tags}{s.controller.type} on {s.robot}"))
     for name in CONTROLLERS.names():
         cls = CONTROLLERS.get(name)
-        sections["controllers"].append((name, f"{cls.description} ({cls.seed_reference})"))
+        sections["controllers"].append((name, f"{cls.description} ({cls.reference})"))
     for title, registry in (("inner loops", INNER_LOOPS), ("robots", ROBOTS), ("tasks", TASKS)):
         sections[title] = [(name, registry.get(name).description) for name in registry.names()]
     width = max(len(name) for rows in sections.values() for name, _ in rows) + 2
@@ -198,25 +234,37 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from wmrsim import bench
+    from wmrsim.io import atomic_write_text
     from wmrsim.parallel import default_workers
 
     workers = args.workers or default_workers()
+    baseline = Path(args.baseline) if args.baseline else None
     if args.update_baseline:
         if args.quick:
             raise UsageError("--update-baseline runs the full suite; drop --quick")
-        data = bench.update_baseline(args.scenarios, baseline_path=Path(args.baseline), workers=workers)
+        if args.set:
+            raise UsageError("--update-baseline records the scenarios as they are; drop --set")
+        if baseline is None:
+            raise UsageError("--update-baseline writes only the file that --baseline names; to refresh the "
+                             f"committed baseline, run from the clone's root: {bench.UPDATE_COMMAND}")
+        data = bench.update_baseline(args.scenarios, baseline_path=baseline, workers=workers)
         n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
-        print(f"wrote {args.baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
+        print(f"wrote {baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
         return EXIT_PASS
+    # everything that can be refused is refused before the run
+    if args.markdown:
+        bench.check_output_file(Path(args.markdown), "--markdown")
+    if args.report:
+        bench.check_output_dir(Path(args.report), "--report")
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
-    report = bench.bench(args.scenarios, baseline_path=Path(args.baseline), tolerances=tolerances,
+    report = bench.bench(args.scenarios, baseline_path=baseline, tolerances=tolerances, overrides=args.set,
                          quick=args.quick, workers=workers, keep_trajectories=bool(args.report))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
     if args.markdown:
-        Path(args.markdown).write_text(bench.format_markdown(report))
+        atomic_write_text(Path(args.markdown), bench.format_markdown(report))
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json.dumps(report.to_dict(), indent=2, allow_nan=False))
     else:
         print(bench.format_report(report))
     if args.report:
@@ -273,6 +321,12 @@ def cmd_sweep_summarize(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def _version() -> str:
+    from wmrsim import __version__
+
+    return __version__
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's usage errors exit 2 too
         self.print_usage(sys.stderr)
@@ -282,6 +336,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="wmrsim", description="Kinematic controllers for wheeled robots against MuJoCo dynamics.")
+    parser.add_argument("--version", action="version", version=f"wmrsim {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run a scenario (a YAML path or a bundled name) and score it")
@@ -303,13 +358,25 @@ def build_parser() -> argparse.ArgumentParser:
     validate.set_defaults(func=cmd_validate)
 
     lister = sub.add_parser("list", help="bundled scenarios, controllers, inner loops, robots, tasks")
+    lister.add_argument("--params", metavar="CONTROLLER",
+                        help="one controller's parameters: default, unit, constraint, source (= wmrsim describe)")
     lister.set_defaults(func=cmd_list)
+
+    describe = sub.add_parser("describe", help="a controller's law, source, conditions and parameters")
+    describe.add_argument("controller", help="controller name (see `wmrsim list`)")
+    describe.set_defaults(func=cmd_describe)
 
     bench = sub.add_parser("bench", help="regression benchmark: run the benchmark suite, compare with the baseline")
     bench.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
-    bench.add_argument("--baseline", default="benchmarks/baseline.json", help="baseline file (default: %(default)s)")
-    bench.add_argument("--tolerances", help="tolerance YAML (default: benchmarks/tolerances.yaml if it exists)")
-    bench.add_argument("--update-baseline", action="store_true", help="run every case and rewrite the baseline")
+    bench.add_argument("--baseline", metavar="FILE",
+                       help="baseline file (default: the one installed with this version of wmrsim)")
+    bench.add_argument("--tolerances", metavar="FILE",
+                       help="tolerance YAML (default: the one installed with this version of wmrsim)")
+    bench.add_argument("--update-baseline", action="store_true",
+                       help="run every case and write the file named by --baseline (required); from the clone's "
+                            "root: --baseline benchmarks/baseline.json --update-baseline")
+    bench.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                       help="override a field of every scenario in the suite, as `run --set` (repeatable)")
     bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
     bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the comparison as JSON")

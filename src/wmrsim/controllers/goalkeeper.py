@@ -176,7 +176,6 @@ class Goalkeeper(Controller):
 
     Params = GoalkeeperParams
     description = "Indiveri's Lyapunov goalkeeper on an arc around its own goal, from relative measurements"
-    seed_reference = "seed 004 'Example: goal keeper motion control', 'Nonlinear control design'"
     reference = "Indiveri 2002, RoboCamp notes: 'Example: goal keeper motion control', 'Nonlinear control design'"
     task_types = ("goalkeeper", "goalkeeper_shots")
 
