@@ -70,6 +70,12 @@ metrics:
   alpha_error_rms: {abs: 1.0e-7, basis: resolution}
   # s; quantum: one physics step (the band test runs on every recorded step)
   time_to_arc: {abs: 0.001, basis: quantum}
+  # -; quantum: outcomes are 0 or 1 per shot and rates move by 1/n over n shots (1/16 for
+  # goalkeeper_shots), so 0.01 flags any single shot that changes
+  saved: {abs: 0.01, basis: quantum}
+  save_rate: {abs: 0.01, basis: quantum}
+  reachable: {abs: 0.01, basis: quantum}
+  reachable_save_rate: {abs: 0.01, basis: quantum}
 # scenarios:
 #   parking:
 #     settling_time: {rel: 0.05}
