@@ -197,3 +197,41 @@ def test_the_ball_path_is_drawn_and_the_caption_names_the_outcome():
     caption = case_caption(scenario, {"metrics": metrics_, "passed": True, "status": "ok"})
     assert caption.endswith("GOAL")
     assert task.outcome({"saved": 1.0, "reachable": 0.0}) == "SAVED (unreachable)"
+
+
+class _FixedBall:
+    def __init__(self, xy):
+        self.position = np.array([xy[0], xy[1], 0.11])
+
+
+class _World:
+    def __init__(self, xy):
+        self.ball = _FixedBall(xy)
+
+    def body(self, name):
+        assert name == "ball"
+        return self.ball
+
+
+def _readings(noise: dict, n: int = 4000):
+    scenario = wmrsim.load_scenario("goalkeeper_shots", overrides=[f"task.noise={noise}"])
+    task = make_task(scenario, 2)
+    task.bind(_World((3.0, 1.0)))
+    pose = Pose(1.0, 0.0, math.pi / 2)
+    return [task.observe(0.01 * k, pose)["reference"] for k in range(n)]
+
+
+def test_camera_noise_is_seeded_and_has_the_stated_spread_and_dropout_rate():
+    exact = _readings({"seed": 0}, n=1)[0]
+    noisy = _readings({"range_std": 0.02, "bearing_std": 0.01, "ball_dropout": 0.25, "seed": 7})
+    again = _readings({"range_std": 0.02, "bearing_std": 0.01, "ball_dropout": 0.25, "seed": 7})
+    assert noisy == again  # one seeded numpy Generator per case
+    other = _readings({"range_std": 0.02, "bearing_std": 0.01, "ball_dropout": 0.25, "seed": 8})
+    assert noisy != other
+    r = np.array([rd.r for rd in noisy])
+    alpha = np.array([rd.alpha for rd in noisy])
+    assert np.mean(r) == pytest.approx(exact.r, abs=0.002) and np.std(r) == pytest.approx(0.02, rel=0.1)
+    assert np.std(alpha - exact.alpha) == pytest.approx(0.01, rel=0.1)
+    missed = np.mean([rd.ball_bearing is None for rd in noisy])
+    assert missed == pytest.approx(0.25, abs=0.03)
+    assert all((rd.ball_bearing is None) == (rd.ball_range is None) for rd in noisy)

@@ -325,6 +325,8 @@ def save_rate(traj: Trajectory, task: Task) -> float:
 def reachable(traj: Trajectory, task: Task) -> float:
     """1 if a perfect keeper within v_max, a_max could block the shot (geometry; the scenario: the fraction)."""
     limits = task.limits
+    if limits is None:
+        raise ValueError("reachable needs the scenario's command limits on the task (runner.make_task sets them)")
     start = Pose(float(traj.x[0]), float(traj.y[0]), float(traj.theta[0]))
     return 1.0 if task.reachable(start, v_max=limits.v_max, a_max=limits.a_max) else 0.0
 
