@@ -263,7 +263,7 @@ def run_one(scenario: Scenario, start: Pose, task_case: int | None = None) -> di
     from wmrsim.runner import run_case
 
     try:
-        case = run_case(scenario, start, case=task_case or 0)
+        case = run_case(scenario, start) if task_case is None else run_case(scenario, start, case=task_case)
     except Exception as exc:  # a case that crashes is recorded, and the sweep carries on
         return {"status": "error", "passed": False, "failed": "", "error": f"{type(exc).__name__}: {exc}",
                 "time": None, "metrics": {}}

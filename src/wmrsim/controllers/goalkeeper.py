@@ -17,6 +17,9 @@ from pydantic import Field, ValidationError, field_validator
 from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, ControllerParams, Observation
 from wmrsim.kinematics import Twist, wrap_angle
 
+#: the source of the parameters that Indiveri 2002 leaves open (u, and how it is chosen)
+OURS = {"source": "wmrsim's choice: the notes leave u open (Goalkeeper docstring)"}
+
 #: below this |pi/2 - alpha| [rad], cos(alpha) / (pi/2 - alpha) is evaluated from its Taylor series
 SERIES_BAND = 1e-3
 
@@ -67,23 +70,20 @@ class GoalkeeperParams(ControllerParams):
     d: float | None = Field(
         None, description="arc radius d [m]; left out: the task's arc_radius (from the observation)"
     )
-    u_law: SpeedLaw = Field(SpeedLaw.ball, description="choice of forward speed u: ball, constant or sine")
+    u_law: SpeedLaw = Field(SpeedLaw.ball, description="choice of forward speed u: ball, constant or sine", json_schema_extra=OURS)
     u0: float = Field(0.35, description="constant speed u0 [m/s] (u_law: constant; notes: 35 cm/s)")
-    u_max: float = Field(0.8, gt=0, description="largest |u| [m/s] (ball and sine laws)")
-    f: float = Field(0.5, gt=0, description="angular frequency f [rad/s] of u = u_max sin(f t) (u_law: sine)")
-    k_s: float = Field(2.0, gt=0, description="gain [1/s] of the ball law: u = k_s (d delta sin(alpha) + (d - r) cos(alpha))")
+    u_max: float = Field(0.8, gt=0, description="largest |u| [m/s] (ball and sine laws)", json_schema_extra=OURS)
+    f: float = Field(0.5, gt=0, description="angular frequency f [rad/s] of u = u_max sin(f t) (u_law: sine)", json_schema_extra=OURS)
+    k_s: float = Field(2.0, gt=0, description="gain [1/s] of the ball law: u = k_s (d delta sin(alpha) + (d - r) cos(alpha))", json_schema_extra=OURS)
     u_floor: float = Field(
-        0.1, ge=0, description="smallest |u| [m/s] of the ball law while |r - d| > band (the proof needs u != 0)"
-    )
-    band: float = Field(0.03, gt=0, description="radial band [m] inside which the ball law's floor is released")
+        0.1, ge=0, description="smallest |u| [m/s] of the ball law while |r - d| > band (the proof needs u != 0)", json_schema_extra=OURS)
+    band: float = Field(0.03, gt=0, description="radial band [m] inside which the ball law's floor is released", json_schema_extra=OURS)
     lead: bool = Field(
-        False, description="ball law: aim where the ball's path will cross the arc, not at the ray to the ball"
-    )
-    lead_filter: float = Field(0.05, gt=0, description="time constant [s] of the ball-velocity filter (lead)")
-    lead_min_speed: float = Field(0.2, ge=0, description="ball speed [m/s] below which lead aims at the ball itself")
+        False, description="ball law: aim where the ball's path will cross the arc, not at the ray to the ball", json_schema_extra=OURS)
+    lead_filter: float = Field(0.05, gt=0, description="time constant [s] of the ball-velocity filter (lead)", json_schema_extra=OURS)
+    lead_min_speed: float = Field(0.2, ge=0, description="ball speed [m/s] below which lead aims at the ball itself", json_schema_extra=OURS)
     cases: tuple[dict[str, Any], ...] = Field(
-        (), description="per-case parameter values: case i uses these keys of cases[i] over the others"
-    )
+        (), description="per-case parameter values: case i uses these keys of cases[i] over the others", json_schema_extra=OURS)
 
     @field_validator("cases")
     @classmethod
