@@ -4,7 +4,7 @@ The goal's frame: its centre C on the goal line, and ``direction`` [rad], the un
 points from the goal line into the field. The goal mouth runs along the line, from -width/2 to
 +width/2 on the lateral axis l = (-n_y, n_x). Posts and crossbar are collision geoms, so a ball
 bounces off them; the net (a back and two side panels behind the line) stops a ball that went in.
-Field lines are visual markers. The ball is a free body: a size-5 football, a thin shell
+Field lines are painted on the floor (visual only, shown in videos). The ball is a free body: a size-5 football, a thin shell
 (``shellinertia``, I = 2/3 m R^2), with condim 6 so that MuJoCo's rolling and spinning friction
 act on it (with condim 3 a rolling ball never slows).
 """
@@ -97,8 +97,11 @@ class GoalFrame:
 
 
 def _line(body: mjcf.Element, name: str, a: np.ndarray, b: np.ndarray, *, width: float = 0.05) -> None:
-    body.add("geom", name=name, type="capsule", fromto=[a[0], a[1], 0.001, b[0], b[1], 0.001],
-             size=[width / 2.0], rgba=LINE_RGBA, contype=0, conaffinity=0, group=MARKER_GROUP)
+    """A painted line: no collision, in geom group 0, so videos show it like the floor (not an overlay)."""
+    body.add("geom", name=name, type="box", pos=[(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0005],
+             size=[float(np.hypot(*(b - a))) / 2.0, width / 2.0, 0.0005],
+             quat=[math.cos(math.atan2(b[1] - a[1], b[0] - a[0]) / 2), 0, 0, math.sin(math.atan2(b[1] - a[1], b[0] - a[0]) / 2)],
+             rgba=LINE_RGBA, contype=0, conaffinity=0, group=0)
 
 
 def add_field_lines(arena: mjcf.RootElement, goal: GoalSpec, spec: FieldSpec) -> None:

@@ -183,11 +183,12 @@ def frame_region(traj: Trajectory, task: Task, *, margin: float = FRAME_MARGIN,
                  min_half: float = FRAME_MIN_HALF) -> tuple[np.ndarray, np.ndarray]:
     """(centre (x, y), half-extents (hx, hy)) [m] of what a case covers on the floor.
 
-    The bounding box of the recorded path of P and of the task's shapes (goal arrow, reference,
-    arc) at nine times over the run, grown by ``margin`` on every side (the robot's footprint),
+    The bounding box of the recorded path of P, of the task's shapes from the run (the ball's
+    path) and of its shapes (goal arrow, reference, arc) at nine times over the run, grown by ``margin`` on every side (the robot's footprint),
     and each half-extent at least ``min_half``.
     """
     points = [np.column_stack([traj.x, traj.y])]
+    points += [np.asarray(shape.xy(), dtype=float).reshape(-1, 2) for shape in task.run_overlays(traj, None)]
     for t in np.linspace(float(traj.t[0]), float(traj.t[-1]), 9):
         for shape in task.overlays(float(t)):
             if isinstance(shape, Arrow):
