@@ -121,7 +121,7 @@ class BlindObservation:
 def test_the_goalkeeper_never_reads_the_global_pose(monkeypatch):
     monkeypatch.setattr(runner, "Observation", BlindObservation)
     for name in ("goalkeeper_arc", "goalkeeper_shots"):
-        scenario = wmrsim.load_scenario(name, overrides=["duration=2.0"])
+        scenario = wmrsim.load_scenario(name, overrides=["duration=2.0", "task.transient=0.0"])
         traj, diverged = runner.simulate(scenario, scenario.starts[-1], plant=Plant.kinematic, case=len(scenario.starts) - 1)
         assert diverged is None and np.ptp(traj.x) + np.ptp(traj.y) > 0.05  # it ran and moved
 
