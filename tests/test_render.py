@@ -242,6 +242,9 @@ class _NoShapes:
     def overlays(self, t):
         return []
 
+    def run_overlays(self, traj, i):
+        return []
+
 
 def test_top_down_frames_the_covered_region_and_scales_with_it():
     """The framed extent is the path's bounding box plus the margin, and the camera distance
