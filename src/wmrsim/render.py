@@ -188,7 +188,8 @@ def frame_region(traj: Trajectory, task: Task, *, margin: float = FRAME_MARGIN,
     and each half-extent at least ``min_half``.
     """
     points = [np.column_stack([traj.x, traj.y])]
-    points += [np.asarray(shape.xy(), dtype=float).reshape(-1, 2) for shape in task.run_overlays(traj, None)]
+    run_shapes = task.run_overlays(traj, None) if hasattr(task, "run_overlays") else []  # duck-typed tasks
+    points += [np.asarray(shape.xy(), dtype=float).reshape(-1, 2) for shape in run_shapes]
     for t in np.linspace(float(traj.t[0]), float(traj.t[-1]), 9):
         for shape in task.overlays(float(t)):
             if isinstance(shape, Arrow):
