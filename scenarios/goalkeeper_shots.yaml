@@ -8,7 +8,8 @@ description: >
 tags: [benchmark, goalkeeper]
 robot: diffdrive
 plant: mujoco
-# 6 s: the slowest shot (2 m/s from 6.5 m) reaches the goal line in 4.1 s
+# 6 s: the slowest shots (3 m/s from 6.5 m, 3.5 m/s from 8 m) reach the goal line in 2.9 s; the
+# rest shows the rebound
 duration: 6.0
 timestep: 0.001
 control_period: 0.01
