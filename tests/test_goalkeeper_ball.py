@@ -235,3 +235,18 @@ def test_camera_noise_is_seeded_and_has_the_stated_spread_and_dropout_rate():
     missed = np.mean([rd.ball_bearing is None for rd in noisy])
     assert missed == pytest.approx(0.25, abs=0.03)
     assert all((rd.ball_bearing is None) == (rd.ball_range is None) for rd in noisy)
+
+
+def test_the_ball_is_physics_on_the_kinematic_plant_too():
+    """The kinematic plant puts the robot where the kinematics say; the ball still rolls and bounces."""
+    scenario = wmrsim.load_scenario("goalkeeper_shots", overrides=["plant=kinematic", "duration=3.0"])
+    labels = [s.label for s in scenario.task.params.shots]
+    case = labels.index("centre-fast")
+    traj, _ = simulate(scenario, scenario.starts[case], case=case)
+    task = make_task(scenario, case)
+    assert metrics.METRICS.get("saved").fn(traj, task) == 1.0
+    assert np.min(traj.extra["ball_x"]) > 1.0  # it bounced off the robot on the arc
+    assert np.max(np.diff(traj.extra["ball_x"])[1500:]) > 0  # and came back out
+    far = wmrsim.load_scenario("goalkeeper_shots", overrides=["plant=kinematic", "duration=3.0", "start=[3.0, 5.5, 0.0]"])
+    traj, _ = simulate(far, far.starts[case], case=case)
+    assert metrics.METRICS.get("saved").fn(traj, make_task(far, case)) == 0.0
