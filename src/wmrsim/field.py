@@ -56,7 +56,8 @@ class BallSpec(BaseModel):
 
     ``rolling_friction`` is MuJoCo's rolling coefficient [m] (a resisting torque of coefficient x
     normal force). For a shell rolling without slip it decelerates the ball by
-    a = g mu_r / (R (1 + 2/3)); the default 0.0095 m predicts 0.508 m/s^2 and MuJoCo gives 0.51 m/s^2 (tests/test_ball.py):
+    a = g mu_r / (R (1 + 2/3)); the default 0.0095 m predicts 0.508 m/s^2 and MuJoCo gives 0.51 m/s^2
+    (tests/test_goalkeeper_ball.py):
     a 3 m/s ball rolls for 5.9 s and 8.9 m, where the regulation-grass value (a 3 m/s ball
     stops in 1.7 s, 1.8 m/s^2) would be too much for an indoor floor.
     """

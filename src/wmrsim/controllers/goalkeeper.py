@@ -140,8 +140,9 @@ class Goalkeeper(Controller):
     kinematics above require +: with - the residual -2 (pi/2 - alpha) (u / r) sin(alpha) stays in
     V' (a test checks both). The notes' limit as alpha -> pi/2 starts with +u/r, as + gives, but
     prints + h u (d - r); the law above tends to u/r - h u (d - r). That sign is the right one: a
-    robot inside the arc (r < d) on the tangent must turn outwards, alpha' = omega - u/r < 0. cos(alpha) / (pi/2 - alpha) tends to 1 at alpha = pi/2
-    and is evaluated there with a series (:func:`cos_over_offset`). pi/2 - alpha is wrapped to
+    robot inside the arc (r < d) on the tangent must turn outwards, alpha' = omega - u/r < 0.
+    cos(alpha) / (pi/2 - alpha) tends to 1 at alpha = pi/2 and is evaluated there with a series
+    (:func:`cos_over_offset`). pi/2 - alpha is wrapped to
     (-pi, pi], so V is continuous in alpha and the heading error is never larger than pi.
     By Barbalat's lemma alpha -> pi/2, then alpha' -> 0 gives omega -> u/r, so h u (d - r) -> 0:
     r -> d as long as u does not tend to zero.
@@ -155,14 +156,15 @@ class Goalkeeper(Controller):
     whose polar components are (sin alpha, cos alpha):
         u = clip(k_s (d delta sin(alpha) + (d - r) cos(alpha)), -u_max, u_max).
     On the arc (alpha = pi/2) that is k_s d delta: P slows to a stop in front of the ball; a robot
-    that still faces along the ray drives towards the arc, not past it. Near the target that speed goes to zero, but the proof needs u != 0 while r is not yet
-    d: while |r - d| > band, |u| is kept at least u_floor, in the direction of the last speed that
+    that still faces along the ray drives towards the arc, not past it. Near the target that
+    speed goes to zero, but the proof needs u != 0 while r is not yet d: while |r - d| > band, |u| is kept at least u_floor, in the direction of the last speed that
     was above the floor (forward at first). That sign only flips once k_s d |delta| exceeds the
     floor the other way, so a robot off the arc in front of the ball sweeps slowly past it and
     back (by u_floor / k_s along the arc) instead of chattering between +-u_floor, while the law
     takes it to r = d. Inside the band the floor is released and u -> 0 in front of the ball,
     where the law turns P in place to alpha = pi/2 (omega = gamma (pi/2 - alpha)). Without a ball
-    reading (none yet, or a dropout) the last delta is used.
+    reading (none yet, or a dropout) the last delta is used. ``lead: true`` replaces the ray to
+    the ball by the point where the ball's path will cross the arc (:meth:`_lead_angle`).
 
     Gains. Linearized about the arc (rho = r - d, e = pi/2 - alpha): rho' = u e,
     e' = -gamma e - h u rho, i.e. s^2 + gamma s + h u^2 = 0: natural frequency u sqrt(h) and
