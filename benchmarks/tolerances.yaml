@@ -62,6 +62,20 @@ metrics:
   # m; round-off: measured at most 7e-15 m; baselines 0.6 m and more. No better direction: a robot
   # that stops moving must not count as an improvement (compared on both sides)
   path_length: {abs: 1.0e-12, basis: round-off}
+  # goalkeeper (not measured by bench_noise yet). m; resolution: a micrometre, as final_position_error
+  radial_error_rms: {abs: 1.0e-6, basis: resolution}
+  final_radial_error: {abs: 1.0e-6, basis: resolution}
+  intercept_error: {abs: 1.0e-6, basis: resolution}
+  # rad; resolution: 1e-7 rad, as final_heading_error
+  alpha_error_rms: {abs: 1.0e-7, basis: resolution}
+  # s; quantum: one physics step (the band test runs on every recorded step)
+  time_to_arc: {abs: 0.001, basis: quantum}
+  # -; quantum: outcomes are 0 or 1 per shot and rates move by 1/n over n shots (1/16 for
+  # goalkeeper_shots), so 0.01 flags any single shot that changes
+  saved: {abs: 0.01, basis: quantum}
+  save_rate: {abs: 0.01, basis: quantum}
+  reachable: {abs: 0.01, basis: quantum}
+  reachable_save_rate: {abs: 0.01, basis: quantum}
 # scenarios:
 #   parking:
 #     settling_time: {rel: 0.05}

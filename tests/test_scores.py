@@ -13,7 +13,7 @@ from wmrsim import bench
 from wmrsim.cli import main
 from wmrsim.controllers import CONTROLLERS, Controller, Observation
 from wmrsim.kinematics import Twist
-from wmrsim.metrics import METRICS, entered_for_good
+from wmrsim.metrics import METRICS, entered_for_good, scored_per_case
 from wmrsim.metrics import compute as compute_metrics
 from wmrsim.references import (CirclePath, ConstantSpeed, CubicTiming, FigureEightTrajectory, LinePath, LSPBTiming,
                                PathTrajectory, PolylinePath)
@@ -26,6 +26,8 @@ JOB_METRICS = {
     "final_position_error", "final_heading_error", "settling_time", "rms_position_error", "max_position_error",
     "rms_along_track_error", "rms_heading_error", "mean_path_speed", "rms_cross_track_error",
     "max_cross_track_error", "time_to_track",
+    "radial_error_rms", "final_radial_error", "alpha_error_rms", "time_to_arc",
+    "saved", "save_rate", "reachable_save_rate", "intercept_error",
 }
 
 
@@ -169,7 +171,12 @@ def test_a_robot_that_never_moves_fails_every_bundled_scenario(name: str, never_
     ])
     result = wmrsim.run(scenario)
     assert not result.passed
-    for case in result.cases:
+    on_aggregate = [m for m in scenario.score if not scored_per_case(m)]
+    if on_aggregate:  # scored over the cases (save_rate): the aggregate fails, not each case
+        failed = [m for m in on_aggregate if not scenario.score[m].passes(result.metrics[m])]
+        assert set(failed) & JOB_METRICS, (name, failed)
+        print(f"{name}: " + ", ".join(f"{m}={result.metrics[m]}" for m in failed))
+    for case in result.cases if not on_aggregate else []:
         assert case.status == "ok" and not case.passed, (name, case.start)
         assert set(case.failed) & JOB_METRICS, (name, case.start, case.failed)
         for metric in case.failed:

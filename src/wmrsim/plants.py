@@ -131,6 +131,18 @@ class KinematicPlant(SimPlant):
         rates = robot.actuator_rates(qvel)
         return Actuation(np.zeros(self.model.nu), command_limited, rates)
 
+    #: qpos and qvel indices of the task's free bodies (a ball), which stay physical: set by the runner
+    world_q: np.ndarray = np.zeros(0, dtype=int)
+    world_v: np.ndarray = np.zeros(0, dtype=int)
+
     def advance(self, command: Twist, dt: float) -> None:
         self.pose = self.robot.integrate(self.pose, self.twist, dt)
-        self.robot.set_kinematic_state(self.data, self.pose, self.twist, dt)
+        if len(self.world_v):  # step the physics for the free bodies, then put the robot back
+            robot_q = self.data.qpos.copy()
+            mujoco.mj_step(self.model, self.data)
+            moved_q, moved_v = self.data.qpos[self.world_q], self.data.qvel[self.world_v]
+            self.data.qpos[:] = robot_q
+            self.robot.set_kinematic_state(self.data, self.pose, self.twist, dt)
+            self.data.qpos[self.world_q], self.data.qvel[self.world_v] = moved_q, moved_v
+        else:
+            self.robot.set_kinematic_state(self.data, self.pose, self.twist, dt)

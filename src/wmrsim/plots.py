@@ -112,6 +112,10 @@ def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dic
                 markevery=(step * (0.15 + 0.85 * k / max(len(cases), 1)), step))
         ax.plot([], [], "-", lw=PATH_WIDTH, color=color, marker=marker, ms=5, mec="white", mew=0.6,
                 label=_case_label(i, case))
+        for shape in task.for_case(i).run_overlays(traj, None):  # e.g. the ball's path, dotted
+            xy = shape.xy()
+            ax.plot(xy[:, 0], xy[:, 1], ":", lw=1.4, color=color, zorder=2)
+            ax.plot(xy[-1:, 0], xy[-1:, 1], "o", ms=4, color=color, zorder=2)
         if traj.kinematic is not None:
             ax.plot(traj.kinematic[:, 0], traj.kinematic[:, 1], "-", lw=KINEMATIC_WIDTH,
                     color=_lighten(color, KINEMATIC_LIGHTEN), solid_capstyle="round", zorder=2)

@@ -154,15 +154,16 @@ def trail_samples(traj: Trajectory, *, spacing: float = 0.01, max_points: int = 
     return np.unique(np.concatenate([[0], idx]))
 
 
-def make_task(scenario: Scenario) -> Task:
-    return TASKS.get(scenario.task.type)(scenario.task.params)
+def make_task(scenario: Scenario, case: int = 0) -> Task:
+    """The scenario's task for case ``case`` (a goalkeeper shot picks its shot)."""
+    return TASKS.get(scenario.task.type)(scenario.task.params).for_case(case)
 
 
 class Replay:
     """The scenario's world rebuilt for one case, set to recorded states by ``show(i)``."""
 
-    def __init__(self, scenario: Scenario, traj: Trajectory, start: Pose) -> None:
-        self.task = make_task(scenario)
+    def __init__(self, scenario: Scenario, traj: Trajectory, start: Pose, case: int = 0) -> None:
+        self.task = make_task(scenario, case)
         self.robot = ROBOTS.get(scenario.robot)()
         world = build_world(self.robot, start, timestep=scenario.timestep, decorate=self.task.decorate)
         self.model, self.data, self.traj = world.model, world.data, traj
@@ -182,11 +183,13 @@ def frame_region(traj: Trajectory, task: Task, *, margin: float = FRAME_MARGIN,
                  min_half: float = FRAME_MIN_HALF) -> tuple[np.ndarray, np.ndarray]:
     """(centre (x, y), half-extents (hx, hy)) [m] of what a case covers on the floor.
 
-    The bounding box of the recorded path of P and of the task's shapes (goal arrow, reference,
-    arc) at nine times over the run, grown by ``margin`` on every side (the robot's footprint),
+    The bounding box of the recorded path of P, of the task's shapes from the run (the ball's
+    path) and of its shapes (goal arrow, reference, arc) at nine times over the run, grown by ``margin`` on every side (the robot's footprint),
     and each half-extent at least ``min_half``.
     """
     points = [np.column_stack([traj.x, traj.y])]
+    run_shapes = task.run_overlays(traj, None) if hasattr(task, "run_overlays") else []  # duck-typed tasks
+    points += [np.asarray(shape.xy(), dtype=float).reshape(-1, 2) for shape in run_shapes]
     for t in np.linspace(float(traj.t[0]), float(traj.t[-1]), 9):
         for shape in task.overlays(float(t)):
             if isinstance(shape, Arrow):
@@ -310,7 +313,8 @@ def case_caption(scenario: Scenario, case: dict[str, Any]) -> str:
     value = case["metrics"].get(name)
     shown = "never" if value is None else f"{value:.4g} {METRICS.get(name).unit}"
     verdict = "PASS" if case["passed"] else ("DIVERGED" if case["status"] != "ok" else "FAIL")
-    return f"{name} {shown}  {verdict}"
+    outcome = make_task(scenario).outcome(case["metrics"])
+    return f"{name} {shown}  {verdict}" + (f"  {outcome}" if outcome else "")
 
 
 # ----- GL --------------------------------------------------------------------------------------
@@ -389,13 +393,14 @@ def render_frames(
     options: VideoOptions = VideoOptions(),
     title: str = "",
     caption: str | None = None,
+    case: int = 0,
 ) -> Iterator[np.ndarray]:
     """Frames (height, width, 3) uint8 of one case, one per :func:`frame_samples` index.
 
     ``title`` and ``caption`` are the first and last lines of the text block (with the time and
     the main error signal between them).
     """
-    replay = Replay(scenario, traj, start)
+    replay = Replay(scenario, traj, start, case)
     samples = frame_samples(traj.t, options.fps)
     camera = _camera(replay, options)
     signal = next(iter(error_signals(traj, replay.task)), None) if options.text else None
@@ -411,7 +416,7 @@ def render_frames(
             replay.show(int(i))
             renderer.update_scene(replay.data, camera=camera, scene_option=scene_option)
             scene = renderer.scene
-            for shape in replay.task.overlays(float(traj.t[i])):
+            for shape in [*replay.task.overlays(float(traj.t[i])), *replay.task.run_overlays(traj, int(i))]:
                 add_shape(scene, shape, width_px=width_px)
             if options.trail and i > 0:
                 past = trail[: np.searchsorted(trail, i)]
@@ -466,6 +471,7 @@ def render_case(
     options: VideoOptions = VideoOptions(),
     title: str = "",
     caption: str | None = None,
+    case: int = 0,
 ) -> RenderInfo:
     """Render one recorded case to ``path`` (.mp4 or .gif); see :func:`render_frames`."""
     path = Path(path)
@@ -473,7 +479,7 @@ def render_case(
         raise RenderError(f"resolution {options.width}x{options.height}: MP4 (yuv420p) needs an even width and height")
     n_frames = len(frame_samples(traj.t, options.fps))
     began = time.perf_counter()
-    frames = render_frames(scenario, traj, start=start, options=options, title=title, caption=caption)
+    frames = render_frames(scenario, traj, start=start, options=options, title=title, caption=caption, case=case)
     first = next(frames)  # opens GL before any file is created
     path.parent.mkdir(parents=True, exist_ok=True)
     from wmrsim.io import atomic_path

@@ -28,7 +28,7 @@ from wmrsim.scenario import Plant, Scenario
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
 from wmrsim.plants import RUNAWAY_FACTOR, KinematicPlant, MuJoCoPlant, PlantDiverged, SimPlant  # noqa: F401
-from wmrsim.world import build_world
+from wmrsim.world import WorldView, build_world
 
 
 @dataclass
@@ -108,21 +108,46 @@ class Diverged(Exception):
         self.reason, self.t, self.steps = reason, t, steps
 
 
-def _make_task(scenario: Scenario) -> Task:
-    return TASKS.get(scenario.task.type)(scenario.task.params)
+def _free_body_addresses(model: mujoco.MjModel, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """qpos and qvel indices of the free joints of the named bodies (the task's ball)."""
+    q, v = [], []
+    for name in names:
+        joint = model.body_jntadr[model.body(name).id]
+        q.extend(range(model.jnt_qposadr[joint], model.jnt_qposadr[joint] + 7))
+        v.extend(range(model.jnt_dofadr[joint], model.jnt_dofadr[joint] + 6))
+    return np.array(q, dtype=int), np.array(v, dtype=int)
 
 
-def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> tuple[Trajectory, Diverged | None]:
-    """Run one case; returns its trajectory and the divergence (None if it ran to the end)."""
+def make_task(scenario: Scenario, case: int = 0) -> Task:
+    """The scenario's task for case ``case`` (tasks with their own cases, e.g. shots, pick theirs)."""
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    task.limits = scenario.limits
+    return task.for_case(case)
+
+
+def simulate(
+    scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0
+) -> tuple[Trajectory, Diverged | None]:
+    """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence."""
     plant = plant or scenario.plant
-    task = _make_task(scenario)
+    task = make_task(scenario, case)
     robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate)
+    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate, initialize=task.initialize)
     model, data = world.model, world.data
+    task.bind(WorldView(model, data))
+    traj, diverged = _loop(scenario, start, plant, task, robot, model, data, case)
+    traj.extra.update(task.extra_columns(traj))
+    return traj, diverged
+
+
+def _loop(
+    scenario: Scenario, start: Pose, plant: Plant, task: Task, robot: Robot, model: mujoco.MjModel,
+    data: mujoco.MjData, case: int,
+) -> tuple[Trajectory, Diverged | None]:
     controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
     limits = scenario.limits
     controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal, geometry=robot.capabilities,
-                                       path=getattr(task, "path", None)))
+                                       path=getattr(task, "path", None), case=case))
     robot.reset_command()
 
     kinematic = plant is Plant.kinematic
@@ -137,6 +162,8 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
     sim: SimPlant = (KinematicPlant(model, data, robot, start) if kinematic else
                      MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits))
+    if kinematic:
+        sim.world_q, sim.world_v = _free_body_addresses(model, task.free_bodies)
 
     dt = scenario.timestep
     n_steps = round(scenario.duration / dt)
@@ -184,20 +211,24 @@ def simulate(scenario: Scenario, start: Pose, *, plant: Plant | None = None) -> 
     return traj, None
 
 
-def run_case(scenario: Scenario, start: Pose) -> CaseResult:
-    """Simulate one start pose, add the kinematic twin's path, score it."""
+def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
+    """Simulate one case (a start pose; ``case``: its index), add the kinematic twin's path, score it.
+
+    Bounds on metrics with their own aggregate (``save_rate``) are scored by :func:`aggregate`.
+    """
     began = time.perf_counter()
-    task = _make_task(scenario)
-    traj, diverged = simulate(scenario, start)
+    task = make_task(scenario, case)
+    traj, diverged = simulate(scenario, start, case=case)
     twin_time = 0.0
     if scenario.plant is Plant.mujoco:
         twin_began = time.perf_counter()
-        twin, _ = simulate(scenario, start, plant=Plant.kinematic)
+        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case)
         traj.kinematic = np.column_stack([twin.x, twin.y])
         twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps
     values = metric_fns.compute(task.metrics, traj, task) if len(traj) > 1 else {m: None for m in task.metrics}
-    failed = [name for name, bound in scenario.score.items() if not bound.passes(values.get(name))]
+    failed = [name for name, bound in scenario.score.items()
+              if metric_fns.scored_per_case(name) and not bound.passes(values.get(name))]
     timing = {"sim_steps": steps, "wall_time_s": time.perf_counter() - began - twin_time, "twin_wall_time_s": twin_time}
     if diverged is not None:
         return CaseResult(start, "diverged", False, failed, values, diverged.reason, diverged.t, traj, **timing)
@@ -207,24 +238,27 @@ def run_case(scenario: Scenario, start: Pose) -> CaseResult:
 def run(scenario: Scenario) -> Result:
     """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
     began = time.perf_counter()
-    cases = [run_case(scenario, start) for start in scenario.starts]
+    cases = [run_case(scenario, start, case=i) for i, start in enumerate(scenario.starts)]
     twin = sum(c.twin_wall_time_s for c in cases)
     return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began - twin)
 
 
 def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float) -> Result:
-    """The scenario's Result from its cases: pass if all pass, each metric the worst over cases.
+    """The scenario's Result from its cases: each metric the worst over cases, or its own aggregate.
 
+    Passes if every case passes and the bounds on aggregate-scored metrics (``save_rate``) hold.
     ``wall_time_s`` [s] is the plant's run; the twins' time is summed from the cases.
     """
     names = list(cases[0].metrics)
-    worst = {name: metric_fns.worst(name, [c.metrics.get(name) for c in cases]) for name in names}
+    worst = {name: metric_fns.combine(name, [c.metrics.get(name) for c in cases]) for name in names}
+    scenario_level = all(bound.passes(worst.get(name)) for name, bound in scenario.score.items()
+                         if not metric_fns.scored_per_case(name))
     return Result(
         scenario=scenario.name,
         robot=scenario.robot,
         plant=scenario.plant.value,
         controller=scenario.controller.type,
-        passed=all(c.passed for c in cases),
+        passed=all(c.passed for c in cases) and scenario_level,
         sim_steps=sum(c.sim_steps for c in cases),
         wall_time_s=wall_time_s,
         metrics=worst,

@@ -48,6 +48,8 @@ class ControllerContext:
     geometry: Any = None
     #: the task's geometric path (a :class:`wmrsim.references.Path`) where it has one
     path: Any = None
+    #: the case's index in the scenario (controllers with per-case parameters pick theirs)
+    case: int = 0
 
     @property
     def wheel_radius(self) -> float | None:

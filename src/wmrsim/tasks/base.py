@@ -49,9 +49,39 @@ class Task(ABC):
     description: ClassVar[str] = ""
     #: names of the metrics (metrics.py) that this task reports
     metrics: ClassVar[tuple[str, ...]] = ()
+    #: free bodies the task adds to the world (a ball): physics moves them on the kinematic plant too
+    free_bodies: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, params: TaskParams) -> None:
         self.params = params
+        #: the scenario's command limits, set by the runner (tasks that score reachability read them)
+        self.limits: Any = None
+
+    # ----- cases and the world (tasks with objects of their own: the goalkeeper's ball) -----------
+    @classmethod
+    def case_count(cls, params: TaskParams) -> int | None:
+        """How many cases the task defines itself (one per shot), or None: one per start pose.
+
+        When not None, the scenario's ``start`` is one pose (used for every case) or that many.
+        """
+        return None
+
+    def for_case(self, index: int) -> "Task":
+        """The task of case ``index`` (tasks with their own cases pick theirs; default: itself)."""
+        return self
+
+    def initialize(self, model: Any, data: Any) -> None:
+        """Set the initial state of the task's own bodies (called once, at build time, before mj_forward)."""
+
+    def bind(self, world: Any) -> None:
+        """Keep read-only views of named bodies (``world.body(name)``, a ``wmrsim.world.WorldView``).
+
+        Called once per case after the world is compiled; ``observe`` may then read them.
+        """
+
+    def extra_columns(self, traj: Any) -> dict[str, np.ndarray]:
+        """Task columns to add to a finished trajectory (e.g. the ball's path from ``traj.qpos``)."""
+        return {}
 
     @property
     def goal(self) -> Pose | None:
@@ -77,6 +107,14 @@ class Task(ABC):
         goalkeeper adds its ``Arc``. Plots draw ``overlays(0.0)``.
         """
         return [Arrow(self.goal)] if self.goal is not None else []
+
+    def run_overlays(self, traj: Any, i: int | None) -> list[Shape]:
+        """Shapes from the recorded run up to sample i (None: all of it), e.g. the ball's path."""
+        return []
+
+    def outcome(self, metrics: dict[str, Any]) -> str | None:
+        """A word for a case's outcome in captions (the goalkeeper: SAVED or GOAL), or None."""
+        return None
 
     def cross_track_errors(self, traj: Any) -> np.ndarray:
         """Signed distance [m] of P from the task's path at every sample (path and tracking tasks)."""
