@@ -105,6 +105,15 @@ class Robot(ABC):
     def _bind_robot(self, model: mujoco.MjModel) -> None:
         """Resolve the robot's own joints and actuators."""
 
+    def _at_identity(self, model: mujoco.MjModel) -> mujoco.MjData:
+        """Fresh MjData with the base at the world origin, unrotated, and kinematics computed
+        (where the adapters read masses, inertias and geometry)."""
+        data = mujoco.MjData(model)
+        a = self.free_qpos
+        data.qpos[a : a + 7] = (0, 0, 0, 1, 0, 0, 0)
+        mujoco.mj_kinematics(model, data)
+        return data
+
     @property
     @abstractmethod
     def capabilities(self) -> Capabilities:

@@ -139,10 +139,7 @@ class CarLike(Robot):
         self.params = self._extract_params(model)
 
     def _extract_params(self, model: mujoco.MjModel) -> CarParams:
-        data = mujoco.MjData(model)
-        a = self.free_qpos
-        data.qpos[a : a + 7] = (0, 0, 0, 1, 0, 0, 0)
-        mujoco.mj_kinematics(model, data)
+        data = self._at_identity(model)
         mujoco.mj_comPos(model, data)
         p = self.prefix
         origin = data.xpos[self.base_body_id]

@@ -89,10 +89,7 @@ class DiffDrive(Robot):
 
     def _extract_params(self, model: mujoco.MjModel) -> DiffDriveParams:
         """Masses, inertias and geometry from the compiled model, at the identity pose."""
-        data = mujoco.MjData(model)
-        a = self.free_qpos
-        data.qpos[a : a + 7] = (0, 0, 0, 1, 0, 0, 0)
-        mujoco.mj_kinematics(model, data)
+        data = self._at_identity(model)
         wheel_bodies = [model.joint(self.prefix + w).bodyid[0] for w in self.wheels]
         origin = data.xpos[self.base_body_id]
 
