@@ -105,6 +105,14 @@ class Robot(ABC):
     def _bind_robot(self, model: mujoco.MjModel) -> None:
         """Resolve the robot's own joints and actuators."""
 
+    def _in_subtree(self, model: mujoco.MjModel, body: int) -> bool:
+        """Whether body id ``body`` is the robot's base or below it (part of the robot)."""
+        while body > 0:
+            if body == self.base_body_id:
+                return True
+            body = model.body_parentid[body]
+        return False
+
     def _at_identity(self, model: mujoco.MjModel) -> mujoco.MjData:
         """Fresh MjData with the base at the world origin, unrotated, and kinematics computed
         (where the adapters read masses, inertias and geometry)."""

@@ -184,13 +184,6 @@ class CarLike(Robot):
             poly_left=polys[0], poly_right=polys[1],
         )
 
-    def _in_subtree(self, model: mujoco.MjModel, body: int) -> bool:
-        while body > 0:
-            if body == self.base_body_id:
-                return True
-            body = model.body_parentid[body]
-        return False
-
     # ----- readout ----------------------------------------------------------------------------
     def steering_angle(self, data: mujoco.MjData) -> float:
         """The virtual (bicycle) steering angle phi [rad]."""

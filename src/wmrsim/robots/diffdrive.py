@@ -125,13 +125,6 @@ class DiffDrive(Robot):
             wheel_damping=float(model.dof_damping[self.wheel_dofs[0]]),
         )
 
-    def _in_subtree(self, model: mujoco.MjModel, body: int) -> bool:
-        while body > 0:
-            if body == self.base_body_id:
-                return True
-            body = model.body_parentid[body]
-        return False
-
     # ----- readout ------------------------------------------------------------------------------
     def wheel_rates(self, data: mujoco.MjData) -> tuple[float, float]:
         """Measured wheel rates (left, right) [rad/s]."""
