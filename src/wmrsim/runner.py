@@ -20,7 +20,7 @@ import numpy as np
 from wmrsim import metrics as metric_fns
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.dynamics import INNER_LOOPS
-from wmrsim.kinematics import Pose
+from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandShaper
 from wmrsim.robots import ROBOTS
 from wmrsim.robots.base import WHEEL_TORQUE
@@ -129,86 +129,140 @@ def simulate(
     scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0
 ) -> tuple[Trajectory, Diverged | None]:
     """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence."""
-    plant = plant or scenario.plant
-    task = make_task(scenario, case)
-    robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate, initialize=task.initialize)
-    model, data = world.model, world.data
-    task.bind(WorldView(model, data))
-    traj, diverged = _loop(scenario, start, plant, task, robot, model, data, case)
-    traj.extra.update(task.extra_columns(traj))
-    return traj, diverged
+    loop = ClosedLoop(scenario, start, plant=plant, case=case)
+    while not loop.done:
+        obs = loop.observe()
+        if obs is not None:
+            loop.apply(loop.controller.command(obs, obs.t))
+    return loop.finish()
 
 
-def _loop(
-    scenario: Scenario, start: Pose, plant: Plant, task: Task, robot: Robot, model: mujoco.MjModel,
-    data: mujoco.MjData, case: int,
-) -> tuple[Trajectory, Diverged | None]:
-    controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
-    limits = scenario.limits
-    controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal, geometry=robot.capabilities,
-                                       path=getattr(task, "path", None), case=case))
-    robot.reset_command()
+class ClosedLoop:
+    """One case's closed loop, stepped one control period at a time.
 
-    kinematic = plant is Plant.kinematic
-    inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
-        None if kinematic else scenario.inner_loop.params
-    )
-    input_limits = robot.input_limits.copy()
-    if scenario.wheel_torque is not None:  # limits.wheel_torque bounds the wheel torques only
-        wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
-        input_limits[wheels] = np.clip(input_limits[wheels], -scenario.wheel_torque, scenario.wheel_torque)
-    inner.reset(model, data, robot, input_limits=input_limits)
-    input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
-    sim: SimPlant = (KinematicPlant(model, data, robot, start) if kinematic else
-                     MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits))
-    if kinematic:
-        sim.world_q, sim.world_v = _free_body_addresses(model, task.free_bodies)
+    :meth:`observe` senses the state at a control instant and returns the controller's
+    :class:`Observation`; :meth:`apply` takes the controller's twist [m/s, rad/s] and runs the physics
+    steps up to the next control instant (command shaping, the robot's command map, the inner loop
+    and the plant at every step, each step recorded). :func:`simulate` drives it with the scenario's
+    controller; an environment drives it with its own commands. ``done`` is set at the end of the
+    case or when it diverges (``diverged``).
+    """
 
-    dt = scenario.timestep
-    n_steps = round(scenario.duration / dt)
-    every = scenario.steps_per_control
-    traj = Trajectory.allocate(n_steps + 1, nq=model.nq, input_names=input_names,
-                               input_limits=robot.torque_limits(input_limits), dt=dt)
+    def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0) -> None:
+        plant = plant or scenario.plant
+        self.scenario, self.start, self.plant, self.case = scenario, start, plant, case
+        self.task = task = make_task(scenario, case)
+        self.robot = robot = ROBOTS.get(scenario.robot)()
+        world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate,
+                            initialize=task.initialize)
+        self.model, self.data = model, data = world.model, world.data
+        task.bind(WorldView(model, data))
+        self.controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
+        limits = scenario.limits
+        self.controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal,
+                                                geometry=robot.capabilities, path=getattr(task, "path", None),
+                                                case=case))
+        robot.reset_command()
 
-    shaper = CommandShaper(limits, steps_per_update=every, dt=dt)
-    for i in range(n_steps + 1):
-        t = i * dt
+        kinematic = plant is Plant.kinematic
+        inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
+            None if kinematic else scenario.inner_loop.params
+        )
+        input_limits = robot.input_limits.copy()
+        if scenario.wheel_torque is not None:  # limits.wheel_torque bounds the wheel torques only
+            wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
+            input_limits[wheels] = np.clip(input_limits[wheels], -scenario.wheel_torque, scenario.wheel_torque)
+        inner.reset(model, data, robot, input_limits=input_limits)
+        self.inner = inner
+        input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
+        self.sim: SimPlant = (
+            KinematicPlant(model, data, robot, start) if kinematic else
+            MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits))
+        if kinematic:
+            self.sim.world_q, self.sim.world_v = _free_body_addresses(model, task.free_bodies)
+
+        self.dt = dt = scenario.timestep
+        self.n_steps = round(scenario.duration / dt)
+        self.every = scenario.steps_per_control
+        self.trajectory = Trajectory.allocate(self.n_steps + 1, nq=model.nq, input_names=input_names,
+                                              input_limits=robot.torque_limits(input_limits), dt=dt)
+        self.shaper = CommandShaper(limits, steps_per_update=self.every, dt=dt)
+        #: index of the physics step the loop is at; its time is ``step * dt`` [s]
+        self.step = 0
+        self.done = False
+        self.diverged: Diverged | None = None
+
+    @property
+    def t(self) -> float:
+        """Simulated time of the current step [s]."""
+        return self.step * self.dt
+
+    def _diverge(self, reason: str, t: float, steps: int) -> None:
+        self.trajectory.truncate(steps)
+        self.diverged, self.done = Diverged(reason, t, steps), True
+
+    def observe(self) -> Observation | None:
+        """Sense the state at the current control instant; the controller's Observation, or None
+        when the state diverged (``done`` is then set)."""
+        if self.done:
+            raise RuntimeError("the case is over: observe() after done")
+        if self.step % self.every:
+            raise RuntimeError(f"observe() at step {self.step}, not a control instant (every {self.every} steps)")
+        sim, t = self.sim, self.t
         problem = sim.sense()
         if problem is not None:
-            traj.truncate(i)
-            return traj, Diverged(problem, t, i)
-        if i % every == 0:
-            obs = Observation(t=t, pose=sim.pose, twist=sim.twist, **task.observe(t, sim.pose))
-            raw_command = controller.command(obs, t)
-            if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
-                traj.truncate(i)
-                return traj, Diverged(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
-            shaper.set_target(raw_command)
-        rate = shaper.step()
-        command = shaper.command
-        command_limited = robot.update_command(command, dt) or shaper.curvature_saturated
-        try:
-            applied = sim.actuate(command, rate, command_limited)
-        except PlantDiverged as exc:
-            traj.truncate(i)
-            return traj, Diverged(exc.reason, t, i)
-        pose, twist = sim.pose, sim.twist
-        traj.saturated[i] = applied.saturated
-        traj.joint_rates[i] = applied.joint_rates
-        traj.qpos[i] = data.qpos
-        traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
-        traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, sim.lateral
-        traj.v_cmd[i], traj.omega_cmd[i] = command
-        traj.inputs[i] = applied.torques
-        if i == n_steps:
-            break
-        try:
-            sim.advance(command, dt)
-        except PlantDiverged as exc:
-            traj.truncate(i + 1)
-            return traj, Diverged(exc.reason, t + dt, i + 1)
-    return traj, None
+            self._diverge(problem, t, self.step)
+            return None
+        return Observation(t=t, pose=sim.pose, twist=sim.twist, **self.task.observe(t, sim.pose))
+
+    def apply(self, raw_command: Twist) -> None:
+        """Follow the controller's twist ``raw_command`` from this control instant to the next one
+        (or to the end of the case), recording every physics step."""
+        i, t = self.step, self.t
+        if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
+            self._diverge(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
+            return
+        self.shaper.set_target(raw_command)
+        sim, robot, shaper, traj, data, dt = self.sim, self.robot, self.shaper, self.trajectory, self.data, self.dt
+        for _ in range(self.every):
+            if i != self.step:  # the first step was sensed by observe()
+                problem = sim.sense()
+                if problem is not None:
+                    self._diverge(problem, t, i)
+                    return
+            rate = shaper.step()
+            command = shaper.command
+            command_limited = robot.update_command(command, dt) or shaper.curvature_saturated
+            try:
+                applied = sim.actuate(command, rate, command_limited)
+            except PlantDiverged as exc:
+                self._diverge(exc.reason, t, i)
+                return
+            pose, twist = sim.pose, sim.twist
+            traj.saturated[i] = applied.saturated
+            traj.joint_rates[i] = applied.joint_rates
+            traj.qpos[i] = data.qpos
+            traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
+            traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, sim.lateral
+            traj.v_cmd[i], traj.omega_cmd[i] = command
+            traj.inputs[i] = applied.torques
+            if i == self.n_steps:
+                self.step, self.done = i, True
+                return
+            try:
+                sim.advance(command, dt)
+            except PlantDiverged as exc:
+                self._diverge(exc.reason, t + dt, i + 1)
+                return
+            i += 1
+            t = i * dt
+        self.step = i
+
+    def finish(self) -> tuple[Trajectory, Diverged | None]:
+        """The recorded trajectory (with the task's extra columns) and the divergence, if any."""
+        traj = self.trajectory
+        traj.extra.update(self.task.extra_columns(traj))
+        return traj, self.diverged
 
 
 def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
