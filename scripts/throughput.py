@@ -1,54 +1,121 @@
-"""Closed-loop throughput against raw MuJoCo, measured in one process on the same model.
+"""Closed-loop throughput against raw MuJoCo, measured in one process on the same compiled model.
 
-Prints physics steps/s of (a) raw ``mj_step`` with constant inputs, (b) the closed loop of
-``wmrsim.runner.simulate`` (controller + limits + inner loop + recording) on the MuJoCo plant, and
-their ratio. Usage: ``python scripts/throughput.py [SCENARIO] [--inner-loop NAME] [--repeat N]``.
+For each scenario (first case), one after the other in one process, the median over ``--repeat``
+repetitions of physics steps/s of:
+
+- ``raw``: a bare Python loop of ``mj_step`` with constant inputs (the physical limit);
+- ``loop``: ``wmrsim.runner.simulate`` on the MuJoCo plant (controller at its period, command
+  shaping, inner loop every physics step, divergence checks, recording);
+- ``case``: ``wmrsim.runner.run_case`` (the loop, the kinematic twin and the metrics), per MuJoCo
+  physics step;
+- ``dm_control``: the same model, controller and computed torque as a dm_control
+  ``control.Environment`` task (``scripts/dm_control_reference.py``; torque-driven robots only).
+
+Prints a table with the ratios to raw and the machine's load average, and writes
+``benchmarks/throughput.json`` (``--output``). Usage:
+``python scripts/throughput.py [SCENARIO ...] [--repeat 5] [--inner-loop NAME] [--output PATH]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import platform
+import statistics
+import sys
 import time
+from pathlib import Path
 
-import mujoco
+os.environ.setdefault("MUJOCO_GL", "egl")
 
-import wmrsim
-from wmrsim.robots import ROBOTS
-from wmrsim.runner import simulate
-from wmrsim.world import build_world
+import mujoco  # noqa: E402
+
+import wmrsim  # noqa: E402
+from wmrsim.robots import ROBOTS  # noqa: E402
+from wmrsim.robots.base import WHEEL_TORQUE  # noqa: E402
+from wmrsim.runner import make_task, run_case, simulate  # noqa: E402
+from wmrsim.world import build_world  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import dm_control_reference  # noqa: E402
+
+DEFAULT_SCENARIOS = ("parking", "line_tracking", "circle_tracking", "car_line_tracking", "goalkeeper_arc")
 
 
 def raw_steps_per_second(scenario: wmrsim.Scenario, steps: int) -> float:
+    """Bare ``mj_step`` on the scenario's compiled world (task decorations included)."""
+    task = make_task(scenario)
     robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, scenario.starts[0], timestep=scenario.timestep)
-    world.data.ctrl[:] = 0.1
+    world = build_world(robot, scenario.starts[0], timestep=scenario.timestep, decorate=task.decorate,
+                        initialize=task.initialize)
+    model, data = world.model, world.data
+    data.ctrl[:] = 0.1
     began = time.perf_counter()
     for _ in range(steps):
-        mujoco.mj_step(world.model, world.data)
+        mujoco.mj_step(model, data)
     return steps / (time.perf_counter() - began)
 
 
-def closed_loop_steps_per_second(scenario: wmrsim.Scenario) -> tuple[float, int]:
+def loop_steps_per_second(scenario: wmrsim.Scenario) -> tuple[float, int]:
     began = time.perf_counter()
     traj, _ = simulate(scenario, scenario.starts[0])
     return (len(traj) - 1) / (time.perf_counter() - began), len(traj) - 1
 
 
+def case_steps_per_second(scenario: wmrsim.Scenario) -> float:
+    began = time.perf_counter()
+    case = run_case(scenario, scenario.starts[0])
+    return case.sim_steps / (time.perf_counter() - began)
+
+
+def measure(name: str, *, repeat: int, inner_loop: str | None) -> dict:
+    overrides = [f"inner_loop.type={inner_loop}"] if inner_loop else []
+    scenario = wmrsim.load_scenario(name, overrides=overrides)
+    torque_only = all(kind == WHEEL_TORQUE for kind in ROBOTS.get(scenario.robot).input_kinds)
+    loop, case, raw, ref = [], [], [], []
+    steps = 0
+    for _ in range(repeat):  # interleaved, so a load change affects every column alike
+        rate, steps = loop_steps_per_second(scenario)
+        loop.append(rate)
+        raw.append(raw_steps_per_second(scenario, steps))
+        case.append(case_steps_per_second(scenario))
+        if torque_only and scenario.inner_loop.type == "computed_torque":
+            ref.append(dm_control_reference.steps_per_second(scenario)[0])
+    row = {"scenario": name, "robot": scenario.robot, "inner_loop": scenario.inner_loop.type, "steps": steps,
+           "raw": statistics.median(raw), "loop": statistics.median(loop), "case": statistics.median(case),
+           "dm_control": statistics.median(ref) if ref else None}
+    row["loop_ratio"] = row["loop"] / row["raw"]
+    row["case_ratio"] = row["case"] / row["raw"]
+    row["over_dm_control"] = row["loop"] / row["dm_control"] if ref else None
+    return row
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", nargs="?", default="parking")
+    parser.add_argument("scenarios", nargs="*", default=list(DEFAULT_SCENARIOS))
     parser.add_argument("--inner-loop", default=None, help="override inner_loop.type")
-    parser.add_argument("--repeat", type=int, default=3, help="best of N")
+    parser.add_argument("--repeat", type=int, default=5, help="repetitions; the median is reported")
+    parser.add_argument("--output", type=Path, default=Path("benchmarks/throughput.json"))
     args = parser.parse_args()
-    overrides = [f"inner_loop.type={args.inner_loop}"] if args.inner_loop else []
-    scenario = wmrsim.load_scenario(args.scenario, overrides=overrides)
-    closed, steps = max(closed_loop_steps_per_second(scenario) for _ in range(args.repeat))
-    raw = max(raw_steps_per_second(scenario, steps) for _ in range(args.repeat))
-    print(f"scenario {scenario.name}, inner loop {scenario.inner_loop.type}, {steps} steps per run, "
-          f"mujoco {mujoco.__version__}")
-    print(f"raw mj_step:  {raw:12.0f} steps/s")
-    print(f"closed loop:  {closed:12.0f} steps/s")
-    print(f"ratio closed/raw: {closed / raw:.3f}")
+    load_before = os.getloadavg()
+    rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop) for name in args.scenarios]
+    load_after = os.getloadavg()
+    print(f"mujoco {mujoco.__version__}, wmrsim {wmrsim.__version__}, median of {args.repeat}, "
+          f"load average {load_before[0]:.2f} before, {load_after[0]:.2f} after, {os.cpu_count()} cpus")
+    print(f"{'scenario':<20} {'raw/s':>9} {'loop/s':>9} {'loop/raw':>8} {'case/s':>9} {'case/raw':>8} "
+          f"{'dm_ctl/s':>9} {'loop/dm':>7}")
+    for r in rows:
+        ref = f"{r['dm_control']:9.0f} {r['over_dm_control']:7.2f}" if r["dm_control"] else f"{'-':>9} {'-':>7}"
+        print(f"{r['scenario']:<20} {r['raw']:9.0f} {r['loop']:9.0f} {r['loop_ratio']:8.3f} {r['case']:9.0f} "
+              f"{r['case_ratio']:8.3f} {ref}")
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(json.dumps({
+        "mujoco": mujoco.__version__, "wmrsim": wmrsim.__version__, "python": platform.python_version(),
+        "machine": platform.machine(), "cpus": os.cpu_count(), "repeat": args.repeat,
+        "load_average": {"before": load_before, "after": load_after}, "results": rows,
+    }, indent=2) + "\n")
+    print(f"wrote {args.output}")
 
 
 if __name__ == "__main__":
