@@ -28,6 +28,51 @@ class CommandLimits:
     a_max: float = 0.8
     alpha_max: float = 3.0
     max_curvature: float = math.inf
+    a_brake_max: float | None = None
+    a_reverse_max: float | None = None
+    jerk_max: float | None = None
+
+    @property
+    def profile_limited(self) -> bool:
+        """Whether any of the speed-profile limits (braking, reversing, jerk) is set."""
+        return self.a_brake_max is not None or self.a_reverse_max is not None or self.jerk_max is not None
+
+    def profile_limit(self, twist: Twist, previous: Twist, accel: float, dt: float) -> tuple[Twist, bool]:
+        """Move from ``previous`` toward ``twist`` within the speed-profile limits; (twist, limited).
+
+        dv/dt is bounded by a_max speeding up forwards, a_reverse_max (default a_max) speeding up
+        backwards, a_brake_max (default a_max) while |v| falls, and changes by at most jerk_max dt
+        from ``accel`` [m/s^2], the previous step's dv/dt (and |dv/dt| <= sqrt(2 jerk_max |dv|), so it
+        arrives without overshoot). omega moves by at most alpha_max dt;
+        when v is held back, omega = v kappa with kappa = twist.omega / twist.v, the curvature
+        of the command (so the robot stays on the commanded arc), both scaled down together if
+        that breaks omega_max.
+        """
+        v0, wanted = previous.v, (twist.v - previous.v) / dt
+        lo, hi = -math.inf, math.inf
+        if self.jerk_max is not None:
+            lo, hi = accel - self.jerk_max * dt, accel + self.jerk_max * dt
+        a = min(max(wanted, lo), hi)
+        if self.jerk_max is not None:  # slow down in time to arrive with dv/dt = 0: |a| <= sqrt(2 j |dv|)
+            cap = math.sqrt(2.0 * self.jerk_max * abs(twist.v - v0))
+            a = min(max(a, -cap), cap)
+        forward_up, backward_up = self.a_max, self.a_reverse_max or self.a_max
+        brake = self.a_brake_max or self.a_max
+        if a > 0.0:
+            bound = brake if v0 < 0.0 else forward_up
+            a = min(a, bound)
+        elif a < 0.0:
+            bound = brake if v0 > 0.0 else backward_up
+            a = max(a, -bound)
+        v = v0 + a * dt
+        limited = a != wanted
+        dw = twist.omega - previous.omega
+        omega = previous.omega + min(max(dw, -self.alpha_max * dt), self.alpha_max * dt)
+        if limited and abs(twist.v) > 1e-9:
+            omega = twist.omega * v / twist.v
+            scale = max(abs(omega) / self.omega_max, 1.0)
+            v, omega = v / scale, omega / scale
+        return Twist(v, omega), limited
 
     def saturate(self, twist: Twist) -> Twist:
         """Scale (v, omega) down by one factor so that |v| <= v_max and |omega| <= omega_max, then
@@ -60,7 +105,8 @@ class CommandShaper:
     Each controller update sets a new (saturated) target; every physics step the command moves
     toward it along a first-order hold (reaching it one control period after the update, so v_c is
     continuous and its derivative, the inner loop's feedforward, has no spike at each update),
-    rate-limited by :meth:`CommandLimits.rate_limit`.
+    rate-limited by :meth:`CommandLimits.rate_limit`, or, when braking, reversing or jerk limits
+    are set, by :meth:`CommandLimits.profile_limit` (which keeps the curvature).
     """
 
     def __init__(self, limits: CommandLimits, *, steps_per_update: int, dt: float) -> None:
@@ -69,6 +115,9 @@ class CommandShaper:
         self._step = 0
         #: True while the last target broke the curvature bound (clipped): counts as saturation
         self.curvature_saturated = False
+        #: True when the speed-profile limits held the last step's v back (profile limits only)
+        self.profile_saturated = False
+        self._accel = 0.0
 
     def set_target(self, twist: Twist) -> None:
         """A new controller output: saturated, then approached over the next control period."""
@@ -84,5 +133,10 @@ class CommandShaper:
         desired = target if fraction >= 1.0 else Twist(
             start.v + fraction * (target.v - start.v), start.omega + fraction * (target.omega - start.omega)
         )
-        previous, self.command = self.command, self.limits.rate_limit(desired, self.command, self.dt)
+        previous = self.command
+        if self.limits.profile_limited:
+            self.command, self.profile_saturated = self.limits.profile_limit(desired, previous, self._accel, self.dt)
+            self._accel = (self.command.v - previous.v) / self.dt
+        else:
+            self.command = self.limits.rate_limit(desired, self.command, self.dt)
         return Twist((self.command.v - previous.v) / self.dt, (self.command.omega - previous.omega) / self.dt)

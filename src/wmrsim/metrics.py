@@ -8,6 +8,7 @@ metrics it reports; ``score`` thresholds decide pass/fail.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -242,6 +243,66 @@ def saturation_fraction(traj: Trajectory, task: Task) -> float:
 def min_clearance(traj: Trajectory, task: Task) -> float:
     """Smallest distance between the robot's footprint and the task's obstacles (negative: contact)."""
     return float(np.min(task.clearances(traj)))
+
+
+# ----- state estimation (sensing: wmrsim.sensing) ----------------------------------------------
+#: trajectory columns of the controller's pose estimate (recorded when ``sensing`` is on)
+ESTIMATE_COLUMNS = ("est_x", "est_y", "est_theta")
+
+
+def estimated(traj: Trajectory) -> Trajectory:
+    """The trajectory as the controller believed it: x, y, theta replaced by the pose estimate.
+
+    The trajectory itself when it records no estimate (the controller saw the true pose).
+    """
+    if "est_x" not in traj.extra:
+        return traj
+    return dataclasses.replace(traj, x=traj.extra["est_x"], y=traj.extra["est_y"], theta=traj.extra["est_theta"])
+
+
+def estimation_errors(traj: Trajectory) -> np.ndarray:
+    """|p_hat - p| [m] at every sample: distance between the pose estimate and the true position."""
+    if "est_x" not in traj.extra:
+        return np.zeros(len(traj))
+    return np.hypot(traj.extra["est_x"] - traj.x, traj.extra["est_y"] - traj.y)
+
+
+@metric("rms_estimation_error", "m")
+def rms_estimation_error(traj: Trajectory, task: Task) -> float:
+    """RMS over the run of |p_hat - p|, the distance between the pose estimate and the true position."""
+    return _rms(estimation_errors(traj))
+
+
+@metric("final_estimation_error", "m")
+def final_estimation_error(traj: Trajectory, task: Task) -> float:
+    """|p_hat - p| at the end of the run: how far the estimate has drifted (odometry drift, slip)."""
+    return float(estimation_errors(traj)[-1])
+
+
+@metric("final_heading_estimation_error", "rad")
+def final_heading_estimation_error(traj: Trajectory, task: Task) -> float:
+    """|wrap(theta_hat - theta)| at the end of the run."""
+    if "est_theta" not in traj.extra:
+        return 0.0
+    return float(abs(np.remainder(traj.extra["est_theta"][-1] - traj.theta[-1] + np.pi, 2.0 * np.pi) - np.pi))
+
+
+@metric("estimated_final_position_error", "m")
+def estimated_final_position_error(traj: Trajectory, task: Task) -> float:
+    """final_position_error as the controller sees it: from the pose estimate instead of the true pose.
+
+    Beside final_position_error it separates the two failures: a controller that fails its job
+    (both large) from an estimate that fails it (this one small, the true one large).
+    """
+    return float(position_errors(estimated(traj), task)[-1])
+
+
+def estimation_metrics(task_metrics: tuple[str, ...]) -> tuple[str, ...]:
+    """The estimation metrics a run with ``sensing`` adds to a task's metrics."""
+    names = ("rms_estimation_error", "final_estimation_error", "final_heading_estimation_error")
+    if "final_position_error" in task_metrics:
+        names = (*names, "estimated_final_position_error")
+    return names
 
 
 def compute(names: tuple[str, ...], traj: Trajectory, task: Task) -> dict[str, float | None]:

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from wmrsim.actuators import MotorModel
+from wmrsim.disturbances import FrictionPatches, Pushes
 from wmrsim.dynamics.base import InnerLoop
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandLimits
@@ -76,12 +78,18 @@ class MuJoCoPlant(SimPlant):
     """Rigid-body dynamics: the inner loop's inputs drive MuJoCo."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, start: Pose, *,
-                 inner: InnerLoop, input_limits: np.ndarray, limits: CommandLimits) -> None:
+                 inner: InnerLoop, input_limits: np.ndarray, limits: CommandLimits,
+                 motor: MotorModel | None = None, friction: FrictionPatches | None = None,
+                 pushes: Pushes | None = None) -> None:
         super().__init__(model, data, robot, start)
         self.inner, self.limits = inner, limits
         self.low, self.high = input_limits[:, 0], input_limits[:, 1]
+        #: optional realism (docs/robustness.md): motor dynamics, floor friction per region, pushes
+        self.motor, self.friction, self.pushes = motor, friction, pushes
 
     def sense(self) -> str | None:
+        if self.friction is not None:  # the wheels' friction where they stand, before the contacts
+            self.friction.update_from(self.data)
         mujoco.mj_step1(self.model, self.data)
         robot = self.robot
         self.pose = robot.pose(self.data)
@@ -107,11 +115,16 @@ class MuJoCoPlant(SimPlant):
             raise PlantDiverged(f"inner loop returned non-finite inputs {raw.tolist()}")
         tau = np.clip(raw, self.low, self.high)
         saturated = command_limited or not np.array_equal(tau, raw)
+        if self.motor is not None:
+            tau, clipped = self.motor.apply(tau, self.robot.joint_rates(self.data))
+            saturated = saturated or clipped
         self.data.ctrl[:] = tau
         return Actuation(self.robot.input_torques(self.data, tau), saturated, self.robot.joint_rates(self.data))
 
     def advance(self, command: Twist, dt: float) -> None:
         t = self.data.time
+        if self.pushes is not None:
+            self.pushes.apply(self.data, t)
         mujoco.mj_step2(self.model, self.data)
         if self.data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
             bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if self.data.warning[w].number > 0)

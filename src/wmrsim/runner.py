@@ -18,13 +18,16 @@ from typing import Any
 import numpy as np
 
 from wmrsim import metrics as metric_fns
+from wmrsim.actuators import MotorModel
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
+from wmrsim.disturbances import FrictionPatches, Pushes, decorate_patches
 from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandShaper
 from wmrsim.robots import ROBOTS
 from wmrsim.robots.base import WHEEL_TORQUE
 from wmrsim.scenario import Plant, Scenario
+from wmrsim.sensing import DelayLine, Odometer
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
 from wmrsim.plants import RUNAWAY_FACTOR, KinematicPlant, MuJoCoPlant, PlantDiverged, SimPlant  # noqa: F401
@@ -153,7 +156,12 @@ class ClosedLoop:
         self.scenario, self.start, self.plant, self.case = scenario, start, plant, case
         self.task = task = make_task(scenario, case)
         self.robot = robot = ROBOTS.get(scenario.robot)()
-        world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate,
+        decorate = task.decorate
+        if scenario.surface.patches:
+            def decorate(arena: Any) -> None:
+                task.decorate(arena)
+                decorate_patches(arena, scenario.surface)
+        world = build_world(robot, start, timestep=scenario.timestep, decorate=decorate,
                             initialize=task.initialize)
         self.model, self.data = model, data = world.model, world.data
         task.bind(WorldView(model, data))
@@ -177,7 +185,8 @@ class ClosedLoop:
         input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
         self.sim: SimPlant = (
             KinematicPlant(model, data, robot, start) if kinematic else
-            MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits))
+            MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits,
+                        **self._realism(scenario, model, robot, input_limits)))
         if kinematic:
             self.sim.world_q, self.sim.world_v = _free_body_addresses(model, task.free_bodies)
 
@@ -187,10 +196,28 @@ class ClosedLoop:
         self.trajectory = Trajectory.allocate(self.n_steps + 1, nq=model.nq, input_names=input_names,
                                               input_limits=robot.torque_limits(input_limits), dt=dt)
         self.shaper = CommandShaper(limits, steps_per_update=self.every, dt=dt)
+        # what the controller senses (docs/robustness.md): the odometry estimate, the delays
+        self.odometer = (Odometer(scenario.sensing, robot, data, start, period=scenario.control_period, case=case)
+                         if scenario.sensing.enabled else None)
+        self._estimate = np.zeros((self.n_steps + 1, 3)) if self.odometer is not None else None
+        delay = scenario.delay
+        self.measurement_delay = DelayLine(delay.measurement) if delay.measurement else None
+        self.command_delay = DelayLine(delay.command, Twist(0.0, 0.0)) if delay.command else None
         #: index of the physics step the loop is at; its time is ``step * dt`` [s]
         self.step = 0
         self.done = False
         self.diverged: Diverged | None = None
+
+    @staticmethod
+    def _realism(scenario: Scenario, model: mujoco.MjModel, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
+        """The MuJoCo plant's optional motor model, friction patches and pushes (None where off)."""
+        wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
+        return {
+            "motor": MotorModel(scenario.actuators, wheels=wheels, stall=input_limits[:, 1], dt=scenario.timestep)
+            if scenario.actuators.enabled else None,
+            "friction": FrictionPatches(scenario.surface, model, robot) if scenario.surface.enabled else None,
+            "pushes": Pushes(scenario.disturbances, robot.base_body_id) if scenario.disturbances.enabled else None,
+        }
 
     @property
     def t(self) -> float:
@@ -213,7 +240,12 @@ class ClosedLoop:
         if problem is not None:
             self._diverge(problem, t, self.step)
             return None
-        return Observation(t=t, pose=sim.pose, twist=sim.twist, **self.task.observe(t, sim.pose))
+        pose, twist = sim.pose, sim.twist
+        if self.odometer is not None:  # the controller sees the estimate, not the truth
+            pose, twist = self.odometer.update(self.data)
+        if self.measurement_delay is not None:  # ... as it was measurement-delay periods ago
+            pose, twist = self.measurement_delay.push((pose, twist))
+        return Observation(t=t, pose=pose, twist=twist, **self.task.observe(t, pose))
 
     def apply(self, raw_command: Twist) -> None:
         """Follow the controller's twist ``raw_command`` from this control instant to the next one
@@ -222,6 +254,8 @@ class ClosedLoop:
         if not (math.isfinite(raw_command[0]) and math.isfinite(raw_command[1])):
             self._diverge(f"controller returned a non-finite command {tuple(raw_command)}", t, i)
             return
+        if self.command_delay is not None:  # the inner loop gets the command of delay periods ago
+            raw_command = self.command_delay.push(raw_command)
         self.shaper.set_target(raw_command)
         sim, robot, shaper, traj, data, dt = self.sim, self.robot, self.shaper, self.trajectory, self.data, self.dt
         for _ in range(self.every):
@@ -246,6 +280,8 @@ class ClosedLoop:
             traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, sim.lateral
             traj.v_cmd[i], traj.omega_cmd[i] = command
             traj.inputs[i] = applied.torques
+            if self._estimate is not None:
+                self._estimate[i] = self.odometer.pose
             if i == self.n_steps:
                 self.step, self.done = i, True
                 return
@@ -262,6 +298,9 @@ class ClosedLoop:
         """The recorded trajectory (with the task's extra columns) and the divergence, if any."""
         traj = self.trajectory
         traj.extra.update(self.task.extra_columns(traj))
+        if self._estimate is not None:
+            estimate = self._estimate[: len(traj)]
+            traj.extra.update(zip(metric_fns.ESTIMATE_COLUMNS, estimate.T.copy()))
         return traj, self.diverged
 
 
@@ -280,7 +319,10 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
         traj.kinematic = np.column_stack([twin.x, twin.y])
         twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps
-    values = metric_fns.compute(task.metrics, traj, task) if len(traj) > 1 else {m: None for m in task.metrics}
+    names = task.metrics
+    if scenario.sensing.enabled:
+        names = (*names, *metric_fns.estimation_metrics(names))
+    values = metric_fns.compute(names, traj, task) if len(traj) > 1 else {m: None for m in names}
     failed = [name for name, bound in scenario.score.items()
               if metric_fns.scored_per_case(name) and not bound.passes(values.get(name))]
     timing = {"sim_steps": steps, "wall_time_s": time.perf_counter() - began - twin_time, "twin_wall_time_s": twin_time}

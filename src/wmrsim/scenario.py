@@ -21,15 +21,19 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from wmrsim.actuators import ActuatorSpec
 from wmrsim.controllers import CONTROLLERS
+from wmrsim.disturbances import Disturbances, Surface
 from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose
 from wmrsim.limits import CommandLimits
-from wmrsim.metrics import METRICS
+from wmrsim.metrics import METRICS, estimation_metrics
 from wmrsim.preflight import world_problems
 from wmrsim.registry import UnknownNameError
 from wmrsim.resources import scenario_dir
 from wmrsim.robots import ROBOTS
+from wmrsim.robots.base import Robot
+from wmrsim.sensing import DelaySpec, SensingSpec
 from wmrsim.tasks import TASKS, parse_pose
 
 
@@ -156,6 +160,13 @@ class Scenario:
     wheel_torque: float | None
     score: dict[str, Threshold]
     source: str = "<dict>"
+    #: realism (docs/robustness.md), each off by default: what the controller senses, the motors,
+    #: latencies, the floor, pushes
+    sensing: SensingSpec = SensingSpec()
+    actuators: ActuatorSpec = ActuatorSpec()
+    delay: DelaySpec = DelaySpec()
+    surface: Surface = Surface()
+    disturbances: Disturbances = Disturbances()
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -179,6 +190,11 @@ class _Top(BaseModel):
     inner_loop: dict[str, Any] = {"type": "computed_torque"}
     limits: dict[str, Any] = {}
     score: dict[str, Any] = {}
+    sensing: dict[str, Any] = {}
+    actuators: dict[str, Any] = {}
+    delay: dict[str, Any] = {}
+    surface: dict[str, Any] = {}
+    disturbances: dict[str, Any] = {}
     force: bool = Field(False, description="run gains that break the controller's conditions")
 
     @field_validator("start", mode="before")
@@ -196,6 +212,9 @@ class _Limits(BaseModel):
     a_max: float | None = Field(None, gt=0, description="[m/s^2]")
     alpha_max: float | None = Field(None, gt=0, description="[rad/s^2]")
     wheel_torque: float | None = Field(None, gt=0, description="[N m], at most the actuator range")
+    a_brake_max: float | None = Field(None, gt=0, description="[m/s^2] deceleration while |v| falls")
+    a_reverse_max: float | None = Field(None, gt=0, description="[m/s^2] acceleration speeding up backwards")
+    jerk_max: float | None = Field(None, gt=0, description="[m/s^3] rate of change of dv/dt")
 
 
 class _Bound(BaseModel):
@@ -427,13 +446,32 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
             a_max=spec.a_max or robot_limits.a_max,
             alpha_max=spec.alpha_max or robot_limits.alpha_max,
             max_curvature=robot_limits.max_curvature,
+            a_brake_max=spec.a_brake_max,
+            a_reverse_max=spec.a_reverse_max,
+            jerk_max=spec.jerk_max,
         )
         wheel_torque = spec.wheel_torque
     except ValidationError as exc:
         problems.extend(pydantic_problems(exc, "limits", _Limits))
 
+    realism: dict[str, BaseModel] = {}
+    for key, spec_cls in (("sensing", SensingSpec), ("actuators", ActuatorSpec), ("delay", DelaySpec),
+                          ("surface", Surface), ("disturbances", Disturbances)):
+        section = getattr(top, key)
+        try:
+            realism[key] = spec_cls.model_validate(section)
+        except ValidationError as exc:
+            problems.extend(pydantic_problems(exc, key, spec_cls))
+    sensing = realism.get("sensing")
+    if sensing is not None and sensing.enabled and top.robot in ROBOTS:
+        robot_cls = ROBOTS.get(top.robot)
+        if robot_cls.encoder_angles is Robot.encoder_angles:
+            problems.append(("sensing.odometry", f"robot {top.robot!r} has no wheel encoders for odometry"))
+
     score: dict[str, Threshold] = {}
     task_metrics = TASKS.get(task.type).metrics if task is not None else None
+    if task_metrics is not None and sensing is not None and sensing.enabled:
+        task_metrics = (*task_metrics, *estimation_metrics(task_metrics))
     for metric_name, bound in top.score.items():
         key = f"score.{metric_name}"
         if metric_name not in METRICS:
@@ -487,4 +525,5 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         score=score,
         source=origin,
         raw=raw,
+        **realism,
     )

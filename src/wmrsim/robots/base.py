@@ -220,6 +220,20 @@ class Robot(ABC):
         """Rates of the actuated joints [rad/s], in actuator order (for power and energy)."""
         return self.actuator_rates(data.qvel)
 
+    # ----- odometry (wmrsim.sensing) -----------------------------------------------------------
+    def encoder_angles(self, data: mujoco.MjData) -> np.ndarray:
+        """Angles [rad] of the wheels the robot's encoders read (unwrapped joint angles)."""
+        raise NotImplementedError(f"robot {self.name!r} has no wheel encoders for odometry")
+
+    def steering_reading(self, data: mujoco.MjData) -> float | None:
+        """The steering angle [rad] an odometer reads, or None for a robot that does not steer."""
+        return None
+
+    def odometry_increment(self, wheel_increments: np.ndarray, steering: float | None) -> tuple[float, float]:
+        """(ds [m], dtheta [rad]) of P from the encoder wheels' angle increments [rad] over one
+        sample and the mean steering angle over it (None without steering)."""
+        raise NotImplementedError(f"robot {self.name!r} has no odometry model")
+
     # ----- maps for the inner loops ------------------------------------------------------------
     @abstractmethod
     def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:

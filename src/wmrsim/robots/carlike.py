@@ -194,6 +194,19 @@ class CarLike(Robot):
         left, right = data.qpos[self.knuckle_qpos]
         return float(left), float(right)
 
+    def encoder_angles(self, data: mujoco.MjData) -> np.ndarray:
+        """Rear wheel angles (left, right) [rad]: the encoders sit on the driven axle."""
+        return data.qpos[self.wheel_qpos[:2]].copy()
+
+    def steering_reading(self, data: mujoco.MjData) -> float:
+        """The bicycle steering angle phi [rad] (a potentiometer on the steering)."""
+        return self.steering_angle(data)
+
+    def odometry_increment(self, wheel_increments: np.ndarray, steering: float | None) -> tuple[float, float]:
+        """ds = r (dL + dR) / 2 of the rear-axle midpoint P, dtheta = ds tan(phi) / L (the bicycle)."""
+        ds = 0.5 * self.params.r * float(wheel_increments[0] + wheel_increments[1])
+        return ds, ds * math.tan(steering or 0.0) / self.params.L
+
     def actuator_rates(self, qvel: np.ndarray) -> np.ndarray:
         """(differential rate = mean rear-wheel rate [rad/s], steering rate [rad/s])."""
         return np.array([0.5 * (qvel[self.rear_dofs[0]] + qvel[self.rear_dofs[1]]), qvel[self.steer_dof]])

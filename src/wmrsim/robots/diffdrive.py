@@ -80,6 +80,7 @@ class DiffDrive(Robot):
     def _bind_robot(self, model: mujoco.MjModel) -> None:
         p = self.prefix
         self.wheel_dofs = np.array([model.joint(p + w).dofadr[0] for w in self.wheels])
+        self.wheel_qpos = np.array([model.joint(p + w).qposadr[0] for w in self.wheels])
         self.actuator_ids = np.array([model.actuator(p + w).id for w in self.wheels])
         self._B = np.zeros((model.nv, model.nu))
         for act, dof in zip(self.actuator_ids, self.wheel_dofs):
@@ -130,6 +131,16 @@ class DiffDrive(Robot):
         """Measured wheel rates (left, right) [rad/s]."""
         left, right = data.qvel[self.wheel_dofs]
         return float(left), float(right)
+
+    def encoder_angles(self, data: mujoco.MjData) -> np.ndarray:
+        """Wheel angles (left, right) [rad]."""
+        return data.qpos[self.wheel_qpos].copy()
+
+    def odometry_increment(self, wheel_increments: np.ndarray, steering: float | None) -> tuple[float, float]:
+        """ds = r (dR + dL) / 2, dtheta = r (dR - dL) / (2 b) (the wheel-pair kinematics)."""
+        left, right = wheel_increments
+        r, b = self.params.r, self.params.b
+        return 0.5 * r * (right + left), 0.5 * r * (right - left) / b
 
     # ----- maps ---------------------------------------------------------------------------------
     def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
