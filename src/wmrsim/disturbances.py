@@ -6,8 +6,8 @@ default.
 Friction patches. MuJoCo takes a contact's friction from the geom with the higher ``priority``
 (else the element-wise max of the two). The robots' wheels carry priority 1 over the floor, so
 the wheel-floor friction is the wheel geom's. A :class:`FrictionPatches` therefore sets, before
-every physics step, the sliding friction of each of the robot's friction-bearing contact geoms
-(condim >= 3, sliding friction > 0: the wheels) to the friction of the patch its centre stands in,
+every physics step, the sliding friction of each of the robot's contact geoms that outrank the
+floor (priority above the floor's, condim >= 3, sliding friction > 0: the wheels) to the friction of the patch its centre stands in,
 and back to its own value (or ``surface.friction`` where that is given) outside: a region of the
 floor with its own friction coefficient and no step or bump. The patch is drawn on the floor (a
 flat, non-colliding box). A wheel's contact with anything else (a ball) uses the same value while
@@ -73,6 +73,8 @@ class Disturbances(_Spec):
         return bool(self.pushes)
 
 
+#: the arena's floor geom (models/arena.xml)
+FLOOR = "floor"
 #: geom group in which patches are drawn (visible: not the marker group that videos hide)
 PATCH_GROUP = 0
 #: patch colour: a bluish, ice-like film
@@ -93,9 +95,11 @@ class FrictionPatches:
 
     def __init__(self, surface: Surface, model: mujoco.MjModel, robot) -> None:
         self.model = model
+        floor = model.geom(FLOOR).id
         geoms = [g for g in range(model.ngeom)
                  if robot._in_subtree(model, int(model.geom_bodyid[g])) and model.geom_condim[g] >= 3
-                 and model.geom_friction[g, 0] > 0 and (model.geom_contype[g] or model.geom_conaffinity[g])]
+                 and model.geom_friction[g, 0] > 0 and (model.geom_contype[g] or model.geom_conaffinity[g])
+                 and model.geom_priority[g] > model.geom_priority[floor]]
         self.geoms = np.array(geoms, dtype=int)
         own = model.geom_friction[self.geoms, 0].copy()
         self.base = own if surface.friction is None else np.full(len(geoms), surface.friction)

@@ -53,9 +53,13 @@ class CommandLimits:
         if self.jerk_max is not None:
             lo, hi = accel - self.jerk_max * dt, accel + self.jerk_max * dt
         a = min(max(wanted, lo), hi)
-        if self.jerk_max is not None:  # slow down in time to arrive with dv/dt = 0: |a| <= sqrt(2 j |dv|)
-            cap = math.sqrt(2.0 * self.jerk_max * abs(twist.v - v0))
-            a = min(max(a, -cap), cap)
+        if self.jerk_max is not None:  # ease off in time to arrive with dv/dt = 0, without overshoot
+            dv, step = abs(twist.v - v0), self.jerk_max * dt * dt
+            if dv <= step and abs(accel) <= self.jerk_max * dt:
+                a = wanted  # within one jerk step of the target: land on it
+            else:  # the largest k j dt from which steps of j dt down to 0 cover dv: j dt^2 k (k + 1) / 2 = dv
+                cap = self.jerk_max * dt * 0.5 * (math.sqrt(1.0 + 8.0 * dv / step) - 1.0)
+                a = min(max(a, -cap), cap)
         forward_up, backward_up = self.a_max, self.a_reverse_max or self.a_max
         brake = self.a_brake_max or self.a_max
         if a > 0.0:

@@ -13,6 +13,7 @@ import copy
 import difflib
 import math
 import re
+import typing
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -228,6 +229,28 @@ def _describe(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def _model_at(model: type[BaseModel], loc: list[str]) -> type[BaseModel]:
+    """The nested pydantic model at key path ``loc`` below ``model`` (list indices skipped), for
+    naming the keys an unknown key could have been; ``model`` itself where the path leaves models."""
+    current = model
+    for part in loc:
+        field_info = current.model_fields.get(part)
+        if field_info is None:
+            continue  # a list index, or a key of a plain mapping
+        found = None
+        pending = [field_info.annotation]
+        while pending:
+            kind = pending.pop()
+            if isinstance(kind, type) and issubclass(kind, BaseModel):
+                found = kind
+                break
+            pending.extend(typing.get_args(kind))
+        if found is None:
+            return current
+        current = found
+    return current
+
+
 def pydantic_problems(exc: ValidationError, prefix: str, model: type[BaseModel]) -> list[tuple[str, str]]:
     """(key path, message) pairs for a pydantic error, with "did you mean" for unknown keys."""
     problems = []
@@ -235,7 +258,7 @@ def pydantic_problems(exc: ValidationError, prefix: str, model: type[BaseModel])
         loc = [str(p) for p in err["loc"]]
         key = ".".join([prefix, *loc] if prefix else loc)
         if err["type"] == "extra_forbidden":
-            known = list(model.model_fields)
+            known = list(_model_at(model, loc[:-1]).model_fields)
             close = difflib.get_close_matches(loc[-1], known, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             problems.append((key, f"unknown key{hint}; expected one of: {', '.join(known)}"))
