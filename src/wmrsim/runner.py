@@ -149,6 +149,12 @@ class ClosedLoop:
     and the plant at every step, each step recorded). :func:`simulate` drives it with the scenario's
     controller; an environment drives it with its own commands. ``done`` is set at the end of the
     case or when it diverges (``diverged``).
+
+    The scenario's realism fields (docs/robustness.md) act here: with ``sensing`` the Observation
+    holds the odometry estimate (``wmrsim.sensing.Odometer``), recorded as the columns ``est_x``,
+    ``est_y``, ``est_theta``; ``delay`` holds measurements (in :meth:`observe`) and commands (in
+    :meth:`apply`) back by whole control periods; the MuJoCo plant applies ``actuators``,
+    ``surface`` and ``disturbances``.
     """
 
     def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0) -> None:
@@ -229,8 +235,9 @@ class ClosedLoop:
         self.diverged, self.done = Diverged(reason, t, steps), True
 
     def observe(self) -> Observation | None:
-        """Sense the state at the current control instant; the controller's Observation, or None
-        when the state diverged (``done`` is then set)."""
+        """Sense the state at the current control instant; the controller's Observation (the
+        estimate with ``sensing``, as of ``delay.measurement`` periods ago), or None when the state
+        diverged (``done`` is then set)."""
         if self.done:
             raise RuntimeError("the case is over: observe() after done")
         if self.step % self.every:
