@@ -327,3 +327,19 @@ def test_estimation_metrics_are_scored_only_with_sensing():
     with pytest.raises(ScenarioError, match="does not report"):
         _load(STRAIGHT, score={"rms_estimation_error": {"max": 0.01}})
     _load(STRAIGHT, sensing={"odometry": {}}, score={"rms_estimation_error": {"max": 0.01}})
+
+
+def test_robustness_table_takes_the_rms_over_starts_and_the_worst_case(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "scripts" / "robustness_table.py"
+    spec = importlib.util.spec_from_file_location("robustness_table", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = [{"case": i, "delay.command": k, "status": "ok", "passed": e < 0.1, "final_position_error": e}
+            for i, (k, e) in enumerate([(0, 0.03), (0, 0.04), (2, 0.3), (2, 0.4)])]
+    axis, names, lines = module.table(rows)
+    assert axis == "delay.command"
+    assert lines[0][:4] == (0, 2, 2, 2) and lines[0][4] == pytest.approx(math.sqrt((0.03**2 + 0.04**2) / 2))
+    assert lines[1][2] == 0 and lines[1][5] == 0.4
