@@ -5,7 +5,8 @@
 For each results file (one sweep, one swept axis, e.g. ``sweeps/delay_line_tracking.yaml``) and
 each value of its axis: the number of cases that ran and passed and the RMS errors: tracking
 sweeps give rms_position_error and rms_cross_track_error [m] (the worst case); pose sweeps
-(parking) give the RMS over the cases of final_position_error [m] and the worst one. Writes
+(parking) give the RMS over the cases of final_position_error [m], the worst one, and the worst
+settling_time [s] (inf: a case never settled). Writes
 ``DIR/robustness.md`` (one Markdown table per file) and ``DIR/robustness.png`` (one panel per file,
 error against the axis, log scale), and prints the tables. DIR: the first file's folder by default.
 """
@@ -45,8 +46,9 @@ def table(rows: list[dict]) -> tuple[str, list[str], list[tuple]]:
     for row in rows:
         groups[row[axis]].append(row)
     tracking = "rms_position_error" in rows[0]
-    names = (["rms_position_error (worst)", "rms_cross_track_error (worst)"] if tracking
-             else ["final_position_error (RMS over cases)", "final_position_error (worst)"])
+    names = (["rms_position_error (worst) [m]", "rms_cross_track_error (worst) [m]"] if tracking
+             else ["final_position_error (RMS over cases) [m]", "final_position_error (worst) [m]",
+                   "settling_time (worst) [s]"])
     out = []
     for value in sorted(groups):
         group = groups[value]
@@ -56,13 +58,15 @@ def table(rows: list[dict]) -> tuple[str, list[str], list[tuple]]:
                       max((r["rms_cross_track_error"] for r in ok), default=math.nan))
         else:
             finals = [r["final_position_error"] for r in ok]
-            errors = (_rms(finals), max(finals, default=math.nan))
+            settling = [r.get("settling_time") for r in ok]
+            worst = math.inf if None in settling else max(settling, default=math.nan)  # None: never settled
+            errors = (_rms(finals), max(finals, default=math.nan), worst)
         out.append((value, len(ok), sum(bool(r["passed"]) for r in group), len(group), *errors))
     return axis, names, out
 
 
 def markdown(title: str, axis: str, names: list[str], lines: list[tuple]) -> str:
-    head = f"| {axis} | ran ok | passed | " + " | ".join(f"{n} [m]" for n in names) + " |"
+    head = f"| {axis} | ran ok | passed | " + " | ".join(names) + " |"
     rule = "|---:|---:|---:|" + "---:|" * len(names)
     body = [f"| {v:g} | {ok}/{n} | {passed}/{n} | " + " | ".join(f"{e:.4g}" for e in errs) + " |"
             for v, ok, passed, n, *errs in lines]
@@ -103,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     fig, axes = plt.subplots(rows_n, cols, figsize=(6.0 * cols, 3.8 * rows_n), layout="constrained", squeeze=False)
     for ax, (title, axis, names, lines) in zip(axes.flat, panels):
         x = [line[0] for line in lines]
-        for k, name in enumerate(names):
+        for k, name in enumerate(names[:2]):  # the two position errors [m]
             ax.plot(x, [line[4 + k] for line in lines], marker="o", label=name)
         ax.set(title=title, xlabel=axis, ylabel="error [m]", yscale="log")
         ax.grid(True, which="both", alpha=0.3)

@@ -337,9 +337,11 @@ def test_robustness_table_takes_the_rms_over_starts_and_the_worst_case(tmp_path)
     spec = importlib.util.spec_from_file_location("robustness_table", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    rows = [{"case": i, "delay.command": k, "status": "ok", "passed": e < 0.1, "final_position_error": e}
+    rows = [{"case": i, "delay.command": k, "status": "ok", "passed": e < 0.1, "final_position_error": e,
+             "settling_time": None if e > 0.35 else 5.0}
             for i, (k, e) in enumerate([(0, 0.03), (0, 0.04), (2, 0.3), (2, 0.4)])]
     axis, names, lines = module.table(rows)
     assert axis == "delay.command"
     assert lines[0][:4] == (0, 2, 2, 2) and lines[0][4] == pytest.approx(math.sqrt((0.03**2 + 0.04**2) / 2))
     assert lines[1][2] == 0 and lines[1][5] == 0.4
+    assert lines[0][6] == 5.0 and lines[1][6] == math.inf  # a case that never settled
