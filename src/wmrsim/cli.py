@@ -285,6 +285,54 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_PASS if report.ok else EXIT_FAIL
 
 
+def cmd_leaderboard(args: argparse.Namespace) -> int:
+    from wmrsim import leaderboard as lb
+    from wmrsim.bench import check_output_dir, check_output_file, default_baseline, read_baseline
+    from wmrsim.parallel import default_workers
+
+    families = lb.load_families(Path(args.families) if args.families else None)
+    if args.markdown:  # render the committed files; nothing runs
+        if args.scenarios or args.output or args.set or args.all_cases or args.backend != "local":
+            raise UsageError("--markdown renders --leaderboard FILE and --baseline FILE without running: drop "
+                             "the scenarios and the run options (--output, --set, --all-cases, --backend)")
+        data = lb.read_json(Path(args.leaderboard) if args.leaderboard else None)
+        baseline = read_baseline(Path(args.baseline) if args.baseline else default_baseline())
+        block = lb.readme_block(data, baseline, families)
+        if args.readme:
+            path = Path(args.readme)
+            text = path.read_text(encoding="utf-8") if path.is_file() else ""
+            new = lb.replace_block(text, block, source=str(path))
+            if new != text:
+                from wmrsim.io import atomic_write_text
+
+                atomic_write_text(path, new)
+            print(f"{path}: leaderboard block {'updated' if new != text else 'already up to date'}")
+        else:
+            print(block)
+        if args.html:
+            print(f"wrote {lb.write_html(data, Path(args.html), families=families)}")
+        return EXIT_PASS
+    if args.readme or args.leaderboard:
+        raise UsageError("--readme and --leaderboard go with --markdown (which renders the committed files)")
+    if args.output:
+        check_output_file(Path(args.output), "--output")
+    if args.html:
+        check_output_dir(Path(args.html), "--html")
+    workers = args.workers or default_workers()
+    rows = lb.plan(args.scenarios, families=families, overrides=args.set, all_cases=args.all_cases)
+    command = "wmrsim leaderboard " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["leaderboard"] else ""
+    data = lb.run(rows, workers=workers, backend=args.backend, address=args.address, all_cases=args.all_cases,
+                  command=command.strip())
+    if args.output:
+        lb.write_json(data, Path(args.output))
+    print(lb.markdown(data))
+    if args.output:
+        print(f"wrote {args.output}")
+    if args.html:
+        print(f"wrote {lb.write_html(data, Path(args.html), families=families, overrides=args.set)}")
+    return EXIT_PASS
+
+
 def _axes(items: list[str]) -> dict:
     import yaml
 
@@ -402,6 +450,27 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--report", metavar="DIR", help="also write DIR/report.html with tables and plots (plots extra)")
     bench.set_defaults(func=cmd_bench)
 
+    board = sub.add_parser("leaderboard", help="every compatible controller on every scenario family, both plants")
+    board.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
+    board.add_argument("--families", metavar="FILE", help="families YAML (default: the installed families.yaml)")
+    board.add_argument("--all-cases", action="store_true", help="every start pose (default: the first of each scenario)")
+    board.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                       help="override a field of every scenario, as `run --set` (repeatable)")
+    board.add_argument("--workers", type=_positive, help="local: processes (default: all cores); ray: local CPUs")
+    board.add_argument("--backend", choices=("local", "ray"), default="local", help="where the cases run")
+    board.add_argument("--address", help="ray: address of a running cluster (default: start one locally)")
+    board.add_argument("--output", metavar="FILE", help="write the leaderboard JSON (the committed one: "
+                       "benchmarks/leaderboard.json)")
+    board.add_argument("--html", metavar="DIR", help="also write DIR/leaderboard.html with the plots of the best "
+                       "and worst entry per row (plots extra)")
+    board.add_argument("--markdown", action="store_true",
+                       help="no run: print the README block made from --leaderboard and --baseline")
+    board.add_argument("--leaderboard", metavar="FILE", help="with --markdown: leaderboard JSON (default: installed)")
+    board.add_argument("--baseline", metavar="FILE", help="with --markdown: baseline JSON (default: installed)")
+    board.add_argument("--readme", metavar="FILE", help="with --markdown: replace the block between the "
+                       "leaderboard markers in FILE instead of printing it")
+    board.set_defaults(func=cmd_leaderboard)
+
     sweep = sub.add_parser("sweep", help="run a parameter sweep (`wmrsim sweep summarize RESULTS` to summarize)")
     sweep_sub = sweep.add_subparsers(dest="sweep_command", required=True, parser_class=_Parser)
     sweep_run = sweep_sub.add_parser("run", help="run a sweep (the default: `wmrsim sweep SPEC.yaml ...`)")
@@ -480,10 +549,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _input_errors() -> tuple[type[Exception], ...]:
     """Bad-input errors of the bench and sweep modules (exit 2)."""
     from wmrsim.bench import BenchError
+    from wmrsim.leaderboard import LeaderboardError
     from wmrsim.recorded import OutputError
     from wmrsim.sweep import SweepError
 
-    return (BenchError, OutputError, SweepError)
+    return (BenchError, LeaderboardError, OutputError, SweepError)
 
 
 if __name__ == "__main__":
