@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -22,8 +23,14 @@ FAMILIES = lb.load_families(ROOT / "benchmarks" / "families.yaml")
 FAST = ["duration=1.0", "timestep=0.002"]
 
 
-def _entries(rows: list[lb.Row]) -> dict[str, dict[str, lb.Entry]]:
-    return {row.name: {e.controller: e for e in row.entries} for row in rows}
+def _builtin(controller: str) -> bool:
+    """Shipped with wmrsim (other tests register controllers of their own in the same process)."""
+    return CONTROLLERS.get(controller).__module__.startswith("wmrsim.")
+
+
+def _entries(rows: list[lb.Row], *, keep: str | None = None) -> dict[str, dict[str, lb.Entry]]:
+    return {row.name: {e.controller: e for e in row.entries if _builtin(e.controller) or e.controller == keep}
+            for row in rows}
 
 
 def test_entries_are_what_the_scenario_loader_accepts() -> None:
@@ -51,7 +58,7 @@ def test_a_newly_registered_controller_enters_without_any_list() -> None:
     name = "leaderboard_test_kanayama"
     CONTROLLERS.register(name)(type(name, (Kanayama,), {}))
     try:
-        rows = _entries(lb.plan(["circle_tracking", "parking"], families=FAMILIES))
+        rows = _entries(lb.plan(["circle_tracking", "parking"], families=FAMILIES), keep=name)
         assert rows["circle"][name].tuning == "default" and name not in rows["parking"]
     finally:
         CONTROLLERS._items.pop(name)
@@ -80,7 +87,11 @@ def test_open_loop_without_defaults_enters_only_where_declared() -> None:
 def small() -> dict:
     rows = lb.plan(["parking", "wall_following"], families=FAMILIES,
                    overrides=[*FAST, "task.transient=0.5"])
-    return lb.run(rows, workers=2)
+    return lb.run(_builtin_rows(rows), workers=2)
+
+
+def _builtin_rows(rows: list[lb.Row]) -> list[lb.Row]:
+    return [replace(r, entries=tuple(e for e in r.entries if _builtin(e.controller))) for r in rows]
 
 
 def test_numbers_are_the_runners_on_both_plants(small: dict) -> None:
@@ -154,7 +165,7 @@ def test_html_plots_the_best_and_worst_entry(small: dict, tmp_path: Path) -> Non
 def test_ray_backend_gives_the_local_numbers(small: dict) -> None:
     pytest.importorskip("ray", reason="the Ray backend test needs ray: pip install 'wmrsim[ray]'")
     rows = lb.plan(["wall_following"], families=FAMILIES, overrides=[*FAST, "task.transient=0.5"])
-    remote = lb.run(rows, workers=1, backend="ray")
+    remote = lb.run(_builtin_rows(rows), workers=1, backend="ray")
     local = next(r for r in small["rows"] if r["name"] == "wall_following")
     assert remote["rows"][0]["entries"][0]["mujoco"]["metrics"] == local["entries"][0]["mujoco"]["metrics"]
 
@@ -183,7 +194,7 @@ def test_committed_leaderboard_has_the_entries_of_the_current_suite() -> None:
     committed = {(r["name"], e["controller"], e["scenario"], e["tuning"], json.dumps(e["params"], sort_keys=True))
                  for r in data["rows"] for e in r["entries"]}
     planned = {(r.name, e.controller, e.scenario, e.tuning, json.dumps(e.params, sort_keys=True))
-               for r in lb.plan(families=FAMILIES) for e in r.entries}
+               for r in lb.plan(families=FAMILIES) for e in r.entries if _builtin(e.controller)}
     assert committed == planned, (f"benchmarks/leaderboard.json is stale: rerun `{lb.RUN_COMMAND}` and then "
                                   f"`{lb.README_COMMAND}`; new: {sorted(planned - committed)}, gone: "
                                   f"{sorted(committed - planned)}")

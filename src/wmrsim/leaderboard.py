@@ -335,8 +335,7 @@ def run_entry_case(scenario: Scenario, index: int) -> dict[str, Any]:
     try:
         case = run_case(scenario, scenario.starts[index], case=index)
     except Exception as exc:  # a controller that cannot run this case (e.g. refuses the start) is a result
-        return {"status": "error", "passed": False, "failed": [], "reason": f"{type(exc).__name__}: {exc}",
-                "metrics": {}, "sim_time_s": 0.0, "wall_time_s": 0.0}
+        return _error_case(f"{type(exc).__name__}: {exc}")
     out = case.to_dict()
     del out["start"]
     out["sim_time_s"] = case.sim_steps * scenario.timestep
@@ -368,9 +367,24 @@ def _execute(jobs: list[tuple[Scenario, int]], *, workers: int, backend: str, ad
         return [run_entry_case(s, i) for s, i in jobs]
     from wmrsim.parallel import process_pool
 
+    # longest first (MuJoCo before kinematic), so that no worker is left with a long case at the end
+    order = sorted(range(len(jobs)), key=lambda k: (-jobs[k][0].duration, jobs[k][0].plant.value != "mujoco", k))
     with process_pool(min(workers, len(jobs))) as pool:  # the pool `bench` uses
-        futures = [pool.submit(run_entry_case, s, i) for s, i in jobs]
-        return [f.result() for f in futures]
+        futures = {k: pool.submit(run_entry_case, *jobs[k]) for k in order}
+        return [_result(futures[k]) for k in range(len(jobs))]
+
+
+def _result(future: Any) -> dict[str, Any]:
+    """A worker's result; a worker that died or could not take the case is an ``error`` case."""
+    try:
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - one lost case must not lose the board
+        return _error_case(f"worker failed: {type(exc).__name__}: {exc}")
+
+
+def _error_case(reason: str) -> dict[str, Any]:
+    return {"status": "error", "passed": False, "failed": [], "reason": reason, "metrics": {},
+            "sim_time_s": 0.0, "wall_time_s": 0.0}
 
 
 def _summary(main: str, cases: list[dict[str, Any]]) -> dict[str, Any]:
