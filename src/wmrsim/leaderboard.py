@@ -38,6 +38,7 @@ import difflib
 import html
 import json
 import math
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -261,6 +262,8 @@ def plan(
         suite = [s for s in (load_scenario(n, overrides=list(overrides)) for n in bundled_scenarios())
                  if "benchmark" in s.tags]
     by_name = {s.name: s for s in suite}
+    if len(by_name) != len(suite):
+        raise LeaderboardError("two scenarios of the suite have the same name; entries are keyed by scenario name")
     groups: list[tuple[str, _FamilySpec | None, list[Scenario]]] = []
     claimed: set[str] = set()
     for fam_name, fam in families.families.items():
@@ -763,6 +766,32 @@ def pick_best_worst(row: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     return picks
 
 
+def _inline(text: str) -> str:
+    """Markdown's `code` and **bold** in one escaped line of HTML."""
+    text = html.escape(text)
+    text = re.sub(r"`([^`]+)`", r"<code>\1</code>", text)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", text)
+
+
+def _html_of(md: str) -> str:
+    """The HTML of :func:`markdown`'s output: its tables, paragraphs and numbered list."""
+    out, table = [], []
+    for line in [*md.splitlines(), ""]:
+        if line.startswith("|"):
+            table.append([c.strip() for c in line.strip("|").split("|")])
+            continue
+        if table:
+            head, *rows = [r for r in table if not all(set(c) <= {"-", ":"} for c in r)]
+            out.append("<table border=1 cellpadding=3 style=\"border-collapse:collapse\"><tr>"
+                       + "".join(f"<th>{_inline(c)}</th>" for c in head) + "</tr>"
+                       + "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows)
+                       + "</table>")
+            table = []
+        if line.strip():
+            out.append(f"<p>{_inline(line)}</p>")
+    return "\n".join(out)
+
+
 def write_html(data: dict[str, Any], directory: Path, *, families: Families | None = None,
                overrides: Sequence[str] = ()) -> Path:
     """``directory/leaderboard.html``: the tables, and per row the plots (``wmrsim.plots``) of its best and
@@ -774,7 +803,7 @@ def write_html(data: dict[str, Any], directory: Path, *, families: Families | No
     directory.mkdir(parents=True, exist_ok=True)
     rows = {r.name: r for r in plan([n for row in data["rows"] for n in row["scenarios"]], families=families,
                                     overrides=overrides, all_cases=data.get("cases") == "all")}
-    body = [f"<h1>wmrsim leaderboard</h1><pre>{html.escape(markdown(data))}</pre>"]
+    body = ["<h1>wmrsim leaderboard</h1>", _html_of(markdown(data))]
     for row in data["rows"]:
         body.append(f"<h2>{html.escape(row['name'])}: {html.escape(row['main_metric'])} [{html.escape(row['unit'])}]</h2>")
         planned = rows.get(row["name"])
