@@ -526,11 +526,18 @@ def composite(data: dict[str, Any], *, robot: str | None = None) -> list[dict[st
     return out
 
 
+def _rank_key(row: dict[str, Any], r: dict[int, float], k: int, plant: str = "mujoco") -> tuple[Any, ...]:
+    """Order of entries: ratio, then (within a tie) the raw value, then the name."""
+    value = row["entries"][k][plant]["main"]
+    raw = math.inf if value is None else (-value if row["direction"] == "higher" else value)
+    return (r[k], raw, row["entries"][k]["controller"])
+
+
 def _best(row: dict[str, Any], plant: str) -> dict[str, Any] | None:
     r = ratios(row, plant)
     if r is None:
         return None
-    i = min(r, key=lambda k: (r[k], row["entries"][k]["controller"]))
+    i = min(r, key=lambda k: _rank_key(row, r, k, plant))
     return row["entries"][i] if r[i] < RATIO_CAP else None
 
 
@@ -670,7 +677,7 @@ def markdown(data: dict[str, Any]) -> str:
         out += ["", "| controller | scenario | tuning | kinematic | MuJoCo | pass kin / MJ | effort [N^2 m^2 s] | "
                 "saturation | wall / sim s |", "|---|---|---|---|---|---|---|---|---|"]
         order = ratios(row, "mujoco") or {}
-        ranked = sorted(range(len(row["entries"])), key=lambda i: (order.get(i, RATIO_CAP), row["entries"][i]["controller"]))
+        ranked = sorted(range(len(row["entries"])), key=lambda i: _rank_key(row, order, i) if order else (0, 0, i))
         for i in ranked:
             e = row["entries"][i]
             k, m = e["kinematic"], e["mujoco"]
@@ -759,7 +766,7 @@ def pick_best_worst(row: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     r = ratios(row, "mujoco")
     if r is None or not row["entries"]:
         return []
-    order = sorted(r, key=lambda i: (r[i], not row["entries"][i]["mujoco"]["passed"], row["entries"][i]["controller"]))
+    order = sorted(r, key=lambda i: _rank_key(row, r, i))
     picks = [("best", row["entries"][order[0]])]
     if len(order) > 1:
         picks.append(("worst", row["entries"][order[-1]]))
