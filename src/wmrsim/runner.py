@@ -19,7 +19,7 @@ import numpy as np
 
 from wmrsim import metrics as metric_fns
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
-from wmrsim.dynamics import INNER_LOOPS
+from wmrsim.dynamics import INNER_LOOPS, InnerLoop
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandShaper
 from wmrsim.robots import ROBOTS
@@ -146,9 +146,13 @@ class ClosedLoop:
     and the plant at every step, each step recorded). :func:`simulate` drives it with the scenario's
     controller; an environment drives it with its own commands. ``done`` is set at the end of the
     case or when it diverges (``diverged``).
+
+    ``inner`` replaces the scenario's inner loop on the MuJoCo plant (an environment's
+    :class:`wmrsim.dynamics.held.HeldInputs`, whose inputs it sets itself); None: the scenario's.
     """
 
-    def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0) -> None:
+    def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0,
+                 inner: InnerLoop | None = None) -> None:
         plant = plant or scenario.plant
         self.scenario, self.start, self.plant, self.case = scenario, start, plant, case
         self.task = task = make_task(scenario, case)
@@ -165,9 +169,12 @@ class ClosedLoop:
         robot.reset_command()
 
         kinematic = plant is Plant.kinematic
-        inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
-            None if kinematic else scenario.inner_loop.params
-        )
+        if inner is not None and kinematic:
+            raise ValueError("an inner-loop override needs the MuJoCo plant (the kinematic plant has no inputs)")
+        if inner is None:
+            inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
+                None if kinematic else scenario.inner_loop.params
+            )
         input_limits = robot.input_limits.copy()
         if scenario.wheel_torque is not None:  # limits.wheel_torque bounds the wheel torques only
             wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
@@ -271,8 +278,21 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
     Bounds on metrics with their own aggregate (``save_rate``) are scored by :func:`aggregate`.
     """
     began = time.perf_counter()
-    task = make_task(scenario, case)
     traj, diverged = simulate(scenario, start, case=case)
+    return score_case(scenario, start, traj, diverged, case=case, began=began)
+
+
+def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Diverged | None, *,
+               case: int = 0, began: float | None = None) -> CaseResult:
+    """Score one simulated case (``traj`` and its divergence, from :meth:`ClosedLoop.finish`).
+
+    On the MuJoCo plant it first runs the kinematic twin (the scenario's controller from ``start``
+    on the kinematic plant) for ``kinematic_deviation``. ``began`` [s, ``time.perf_counter``] is
+    when the simulation started (``wall_time_s`` counts from it); None: now. :func:`run_case` and
+    ``wmrsim.env`` both score with this function.
+    """
+    began = time.perf_counter() if began is None else began
+    task = make_task(scenario, case)
     twin_time = 0.0
     if scenario.plant is Plant.mujoco:
         twin_began = time.perf_counter()
