@@ -134,17 +134,21 @@ class WmrEnv(dm_env.Environment):
         if loop.diverged is not None:
             self._needs_reset = True
             remaining = max(0, self.episode_steps - self.steps_done)
-            return dm_env.termination(reward - remaining * self._last_error, self._flat)
+            return dm_env.termination(reward - remaining * self._last_error, self._copy())
         if loop.done:
             self._needs_reset = True
-            return dm_env.truncation(reward, self._flat)
+            return dm_env.truncation(reward, self._copy())
         obs = loop.observe()
         if obs is None:  # the state diverged at the new control instant
             self._needs_reset = True
             remaining = max(0, self.episode_steps - self.steps_done)
-            return dm_env.termination(reward - remaining * self._last_error, self._flat)
+            return dm_env.termination(reward - remaining * self._last_error, self._copy())
         self._obs, self._flat = obs, self._flatten(obs)
         return dm_env.transition(reward, self._flat)
+
+    def _copy(self) -> OrderedDict[str, np.ndarray]:
+        """Fresh arrays of the last observation (a LAST step repeats it; callers may keep both)."""
+        return OrderedDict((key, value.copy()) for key, value in self._flat.items())
 
     def _reward(self, first: int, end: int) -> float:
         """-mean of the task's error over samples [first, end) of the trajectory (the last error if none)."""

@@ -1,7 +1,7 @@
 """Rewards: the negative of each task's main error signal, from the task's own scoring functions.
 
 :func:`error_signal` gives the error e [m] at every recorded sample, computed by the same task
-methods the metrics use (so the reward cannot drift from the score):
+methods and metric helpers the metrics use (so the reward cannot drift from the score):
 
 - pose tasks (``pose``, ``parallel_parking``): e = |p - p_goal| + (position band / heading band)
   * |wrap(theta - theta_goal)|, the bands being the task's settling tolerances
@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from wmrsim import metrics as metric_fns
 from wmrsim.tasks.base import PathTask, Task
 from wmrsim.tasks.goalkeeper import GoalkeeperTask
 from wmrsim.tasks.pose import PoseTask
@@ -71,8 +72,8 @@ def error_signal(task: Task, traj: Any) -> np.ndarray:
         return task.position_errors(traj)
     if kind is PoseTask:
         p = task.params
-        heading = np.abs(np.remainder(np.asarray(traj.theta) - p.goal.theta + np.pi, 2.0 * np.pi) - np.pi)
-        return task.position_errors(traj) + (p.settle_position_tol / p.settle_heading_tol) * heading
+        weight = p.settle_position_tol / p.settle_heading_tol  # [m/rad]
+        return metric_fns.position_errors(traj, task) + weight * metric_fns.heading_errors(traj, task)
     return np.abs(task.cross_track_errors(traj))
 
 
