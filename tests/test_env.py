@@ -339,3 +339,30 @@ def test_gymnasium_make_by_name_builds_the_bundled_scenario():
     assert env.unwrapped.env.scenario.name == "wall_following"
     assert set(env.observation_space.spaces) == {"time", "twist", "reference"}
     assert isinstance(env.unwrapped.env, dm_env.Environment)
+
+
+# ----- bad input and the tuning example -----------------------------------------------------------
+def test_a_wrong_sized_action_is_refused_with_the_expected_size():
+    env = make(short("parking"), case=0, action="inputs")
+    env.reset()
+    with pytest.raises(ValueError, match="expected an action of 2 values"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match=r"action 'torques': expected one of \['twist', 'inputs'\]"):
+        make(short("parking"), action="torques")
+
+
+def test_tune_gains_parametrization_keeps_the_polar_law_stable():
+    """Every point of the search space satisfies k_rho > 0, k_beta < 0, k_alpha > k_rho."""
+    import importlib.util
+    from pathlib import Path
+
+    from wmrsim.controllers.pose import PolarPoseParams
+
+    path = Path(__file__).parents[1] / "examples" / "tune_gains.py"
+    spec = importlib.util.spec_from_file_location("tune_gains", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    np.testing.assert_allclose(module.to_gains(module.to_u(module.SEED_GAINS)), module.SEED_GAINS, rtol=1e-12)
+    for u in np.random.default_rng(0).normal(0.0, 3.0, size=(200, 3)):
+        k_rho, k_alpha, k_beta = module.to_gains(u)
+        assert PolarPoseParams(k_rho=k_rho, k_alpha=k_alpha, k_beta=k_beta).violated_conditions() == []

@@ -58,7 +58,10 @@ class WmrEnv(dm_env.Environment):
     def __init__(self, scenario: Scenario, *, case: int | None = 0, action: Action | str = Action.twist,
                  seed: int | None = None) -> None:
         self.scenario = scenario
-        self.action = Action(action)
+        try:
+            self.action = Action(action)
+        except ValueError:
+            raise ValueError(f"action {action!r}: expected one of {[a.value for a in Action]}") from None
         if self.action is Action.inputs and scenario.plant is not Plant.mujoco:
             raise ValueError(f"scenario {scenario.name!r}: action='inputs' needs the MuJoCo plant "
                              f"(the {scenario.plant.value} plant has no actuator inputs)")
