@@ -40,9 +40,10 @@
             rgba="0.75 0.1 0.1 1"/>
       <geom name="battery" type="box" size="0.06 0.1 0.03" pos="0.08 0 0.0" mass="1.0"
             rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
-      <!-- passive front caster (seed 003 Fig. 1): a frictionless ball touching the floor -->
+      <!-- passive front caster (seed 003 Fig. 1): a frictionless ball touching the floor; priority 3
+           keeps it frictionless on a scenario's surface too (the floor then has priority 2) -->
       <geom name="caster" type="sphere" size="0.03" pos="0.17 0 -0.0675" mass="0.05" condim="1"
-            friction="0 0 0" priority="1" rgba="0.6 0.6 0.6 1"/>
+            friction="0 0 0" priority="3" rgba="0.6 0.6 0.6 1"/>
       <site name="reference_point" pos="0 0 0" size="0.01" rgba="1 1 0 1"/>
       <site name="heading" pos="0.25 0 0.15" size="0.01" rgba="0 1 0 1"/>
       <camera name="tracking" mode="trackcom" pos="-1.6 0 1.0" xyaxes="0 -1 0 0.53 0 0.85"/>

@@ -35,6 +35,9 @@ __all__ = [
     "car_constraint_matrix",
     "integrate_car",
     "steering_for_twist",
+    "skid_wheels_to_twist",
+    "twist_to_skid_wheels",
+    "integrate_skid",
 ]
 
 
@@ -261,3 +264,36 @@ def steering_for_twist(
     if abs(v) < min_speed:
         return previous
     return math.atan(wheelbase * omega / v)
+
+
+# ----- skid steering: the ICR kinematics (Martinez et al. 2005; Mandow et al. 2007) -----------------
+def skid_wheels_to_twist(w_left: float, w_right: float, *, r: float, b: float, chi: float = 1.0) -> Twist:
+    """Skid-steer forward kinematics with the ICR model: the differential drive with an effective
+    half track b_eff = chi b (chi >= 1): v = r(wR + wL)/2, omega = r(wR - wL)/(2 chi b).
+
+    w_left, w_right [rad/s] the side's wheel rates; r [m] wheel radius; b [m] geometric half track;
+    chi [-] the track expansion factor. The ICRs of the two sides' wheels lie at +-chi b from the
+    centre line (Martinez et al. 2005, "Approximating kinematics for tracked mobile robots"; Mandow
+    et al. 2007, "Experimental kinematics for wheeled skid-steer mobile robots"). chi = 1 is the
+    differential drive (no sliding).
+    """
+    return wheels_to_twist(w_left, w_right, r=r, b=chi * b)
+
+
+def twist_to_skid_wheels(v: float, omega: float, *, r: float, b: float, chi: float = 1.0) -> tuple[float, float]:
+    """Inverse of :func:`skid_wheels_to_twist`: the side's wheel rates (left, right) [rad/s]."""
+    return twist_to_wheels(v, omega, r=r, b=chi * b)
+
+
+def integrate_skid(pose: Pose, v: float, omega: float, dt: float, *, x_icr: float = 0.0) -> Pose:
+    """Exact pose of P after dt [s] at constant (v, omega) under the ICR model with offset x_icr.
+
+    The ICR lies x_icr [m] ahead of P on the body's x axis (Mandow et al. 2007), so P also moves
+    sideways at v_y = -x_icr omega; the point Q = P + x_icr (cos theta, sin theta) has no lateral
+    velocity and moves as a unicycle at (v, omega). x_icr = 0 is :func:`integrate_unicycle`.
+    """
+    if x_icr == 0.0:
+        return integrate_unicycle(pose, v, omega, dt)
+    x, y, theta = pose
+    q = integrate_unicycle(Pose(x + x_icr * math.cos(theta), y + x_icr * math.sin(theta), theta), v, omega, dt)
+    return Pose(q.x - x_icr * math.cos(q.theta), q.y - x_icr * math.sin(q.theta), q.theta)

@@ -132,7 +132,8 @@ def simulate(
     plant = plant or scenario.plant
     task = make_task(scenario, case)
     robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate, initialize=task.initialize)
+    world = build_world(robot, start, timestep=scenario.timestep, decorate=task.decorate, initialize=task.initialize,
+                        surface=scenario.surface)
     model, data = world.model, world.data
     task.bind(WorldView(model, data))
     traj, diverged = _loop(scenario, start, plant, task, robot, model, data, case)

@@ -136,6 +136,20 @@ class Threshold:
         return (self.max is None or value <= self.max) and (self.min is None or value >= self.min)
 
 
+class Surface(BaseModel):
+    """The floor the robot drives on (scenario key ``surface``).
+
+    ``friction`` is the floor's sliding friction coefficient mu [-]. Given, it governs every contact
+    of the floor with a geom of lower priority than 2 (the robots' tyres): the floor gets priority 2,
+    sliding friction mu and the tyres' contact time constant (solref 0.005 s), so with mu = 1 (the
+    tyres' own value) the contacts are those of a scenario without ``surface``. Absent, the arena's
+    floor is unchanged (the tyres' friction 1.0 governs).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    friction: float = Field(gt=0, le=10, description="[-] the floor's sliding friction coefficient mu")
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario. Built by :func:`load_scenario`; see README "Scenario format"."""
@@ -157,6 +171,8 @@ class Scenario:
     score: dict[str, Threshold]
     source: str = "<dict>"
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    #: the floor (``surface``); None: the arena's floor unchanged
+    surface: Surface | None = None
 
     @property
     def steps_per_control(self) -> int:
@@ -179,6 +195,7 @@ class _Top(BaseModel):
     inner_loop: dict[str, Any] = {"type": "computed_torque"}
     limits: dict[str, Any] = {}
     score: dict[str, Any] = {}
+    surface: Any = None
     force: bool = Field(False, description="run gains that break the controller's conditions")
 
     @field_validator("start", mode="before")
@@ -413,6 +430,12 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         needs_dynamics = INNER_LOOPS.get(inner_loop.type).needs_dynamics
         if top.plant is Plant.mujoco and not needs_dynamics:
             problems.append(("inner_loop.type", f"{inner_loop.type!r} only works with plant: kinematic"))
+        missing = INNER_LOOPS.get(inner_loop.type).needs - (ROBOTS.get(top.robot).abilities if top.robot in ROBOTS
+                                                            else frozenset())
+        if top.plant is Plant.mujoco and top.robot in ROBOTS and missing:
+            problems.append(("inner_loop.type", f"{inner_loop.type!r} needs a robot with a "
+                             f"{' and '.join(sorted(m.replace('_', ' ') for m in missing))}; robot {top.robot!r} "
+                             f"has none ({ROBOTS.get(top.robot).description})"))
         if top.plant is Plant.kinematic:
             inner_loop = Component("ideal", INNER_LOOPS.get("ideal").Params())
 
@@ -431,6 +454,20 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         wheel_torque = spec.wheel_torque
     except ValidationError as exc:
         problems.extend(pydantic_problems(exc, "limits", _Limits))
+
+    surface = None
+    if top.surface is not None:
+        if not isinstance(top.surface, dict):
+            problems.append(("surface", f"expected a mapping such as {{friction: 0.4}}, got {_describe(top.surface)}"))
+        else:
+            try:
+                surface = Surface.model_validate(top.surface)
+            except ValidationError as exc:
+                problems.extend(pydantic_problems(exc, "surface", Surface))
+        if surface is not None and task is not None and TASKS.get(task.type).free_bodies:
+            problems.append(("surface", f"task {task.type!r} has free bodies ({', '.join(TASKS.get(task.type).free_bodies)}) "
+                             "with contact parameters of their own, which a surface would override; "
+                             "expected no surface for this task"))
 
     score: dict[str, Threshold] = {}
     task_metrics = TASKS.get(task.type).metrics if task is not None else None
@@ -487,4 +524,5 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         score=score,
         source=origin,
         raw=raw,
+        surface=surface,
     )

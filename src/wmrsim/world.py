@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -97,6 +98,30 @@ class WorldView:
         return BodyView(self._model, self._data, name)
 
 
+#: the floor's priority with a surface: above the tyres' (1), so the floor's friction governs
+SURFACE_PRIORITY = 2
+
+
+def apply_surface(model: mujoco.MjModel, *, friction: float, tyre: str | None, floor: str = "floor") -> None:
+    """Make the floor's sliding friction ``friction`` [-] govern its contacts with the robot's tyres.
+
+    MuJoCo combines two geoms' contact parameters by taking the element-wise max of their friction,
+    unless one geom has a higher priority, whose condim, friction, solref and solimp are then used.
+    The compiled floor gets priority 2 (the tyres have 1, the differential drive's frictionless
+    caster 3), sliding friction ``friction`` (its torsional and rolling coefficients unchanged) and
+    the solref and solimp of the robot's tyre geom ``tyre`` (``Robot.tyres``), so that only mu
+    changes: with mu = 1 (the tyres' own) the tyres' contacts are those of a world without a surface.
+    Patches of other friction can be added beside it.
+    """
+    g = model.geom(floor)
+    g.friction[0] = friction
+    g.priority[0] = SURFACE_PRIORITY
+    if tyre is not None:
+        t = model.geom(tyre)
+        g.solref[:] = t.solref
+        g.solimp[:] = t.solimp
+
+
 def build_world(
     robot: Robot,
     start: Pose,
@@ -104,12 +129,14 @@ def build_world(
     timestep: float,
     decorate: Callable[[mjcf.RootElement], None] | None = None,
     initialize: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
+    surface: Any = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
     ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling;
     ``initialize(model, data)`` sets their initial state (``Task.initialize``: a kicked ball's
-    velocity) once the robot stands at ``start``.
+    velocity) once the robot stands at ``start``. ``surface`` (a ``scenario.Surface``, or None for
+    the arena's floor) sets the floor's friction: :func:`apply_surface`.
     """
     arena = mjcf.from_path(str(model_path("arena.xml")))
     arena.option.timestep = timestep
@@ -118,6 +145,8 @@ def build_world(
     frame = arena.attach(robot.mjcf_model())
     frame.add("freejoint")
     model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+    if surface is not None:
+        apply_surface(model, friction=surface.friction, tyre=robot.prefix + robot.tyres[0] if robot.tyres else None)
     data = mujoco.MjData(model)
     robot.bind(model, base_body=robot.prefix)
     robot.set_pose(data, start)

@@ -29,6 +29,8 @@ class InnerLoop(ABC):
     description: ClassVar[str] = ""
     #: True for loops that need the MuJoCo plant (all but ``ideal``).
     needs_dynamics: ClassVar[bool] = True
+    #: robot abilities the loop needs (``robots.base``: e.g. ``slip_model``); checked on load
+    needs: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, params: InnerLoopParams | None = None) -> None:
         self.params = params if params is not None else self.Params()

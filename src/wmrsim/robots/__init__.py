@@ -3,5 +3,7 @@
 from wmrsim.robots.base import ROBOTS, Capabilities, Robot
 from wmrsim.robots.carlike import CarLike, CarLikeServo, CarParams
 from wmrsim.robots.diffdrive import DiffDrive, DiffDriveParams
+from wmrsim.robots.skidsteer import SkidSteer, SkidSteerDiffDriveModel, SkidSteerParams
 
-__all__ = ["ROBOTS", "Capabilities", "CarLike", "CarLikeServo", "CarParams", "DiffDrive", "DiffDriveParams", "Robot"]
+__all__ = ["ROBOTS", "Capabilities", "CarLike", "CarLikeServo", "CarParams", "DiffDrive", "DiffDriveParams", "Robot", "SkidSteer",
+           "SkidSteerDiffDriveModel", "SkidSteerParams"]

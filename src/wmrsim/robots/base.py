@@ -31,6 +31,7 @@ ROBOTS: Registry[type["Robot"]] = Registry("robot")
 TURN_IN_PLACE = "turn_in_place"
 WHEEL_PAIR = "wheel_pair"
 FRONT_AXLE = "front_axle"  # a steered front axle a wheelbase ahead of P (Stanley's cross-track point)
+SLIP_MODEL = "slip_model"  # a kinematic model of the tyres' sliding (Robot.contact_slip_map)
 #: input kinds: what one actuator input is, so that limits apply per kind
 WHEEL_TORQUE = "wheel_torque"
 STEERING_TORQUE = "steering_torque"
@@ -71,6 +72,9 @@ class Robot(ABC):
     abilities: ClassVar[frozenset[str]] = frozenset()
     #: the kind of each actuator input, in actuator order (``WHEEL_TORQUE``, ``STEERING_TORQUE``)
     input_kinds: ClassVar[tuple[str, ...]] = ()
+    #: the geoms that touch the floor as tyres (a scenario's ``surface`` gives the floor their contact
+    #: softness, solref and solimp, and its own friction; world.apply_surface)
+    tyres: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self) -> None:
         self.prefix = f"{self.name}/"
@@ -234,6 +238,16 @@ class Robot(ABC):
 
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Optional closed-form (Mbar, Vbar nu + Fbar, Bbar) from the robot's parameters; None without one."""
+        return None
+
+    def contact_slip_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The sliding the robot's kinematic model implies at its ground contacts, or None where the
+        model assumes rolling without slipping.
+
+        (J, N, geoms): J (n, 2, n_nu) with each contact's sliding velocity (longitudinal, lateral, in
+        the robot frame) [m/s] = J_i nu; N (n,) the contacts' static normal loads [N]; the ids of
+        the n contact geoms. Friction-aware inner loops read this; nothing else needs it.
+        """
         return None
 
     @abstractmethod

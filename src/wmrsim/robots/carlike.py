@@ -92,6 +92,7 @@ class CarLike(Robot):
     )
     abilities = frozenset({FRONT_AXLE})
     input_kinds = (WHEEL_TORQUE, STEERING_TORQUE)
+    tyres = ("rear_left", "rear_right", "front_left", "front_right")
     steering_limit: ClassVar[float] = STEERING_LIMIT
     steering_rate_limit: ClassVar[float] = STEERING_RATE_LIMIT
     #: how fast the steering target's rate may change [rad/s^2]: 0.08 s from rest to full rate

@@ -65,6 +65,7 @@ class DiffDrive(Robot):
     description = "Pioneer-3DX-like differential drive, 8.95 kg, r=0.0975 m, b=0.19 m, 0.5 N m wheels"
     default_limits: ClassVar[CommandLimits] = CommandLimits(v_max=1.2, omega_max=3.0, a_max=0.8, alpha_max=3.0)
     wheels = ("wheel_left", "wheel_right")
+    tyres = wheels
     abilities = frozenset({TURN_IN_PLACE, WHEEL_PAIR})
     input_kinds = (WHEEL_TORQUE, WHEEL_TORQUE)
 
