@@ -43,9 +43,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", help="default: every bundled skid_* scenario")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--only", nargs="*", metavar="MODEL:LOOP",
+                        help="configurations to run, e.g. ICR:PID diff-drive:CT (default: all six)")
     args = parser.parse_args()
     names = args.scenarios or [n for n in bundled_scenarios() if n.startswith("skid_")]
-    jobs = [(n, model, loop) for n in names for model in MODELS for loop in LOOPS]
+    configs = [tuple(c.split(":")) for c in args.only] if args.only else [(m, lp) for m in MODELS for lp in LOOPS]
+    jobs = [(n, model, loop) for n in names for model, loop in configs]
     print("| scenario | kinematic model | inner loop | error | effort | max_lateral_slip | score |")
     print("|---|---|---|---|---|---|---|")
     with ProcessPoolExecutor(args.workers) as pool:
