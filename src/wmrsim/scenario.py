@@ -141,9 +141,10 @@ class Surface(BaseModel):
 
     ``friction`` is the floor's sliding friction coefficient mu [-]. Given, it governs every contact
     of the floor with a geom of lower priority than 2 (the robots' tyres): the floor gets priority 2,
-    sliding friction mu and the tyres' contact time constant (solref 0.005 s), so with mu = 1 (the
-    tyres' own value) the contacts are those of a scenario without ``surface``. Absent, the arena's
-    floor is unchanged (the tyres' friction 1.0 governs).
+    sliding friction mu and the solref and solimp of the robot's tyres (``world.apply_surface``), so
+    with mu = 1 (the tyres' own value) the contacts are those of a scenario without ``surface``.
+    Absent, the arena's floor is unchanged (the tyres' friction 1.0 governs). Further floor
+    properties (patches of other friction) belong beside ``friction`` in this class.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
