@@ -79,3 +79,16 @@ metrics:
 # scenarios:
 #   parking:
 #     settling_time: {rel: 0.05}
+scenarios:
+  # m; resolution: the skid-steer ends 1.3e-6 m behind the line's reference (physical, and 1.5x of it
+  # lies inside the metric's 1e-6 m floor); 1e-7 m resolves it
+  skid_line_tracking:
+    final_position_error: {abs: 1.0e-7, basis: resolution}
+  # rad/s, m/s; resolution: the first start lies on the goal's axis, so the robot backs straight in
+  # and omega and the sideways slip are 0 up to round-off (1e-15..7e-14); 1e-9 is far below any gyro
+  skid_parking:
+    rms_omega_tracking_error: {abs: 1.0e-9, basis: resolution}
+    max_lateral_slip: {abs: 1.0e-9, basis: resolution}
+  skid_parking_slippery:
+    rms_omega_tracking_error: {abs: 1.0e-9, basis: resolution}
+    max_lateral_slip: {abs: 1.0e-9, basis: resolution}
