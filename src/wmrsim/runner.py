@@ -172,7 +172,7 @@ class ClosedLoop:
                 task.decorate(arena)
                 decorate_patches(arena, scenario.surface)
         world = build_world(robot, start, timestep=scenario.timestep, decorate=decorate,
-                            initialize=task.initialize)
+                            initialize=task.initialize, surface=scenario.surface)
         self.model, self.data = model, data = world.model, world.data
         task.bind(WorldView(model, data))
         self.controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
@@ -228,7 +228,7 @@ class ClosedLoop:
         return {
             "motor": MotorModel(scenario.actuators, wheels=wheels, stall=input_limits[:, 1], dt=scenario.timestep)
             if scenario.actuators.enabled else None,
-            "friction": FrictionPatches(scenario.surface, model, robot) if scenario.surface.enabled else None,
+            "friction": FrictionPatches(scenario.surface, model, robot) if scenario.surface.patches else None,
             "pushes": Pushes(scenario.disturbances, robot.base_body_id) if scenario.disturbances.enabled else None,
         }
 

@@ -455,6 +455,12 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         needs_dynamics = INNER_LOOPS.get(inner_loop.type).needs_dynamics
         if top.plant is Plant.mujoco and not needs_dynamics:
             problems.append(("inner_loop.type", f"{inner_loop.type!r} only works with plant: kinematic"))
+        missing = INNER_LOOPS.get(inner_loop.type).needs - (ROBOTS.get(top.robot).abilities if top.robot in ROBOTS
+                                                            else frozenset())
+        if top.plant is Plant.mujoco and top.robot in ROBOTS and missing:
+            problems.append(("inner_loop.type", f"{inner_loop.type!r} needs a robot with a "
+                             f"{' and '.join(sorted(m.replace('_', ' ') for m in missing))}; robot {top.robot!r} "
+                             f"has none ({ROBOTS.get(top.robot).description})"))
         if top.plant is Plant.kinematic:
             inner_loop = Component("ideal", INNER_LOOPS.get("ideal").Params())
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -97,6 +98,19 @@ class WorldView:
         return BodyView(self._model, self._data, name)
 
 
+def apply_surface(model: mujoco.MjModel, robot: Robot, *, friction: float) -> None:
+    """Give the robot's tyres (``Robot.tyres``) the sliding friction ``friction`` [-] against the floor.
+
+    MuJoCo takes a contact's parameters from the geom of higher priority (otherwise the element-wise
+    max of the two frictions). The tyres have priority 1 and the floor 0, so the tyre's friction,
+    solref and solimp govern the tyre-floor contact: setting the tyres' sliding friction sets the
+    floor's grip for the robot alone (the frictionless caster and a task's ball keep theirs). With
+    mu = 1 (the tyres' own) nothing changes. Patches of other friction: ``disturbances.FrictionPatches``.
+    """
+    for name in robot.tyres:
+        model.geom(robot.prefix + name).friction[0] = friction
+
+
 def build_world(
     robot: Robot,
     start: Pose,
@@ -104,12 +118,14 @@ def build_world(
     timestep: float,
     decorate: Callable[[mjcf.RootElement], None] | None = None,
     initialize: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
+    surface: Any = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
     ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling;
     ``initialize(model, data)`` sets their initial state (``Task.initialize``: a kicked ball's
-    velocity) once the robot stands at ``start``.
+    velocity) once the robot stands at ``start``. ``surface`` (a ``disturbances.Surface``, or None)
+    sets the floor's friction for the robot's tyres: :func:`apply_surface`.
     """
     arena = mjcf.from_path(str(model_path("arena.xml")))
     arena.option.timestep = timestep
@@ -118,6 +134,8 @@ def build_world(
     frame = arena.attach(robot.mjcf_model())
     frame.add("freejoint")
     model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+    if surface is not None and surface.friction is not None:
+        apply_surface(model, robot, friction=surface.friction)
     data = mujoco.MjData(model)
     robot.bind(model, base_body=robot.prefix)
     robot.set_pose(data, start)
