@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import warnings
@@ -324,6 +325,30 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    from wmrsim import identify
+    from wmrsim.robots import ROBOTS
+
+    if args.robot not in ROBOTS:
+        raise UsageError(f"identify: robot: got {args.robot!r}, expected one of {', '.join(ROBOTS.names())}")
+    if not ROBOTS.get(args.robot).regressor_names_units:
+        raise UsageError(f"identify: robot {args.robot!r} has no identification model")
+    for name in ("duration", "hold", "amplitude", "cutoff"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value > 0) or (name == "amplitude" and value > 1):
+            raise UsageError(f"identify: --{name}: got {value}, expected a positive number"
+                             f"{' at most 1 (a fraction of the torque limit)' if name == 'amplitude' else ''}")
+    result = identify.identify(args.robot, duration=args.duration, signal=identify.Signal(args.signal),
+                               hold=args.hold, seed=args.seed, amplitude=args.amplitude, cutoff=args.cutoff)
+    identify.write_parameters(result, Path(args.output))
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(identify.format_report(result))
+        print(f"wrote {args.output}")
+    return EXIT_PASS
+
+
 def cmd_sweep_summarize(args: argparse.Namespace) -> int:
     from wmrsim import sweep
 
@@ -422,6 +447,20 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_run.add_argument("--address", help="ray: address of a running cluster (default: start one locally)")
     sweep_run.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep_run.set_defaults(func=cmd_sweep)
+    ident = sub.add_parser("identify", help="excite a robot's plant, fit its reduced dynamics by least squares")
+    ident.add_argument("robot", help="robot name (see `wmrsim list`): diffdrive, carlike")
+    ident.add_argument("-o", "--output", required=True, metavar="FILE.yaml",
+                       help="parameter file for inner_loop: {type: computed_torque, model: identified, parameters: FILE}")
+    ident.add_argument("--signal", choices=("prbs", "chirp"), default="prbs", help="wheel-torque excitation")
+    ident.add_argument("--duration", type=float, default=30.0, help="experiment length [s] (default 30)")
+    ident.add_argument("--hold", type=float, default=0.25, help="PRBS shortest level [s] (default 0.25)")
+    ident.add_argument("--amplitude", type=float, default=0.3,
+                       help="excitation, fraction of the wheel-torque limit (default 0.3)")
+    ident.add_argument("--cutoff", type=float, default=5.0, help="low-pass filter on both sides [Hz] (default 5)")
+    ident.add_argument("--seed", type=int, default=0, help="seed of the PRBS (default 0)")
+    ident.add_argument("--json", action="store_true", help="print the result as JSON")
+    ident.set_defaults(func=cmd_identify)
+
     summarize = sweep_sub.add_parser("summarize", help="best/worst cases, per-axis aggregates, CVaR")
     summarize.add_argument("results", help="results file of a sweep")
     summarize.add_argument("--metric", help="error metric to rank by (default: the first tracking/position error)")

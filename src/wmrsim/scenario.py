@@ -391,6 +391,13 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
                          f"({top.duration} s), or no sample is left to score"))
     controller = _component(top.controller, "controller", CONTROLLERS, problems)
     inner_loop = _component(top.inner_loop, "inner_loop", INNER_LOOPS, problems)
+    if inner_loop is not None:  # file paths in the inner loop's parameters: relative to the scenario file
+        base = Path(origin).parent if not origin.startswith("<") else Path.cwd()
+        try:
+            inner_loop = Component(inner_loop.type, inner_loop.params.resolve_paths(base))
+        except ValueError as exc:
+            problems.append(("inner_loop.parameters", str(exc)))
+            inner_loop = None
     if controller is not None and task is not None:
         wanted = CONTROLLERS.get(controller.type).task_types
         if wanted is not None and task.type not in wanted:

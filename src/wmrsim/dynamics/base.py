@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from pathlib import Path
 from typing import ClassVar
 
 import mujoco
@@ -20,6 +21,11 @@ class InnerLoopParams(BaseModel):
     """Base of every inner loop's typed parameters (frozen, unknown keys refused)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    def resolve_paths(self, base: Path) -> "InnerLoopParams":
+        """These parameters with file paths resolved against ``base`` (the scenario's folder); raises
+        ValueError for a file that cannot be used. Nothing to resolve by default."""
+        return self
 
 
 class InnerLoop(ABC):

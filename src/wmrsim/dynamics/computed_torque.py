@@ -11,17 +11,26 @@ Bastin (eds.), "Theory of Robot Control", 1996, part II). ``model: mjcf`` forms 
 adapter provides (``Robot.reduced_model``) from the parameters it read from the compiled MJCF.
 The algorithm is the same for every robot: it reads the pseudo-velocities nu, S(q), S_dot nu and B
 from the adapter (nothing here names a robot).
+
+``model_error`` (:mod:`wmrsim.dynamics.model_error`) makes the loop's model wrong while the plant
+stays true: ``model: mjcf`` then evaluates M and the bias on a perturbed copy of the MjModel (with
+the perturbed adapter's S), ``model: analytic`` the closed form with the perturbed parameters.
+``model: identified`` uses the parameters a ``wmrsim identify`` experiment wrote
+(:mod:`wmrsim.identify`): Mbar nu_dot + Vbar nu + Fbar = Y(q, nu, nu_dot) theta + rest, with the
+adapter's regressor Y (``Robot.regressor``) and the identified theta.
 """
 
 from __future__ import annotations
 
 from enum import Enum
+from pathlib import Path
 
 import mujoco
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop, InnerLoopParams
+from wmrsim.dynamics.model_error import ModelError
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.robots.base import Robot
 
@@ -29,6 +38,7 @@ from wmrsim.robots.base import Robot
 class ModelSource(str, Enum):
     mjcf = "mjcf"
     analytic = "analytic"
+    identified = "identified"
 
 
 class ComputedTorqueParams(InnerLoopParams):
@@ -37,7 +47,34 @@ class ComputedTorqueParams(InnerLoopParams):
                            "second pseudo-velocity (the steering rate of a car)")
     k_position: float = Field(10.0, gt=0, description="angle-error gain [1/s] for pseudo-velocities that are "
                               "the rate of an angle target (a steering angle): nu_c += k_position (angle_c - angle)")
-    model: ModelSource = Field(ModelSource.mjcf, description="where Mbar, Vbar, Fbar come from")
+    model: ModelSource = Field(ModelSource.mjcf, description="where Mbar, Vbar, Fbar come from: the MJCF, the "
+                               "adapter's closed form, or an identified parameter file")
+    model_error: ModelError | None = Field(None, description="parameters the model gets wrong (factors, or "
+                                           "{value: x} in the parameter's unit); the plant stays true")
+    parameters: str | None = Field(None, description="identified parameter file (YAML from `wmrsim identify`) "
+                                   "for model: identified; a relative path is resolved against the scenario file")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "ComputedTorqueParams":
+        if self.model is ModelSource.identified and self.parameters is None:
+            raise ValueError("model: identified needs parameters: PATH (a file written by `wmrsim identify`)")
+        if self.model is not ModelSource.identified and self.parameters is not None:
+            raise ValueError("parameters: PATH is only used with model: identified")
+        if self.model is ModelSource.identified and self.model_error is not None:
+            raise ValueError("model_error perturbs the mjcf or analytic model; an identified model has its own error")
+        return self
+
+    def resolve_paths(self, base: Path) -> "ComputedTorqueParams":
+        """Resolve ``parameters`` against the scenario's folder and check that the file reads."""
+        if self.parameters is None:
+            return self
+        from wmrsim.identify import read_parameters  # lazily: identification needs the runner
+
+        path = Path(self.parameters)
+        if not path.is_absolute():
+            path = base / path
+        read_parameters(path)
+        return self.model_copy(update={"parameters": str(path)})
 
 
 def reduced_dynamics_mjcf(
@@ -83,6 +120,55 @@ class ComputedTorque(InnerLoop):
             raise ValueError(f"inner_loop.model: analytic has no closed form for robot {robot.name!r}")
         self._gains = np.array([self.params.k_v, self.params.k_omega])
         self._M = np.empty((model.nv, model.nv))
+        # the loop's own model: the plant's (no error), or a perturbed copy (model_error)
+        self._model_model, self._model_data, self._model_robot = model, data, robot
+        self._perturbed = self.params.model_error is not None and bool(self.params.model_error.named)
+        if self._perturbed:
+            self._model_model, self._model_robot = robot.perturbed(model, self.params.model_error)
+            self._model_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT
+                                                      | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+            self._model_data = mujoco.MjData(self._model_model)
+        self._theta = None
+        if self.params.model is ModelSource.identified:
+            from wmrsim.identify import read_parameters
+
+            identified = read_parameters(Path(self.params.parameters))
+            if identified.robot != robot.name:
+                raise ValueError(f"inner_loop.parameters: {self.params.parameters} identifies robot "
+                                 f"{identified.robot!r}, not {robot.name!r}")
+            names = robot.regressor_names()
+            self._theta = np.array([identified.parameters[n] for n in names])
+
+    def _model_state(self) -> mujoco.MjData:
+        """The perturbed model's MjData at the plant's state (positions and velocities copied)."""
+        d = self._model_data
+        d.qpos[:] = self.data.qpos
+        d.qvel[:] = self.data.qvel
+        mujoco.mj_fwdPosition(self._model_model, d)
+        mujoco.mj_fwdVelocity(self._model_model, d)
+        return d
+
+    def _dynamics(self, nu: np.ndarray, u: np.ndarray, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Mbar u, Vbar nu + Fbar, Bbar) of the loop's model at the current state."""
+        if self._theta is not None:
+            robot = self.robot
+            Y, rest = robot.regressor(self.data, nu, u)
+            Y0, rest0 = robot.regressor(self.data, nu, np.zeros_like(u))
+            bias = Y0 @ self._theta + rest0
+            Bbar = robot.velocity_map(self.data, pose).T @ robot.input_map()
+            return Y @ self._theta + rest - bias, bias, Bbar
+        if self.params.model is ModelSource.analytic:
+            Mbar, bias, Bbar = self._model_robot.reduced_model(self.data, nu)
+        elif self._perturbed:
+            Mbar, bias, Bbar = reduced_dynamics_mjcf(self._model_model, self._model_state(), self._model_robot, nu,
+                                                     pose=pose, M=self._M)
+        else:
+            Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, self.robot, nu, pose=pose, M=self._M)
+        return Mbar @ u, bias, Bbar
+
+    def _force(self, inertial: np.ndarray, bias: np.ndarray, error: np.ndarray) -> np.ndarray:
+        """The generalized force the loop asks for: Mbar u + Vbar nu + Fbar (the robust loop adds gamma)."""
+        return inertial + bias
 
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
         robot = self.robot
@@ -92,12 +178,10 @@ class ComputedTorque(InnerLoop):
         if angle_index.size:  # an angle target: track its rate plus k_position times its error
             target = target.copy()
             target[angle_index] += self.params.k_position * (angle_target - robot.positions(self.data))
-        u = target_rate + self._gains * (target - nu)
-        if self.params.model is ModelSource.analytic:
-            Mbar, bias, Bbar = robot.reduced_model(self.data, nu)
-        else:
-            Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, robot, nu, pose=pose, M=self._M)
-        force = Mbar @ u + bias
+        error = target - nu
+        u = target_rate + self._gains * error
+        inertial, bias, Bbar = self._dynamics(nu, u, pose)
+        force = self._force(inertial, bias, error)
         servo, set_points = robot.servo_inputs()
         if servo.size:  # position servos act on their own; solve for the torque inputs only
             return self._torques_beside_servos(force, Bbar, servo, set_points)

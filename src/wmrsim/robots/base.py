@@ -11,10 +11,11 @@ how many wheels a robot has or whether it steers.
 
 from __future__ import annotations
 
+import copy
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
@@ -24,6 +25,9 @@ from wmrsim.kinematics import Pose, Twist, integrate_unicycle
 from wmrsim.limits import CommandLimits
 from wmrsim.registry import Registry
 from wmrsim.resources import model_path
+
+if TYPE_CHECKING:
+    from wmrsim.dynamics.model_error import ModelError
 
 ROBOTS: Registry[type["Robot"]] = Registry("robot")
 
@@ -121,6 +125,116 @@ class Robot(ABC):
         data.qpos[a : a + 7] = (0, 0, 0, 1, 0, 0, 0)
         mujoco.mj_kinematics(model, data)
         return data
+
+    # ----- model error: the inner loop's perturbed copy ----------------------------------------
+    def model_parameters(self) -> dict[str, float]:
+        """True values of the parameters a ``model_error`` may change (names of
+        :class:`wmrsim.dynamics.model_error.ModelError`): mass [kg], yaw_inertia about P [kg m^2],
+        com_offset [m], wheel_radius [m], track [m], wheelbase [m] (steered robots), friction [N m s/rad]."""
+        raise NotImplementedError(f"robot {self.name!r} does not describe its parameters for model error")
+
+    def _wheel_geoms(self, model: mujoco.MjModel) -> list[int]:
+        """Geoms whose radius is the wheel radius (the tyres that touch the floor)."""
+        return []
+
+    def _track_bodies(self, model: mujoco.MjModel) -> list[int]:
+        """Bodies placed at +-b across the robot (wheels, knuckles): moved to change the track."""
+        return []
+
+    def _wheelbase_bodies(self, model: mujoco.MjModel) -> list[int]:
+        """Bodies placed a wheelbase ahead of P (front axle): moved to change it; none without one."""
+        return []
+
+    def _robot_bodies(self, model: mujoco.MjModel) -> list[int]:
+        return [b for b in range(model.nbody) if self._in_subtree(model, b)]
+
+    def _yaw_inertia_about_p(self, model: mujoco.MjModel) -> tuple[float, float, float]:
+        """(m [kg], centre of mass ahead of P [m], yaw inertia about P [kg m^2]) of the whole robot."""
+        data = self._at_identity(model)
+        origin = data.xpos[self.base_body_id]
+        bodies = self._robot_bodies(model)
+        m = float(sum(model.body_mass[b] for b in bodies))
+        com = sum(model.body_mass[b] * data.xipos[b] for b in bodies) / m - origin
+        inertia = 0.0
+        for b in bodies:
+            rot = data.ximat[b].reshape(3, 3)
+            offset = data.xipos[b] - origin
+            inertia += (rot @ np.diag(model.body_inertia[b]) @ rot.T)[2, 2] + model.body_mass[b] * (
+                offset[0] ** 2 + offset[1] ** 2)
+        return m, float(com[0]), float(inertia)
+
+    def perturbed(self, model: mujoco.MjModel, error: ModelError) -> tuple[mujoco.MjModel, Robot]:
+        """A copy of ``model`` with this robot's parameters changed as ``error`` says, and a new
+        adapter bound to it (its ``params`` and closed form read from the copy).
+
+        Applied in order: mass (every body of the robot scaled, centres and inertias kept), wheel
+        radius (the tyres' sizes), track and wheelbase (the bodies of :meth:`_track_bodies` and
+        :meth:`_wheelbase_bodies` moved), centre of mass (the chassis' centre moved along x_R, to
+        the true offset unless ``com_offset`` is given; the chassis is the heaviest body), joint
+        friction, and last the yaw inertia about P (the chassis' inertia tensor about its
+        vertical axis changed so the total is the target: the true value unless ``yaw_inertia`` is
+        given). Raises ValueError for a change this robot cannot take (no wheelbase, or an inertia
+        that would turn negative). The copy is only evaluated (M, bias), never stepped.
+        """
+        from wmrsim.dynamics.model_error import resolve
+
+        true = self.model_parameters()
+        out = copy.deepcopy(model)
+        bodies = self._robot_bodies(out)
+        base = max(bodies, key=lambda b: out.body_mass[b])  # the chassis: the heaviest body
+        m0, d0, inertia0 = self._yaw_inertia_about_p(out)
+        if error.mass is not None:
+            out.body_mass[bodies] *= resolve(error.mass, true["mass"]) / m0
+        if error.wheel_radius is not None:
+            factor = resolve(error.wheel_radius, true["wheel_radius"]) / true["wheel_radius"]
+            for g in self._wheel_geoms(out):
+                if out.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+                    out.geom_size[g, [0, 2]] *= factor
+                else:
+                    out.geom_size[g, 0] *= factor
+        if error.track is not None:
+            out.body_pos[self._track_bodies(out), 1] *= resolve(error.track, true["track"]) / true["track"]
+        if error.wheelbase is not None:
+            front = self._wheelbase_bodies(out)
+            if not front or "wheelbase" not in true:
+                raise ValueError(f"model_error.wheelbase: robot {self.name!r} has no wheelbase")
+            out.body_pos[front, 0] *= resolve(error.wheelbase, true["wheelbase"]) / true["wheelbase"]
+        m, d, _ = self._yaw_inertia_about_p(out)
+        target_d = resolve(error.com_offset, true["com_offset"])
+        if abs(target_d - d) > 1e-12:
+            out.body_ipos[base, 0] += (target_d - d) * m / out.body_mass[base]
+        if error.friction is not None:
+            dofs = [j for j in range(out.nv) if self._in_subtree(out, out.dof_bodyid[j]) and
+                    out.dof_bodyid[j] != self.base_body_id]
+            out.dof_damping[dofs] = resolve(error.friction, true["friction"]) * (
+                out.dof_damping[dofs] / true["friction"])
+        target = resolve(error.yaw_inertia, true["yaw_inertia"])
+        _, _, inertia = self._yaw_inertia_about_p(out)
+        if abs(target - inertia) > 1e-12 * inertia0:
+            self._add_yaw_inertia(out, base, target - inertia)
+        clone = type(self)()
+        clone.bind(out, base_body=self.prefix)
+        return out, clone
+
+    def _add_yaw_inertia(self, model: mujoco.MjModel, body: int, delta: float) -> None:
+        """Add ``delta`` [kg m^2] to ``body``'s inertia about its frame's vertical axis (and delta / 2 about
+        the horizontal ones, as a planar ring of mass would), re-diagonalized."""
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, model.body_iquat[body])
+        rot = rot.reshape(3, 3)
+        tensor = rot @ np.diag(model.body_inertia[body]) @ rot.T
+        # a planar ring of mass adds (delta/2, delta/2, delta): the tensor stays physical (triangle inequality)
+        tensor += np.diag([0.5 * delta, 0.5 * delta, delta])
+        values, vectors = np.linalg.eigh(tensor)
+        if values.min() <= 0:
+            raise ValueError(f"model_error: the yaw inertia asked for needs {delta:+.4g} kg m^2 on body "
+                             f"{model.body(body).name!r}, which leaves no physical inertia tensor")
+        if np.linalg.det(vectors) < 0:
+            vectors[:, 0] *= -1
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, vectors.ravel())
+        model.body_inertia[body] = values
+        model.body_iquat[body] = quat
 
     @property
     @abstractmethod
@@ -235,6 +349,25 @@ class Robot(ABC):
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Optional closed-form (Mbar, Vbar nu + Fbar, Bbar) from the robot's parameters; None without one."""
         return None
+
+    # ----- identification: the reduced dynamics linear in their parameters ----------------------
+    #: names of the parameters theta the reduced dynamics are linear in (``regressor``); empty: none
+    regressor_names_units: ClassVar[tuple[tuple[str, str], ...]] = ()
+
+    def regressor_names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.regressor_names_units)
+
+    def regressor(self, data: mujoco.MjData, nu: np.ndarray, nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(Y (n_pseudo, p), rest (n_pseudo,)) with Mbar nu_dot + Vbar nu + Fbar = Y theta + rest.
+
+        theta are the parameters of ``regressor_names_units`` (identified by ``wmrsim identify``);
+        ``rest`` holds the terms whose parameters are taken as known (zero where theta covers all).
+        """
+        raise NotImplementedError(f"robot {self.name!r} has no identification model")
+
+    def regressor_truth(self) -> dict[str, float]:
+        """The true theta of :meth:`regressor`, from the parameters read from the MJCF."""
+        raise NotImplementedError(f"robot {self.name!r} has no identification model")
 
     @abstractmethod
     def input_map(self) -> np.ndarray:

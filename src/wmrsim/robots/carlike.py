@@ -184,6 +184,21 @@ class CarLike(Robot):
             poly_left=polys[0], poly_right=polys[1],
         )
 
+    # ----- model error ------------------------------------------------------------------------
+    def model_parameters(self) -> dict[str, float]:
+        p = self.params
+        return {"mass": p.m, "yaw_inertia": p.I_P, "com_offset": p.l_r, "wheel_radius": p.r, "track": 2.0 * p.b,
+                "wheelbase": p.L, "friction": p.wheel_damping}
+
+    def _wheel_geoms(self, model: mujoco.MjModel) -> list[int]:
+        return [model.geom(self.prefix + w).id for w in ("rear_left", "rear_right", "front_left", "front_right")]
+
+    def _track_bodies(self, model: mujoco.MjModel) -> list[int]:
+        return [model.body(self.prefix + b).id for b in ("rear_left", "rear_right", "knuckle_left", "knuckle_right")]
+
+    def _wheelbase_bodies(self, model: mujoco.MjModel) -> list[int]:
+        return [model.body(self.prefix + b).id for b in ("steering_rack", "knuckle_left", "knuckle_right")]
+
     # ----- readout ----------------------------------------------------------------------------
     def steering_angle(self, data: mujoco.MjData) -> float:
         """The virtual (bicycle) steering angle phi [rad]."""
@@ -304,6 +319,39 @@ class CarLike(Robot):
         ])
         Bbar = np.array([[1.0 / p.r, 0.0], [0.0, 1.0]])
         return Mbar, friction, Bbar
+
+    # ----- identification: the longitudinal model --------------------------------------------
+    regressor_names_units = (("mass", "kg"), ("friction_v", "N s/m"))
+
+    def _wheel_sq(self, phi: float) -> float:
+        """Sum of the squared wheel rates per unit v [1/m^2] at steering angle phi."""
+        p = self.params
+        t = math.tan(phi)
+        rear = np.array([(1.0 - p.b * t / p.L) / p.r, (1.0 + p.b * t / p.L) / p.r])
+        front = self._front_factors(phi)[0] / p.r
+        return float(np.sum(rear**2) + np.sum(front**2))
+
+    def regressor(self, data: mujoco.MjData, nu: np.ndarray, nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The longitudinal model, linear in theta = (M_v, c_v): the effective mass m + I_w w(0) [kg]
+        and the wheels' viscous friction c w(0) [N s/m] at phi = 0 (w(phi): :meth:`_wheel_sq`):
+          row v:   v_dot theta_1 + v (w(phi) / w(0)) theta_2 + rest_v
+        with rest_v = (m_vv(phi) - m_vv(0)) v_dot + m_vp phi_ddot from the closed form
+        (:meth:`reduced_model`), and the steering row taken whole from the closed form. Driving
+        straight (phi = 0) rest_v vanishes, which is where ``wmrsim identify`` excites the car.
+        """
+        Mbar, friction, _ = self.reduced_model(data, nu)
+        phi = self.steering_angle(data)
+        w0, w = self._wheel_sq(0.0), self._wheel_sq(phi)
+        m_vv0 = self.params.m + self.params.I_w * w0
+        v = float(nu[0])
+        Y = np.array([[float(nu_dot[0]), v * w / w0], [0.0, 0.0]])
+        rest = np.array([(Mbar[0, 0] - m_vv0) * nu_dot[0] + Mbar[0, 1] * nu_dot[1],
+                         Mbar[1, 0] * nu_dot[0] + Mbar[1, 1] * nu_dot[1] + friction[1]])
+        return Y, rest
+
+    def regressor_truth(self) -> dict[str, float]:
+        w0 = self._wheel_sq(0.0)
+        return {"mass": self.params.m + self.params.I_w * w0, "friction_v": self.params.wheel_damping * w0}
 
     # ----- the command: (v, omega) -> (v, phi) -----------------------------------------------
     def reset_command(self) -> None:

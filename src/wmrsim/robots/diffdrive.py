@@ -125,6 +125,18 @@ class DiffDrive(Robot):
             wheel_damping=float(model.dof_damping[self.wheel_dofs[0]]),
         )
 
+    # ----- model error ------------------------------------------------------------------------
+    def model_parameters(self) -> dict[str, float]:
+        p = self.params
+        return {"mass": p.m, "yaw_inertia": p.I, "com_offset": p.d, "wheel_radius": p.r, "track": 2.0 * p.b,
+                "friction": p.wheel_damping}
+
+    def _wheel_geoms(self, model: mujoco.MjModel) -> list[int]:
+        return [model.geom(self.prefix + w).id for w in self.wheels]
+
+    def _track_bodies(self, model: mujoco.MjModel) -> list[int]:
+        return [model.joint(self.prefix + w).bodyid[0] for w in self.wheels]
+
     # ----- readout ------------------------------------------------------------------------------
     def wheel_rates(self, data: mujoco.MjData) -> tuple[float, float]:
         """Measured wheel rates (left, right) [rad/s]."""
@@ -159,6 +171,30 @@ class DiffDrive(Robot):
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The closed form of :func:`reduced_dynamics_analytic` with this robot's parameters."""
         return reduced_dynamics_analytic(self.params, Twist(*nu))
+
+    regressor_names_units = (
+        ("mass", "kg"), ("yaw_inertia", "kg m^2"), ("mass_com_offset", "kg m"),
+        ("friction_v", "N s/m"), ("friction_omega", "N m s/rad"),
+    )
+
+    def regressor(self, data: mujoco.MjData, nu: np.ndarray, nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The closed form of :func:`reduced_dynamics_analytic`, linear in
+        theta = (m + 2 I_w / r^2, I + 2 I_w b^2 / r^2, m_c d_c, 2 c / r^2, 2 c b^2 / r^2):
+          row v:     v_dot theta_1 - omega^2 theta_3 + v theta_4
+          row omega: omega_dot theta_2 + v omega theta_3 + omega theta_5
+        (the effective mass and yaw inertia include the wheels' spin; m_c d_c = m d).
+        """
+        v, omega = float(nu[0]), float(nu[1])
+        a, alpha = float(nu_dot[0]), float(nu_dot[1])
+        Y = np.array([[a, 0.0, -(omega**2), v, 0.0], [0.0, alpha, v * omega, 0.0, omega]])
+        return Y, np.zeros(2)
+
+    def regressor_truth(self) -> dict[str, float]:
+        p = self.params
+        Mbar, _, _ = reduced_dynamics_analytic(p, Twist(0.0, 0.0))
+        return {"mass": float(Mbar[0, 0]), "yaw_inertia": float(Mbar[1, 1]), "mass_com_offset": p.m_c * p.d_c,
+                "friction_v": 2.0 * p.wheel_damping / p.r**2,
+                "friction_omega": 2.0 * p.wheel_damping * p.b**2 / p.r**2}
 
     def input_map(self) -> np.ndarray:
         return self._B
