@@ -27,6 +27,10 @@ class InnerLoopParams(BaseModel):
         ValueError for a file that cannot be used. Nothing to resolve by default."""
         return self
 
+    def robot_problem(self, robot: str) -> str | None:
+        """Why these parameters cannot drive robot ``robot`` (checked when a scenario loads); None if they can."""
+        return None
+
 
 class InnerLoop(ABC):
     """Maps (v_c, dv_c/dt) and the measured state to actuator inputs, every physics step."""

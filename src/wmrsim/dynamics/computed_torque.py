@@ -76,6 +76,16 @@ class ComputedTorqueParams(InnerLoopParams):
         read_parameters(path)
         return self.model_copy(update={"parameters": str(path)})
 
+    def robot_problem(self, robot: str) -> str | None:
+        if self.parameters is None:
+            return None
+        from wmrsim.identify import read_parameters
+
+        identified = read_parameters(Path(self.parameters)).robot
+        if identified != robot:
+            return f"{self.parameters} identifies robot {identified!r}, not this scenario's {robot!r}"
+        return None
+
 
 def reduced_dynamics_mjcf(
     model: mujoco.MjModel,

@@ -354,8 +354,10 @@ class Robot(ABC):
     #: names of the parameters theta the reduced dynamics are linear in (``regressor``); empty: none
     regressor_names_units: ClassVar[tuple[tuple[str, str], ...]] = ()
 
-    def regressor_names(self) -> tuple[str, ...]:
-        return tuple(name for name, _ in self.regressor_names_units)
+    @classmethod
+    def regressor_names(cls) -> tuple[str, ...]:
+        """Names of theta, in the order of the regressor's columns."""
+        return tuple(name for name, _ in cls.regressor_names_units)
 
     def regressor(self, data: mujoco.MjData, nu: np.ndarray, nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(Y (n_pseudo, p), rest (n_pseudo,)) with Mbar nu_dot + Vbar nu + Fbar = Y theta + rest.
