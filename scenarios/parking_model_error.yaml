@@ -13,8 +13,8 @@ plant: mujoco
 duration: 12.0
 timestep: 0.001
 control_period: 0.01
-start:
-  - [1.8, 0.0, 0.0]
+start:   # four of parking's starts, none straight ahead of the goal (there omega is 0 up to round-off)
+  - [1.2728, 1.2728, 1.5708]
   - [0.0, 1.8, 3.1416]
   - [-1.2728, -1.2728, 0.7854]
   - [1.2728, -1.2728, -2.3562]

@@ -36,10 +36,12 @@ from scipy.signal import butter, filtfilt
 
 from wmrsim.kinematics import Pose
 from wmrsim.robots import ROBOTS
-from wmrsim.robots.base import STEERING_TORQUE, WHEEL_TORQUE, Robot
+from wmrsim.robots.base import STEERING_ANGLE, STEERING_TORQUE, Robot
 from wmrsim.world import build_world
 
 FORMAT = "wmrsim-identified-v1"
+#: velocity scales of the excitation's feedback [m/s, rad/s]: at these speeds it takes 30% of the drive
+FEEDBACK_SCALE = np.array([0.5, 1.5])
 
 
 class Signal(str, Enum):
@@ -94,14 +96,14 @@ def _excitation_inputs(robot: Robot, data: mujoco.MjData, nu: np.ndarray, drive:
     Bbar = S.T @ robot.input_map()
     # pseudo-force wanted: drive minus damping on nu; mapped to inputs through Bbar
     force_scale = np.abs(Bbar) @ (amplitude * limits[:, 1])
-    wanted = force_scale * (drive - 0.3 * nu / np.array([0.5, 1.5])[: len(nu)])
-    kinds = robot.input_kinds
-    steer = np.array([k == STEERING_TORQUE for k in kinds])
+    wanted = force_scale * (drive - 0.3 * nu / FEEDBACK_SCALE[: len(nu)])
+    kinds = np.array(robot.input_kinds)
+    steer = (kinds == STEERING_TORQUE) | (kinds == STEERING_ANGLE)
     inputs = np.zeros(robot.nu)
-    if steer.any():  # the car: drive torque from row 0, steering held straight by a PD
+    if steer.any():  # the car: drive torque from row 0, steering held straight (a PD, or the servo at 0)
         inputs[~steer] = wanted[0] / Bbar[0, ~steer].sum()
-        phi = robot.positions(data)
-        inputs[steer] = -1.0 * phi - 0.06 * nu[1]
+        torque = kinds == STEERING_TORQUE
+        inputs[torque] = -1.0 * robot.positions(data) - 0.06 * nu[1]
     else:
         inputs = np.linalg.solve(Bbar, wanted)
     return np.clip(inputs, limits[:, 0], limits[:, 1])
@@ -236,4 +238,4 @@ def format_report(result: Identified) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Identified", "Signal", "format_report", "identify", "read_parameters", "write_parameters", "WHEEL_TORQUE"]
+__all__ = ["Identified", "Signal", "format_report", "identify", "read_parameters", "write_parameters"]
