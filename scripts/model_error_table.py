@@ -65,12 +65,15 @@ def markdown(name: str, summary: dict, metrics: list[str]) -> str:
     units = {m: (s, u) for m, s, u in METRICS}
     head = ["model error"] + [f"{m} [{units[m][1]}] {loop}" for m in metrics for loop in LOOPS]
     lines = [f"### {name}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    keys = sorted({(p, pct) for (_, p, pct) in summary if p != "none"}, key=lambda k: (k[0], k[1]))
+    keys = [("none", 0.0)] + sorted({(p, pct) for (_, p, pct) in summary if p != "none"}, key=lambda k: (k[0], k[1]))
     for param, pct in keys:
-        cells = [f"{param} {pct:+.0f}%"]
+        cells = ["none (true model)" if param == "none" else f"{param} {pct:+.0f}%"]
         for m in metrics:
             scale = units[m][0]
             for loop in LOOPS:
+                if param == "none" and loop == "CT wrong":
+                    cells.append("-")
+                    continue
                 key = (loop, "none", 0.0) if loop == "CT true" else (loop, param, pct)
                 value = summary.get(key, {}).get(m, math.nan)
                 cells.append(f"{scale * value:.3g}")
@@ -86,8 +89,9 @@ def plot(named: list[tuple[str, dict, list[str]]], path: Path) -> None:
 
     units = {m: (s, u) for m, s, u in METRICS}
     fig, axes = plt.subplots(len(named), 2, figsize=(10, 3.6 * len(named)), squeeze=False)
+    # one panel row per results file, one column per swept parameter; the first metric of the file
     for row, (name, summary, metrics) in enumerate(named):
-        metric = "kinematic_deviation" if "kinematic_deviation" in metrics else metrics[0]
+        metric = metrics[0]
         scale, unit = units[metric]
         for col, param in enumerate(("mass", "yaw_inertia")):
             ax = axes[row][col]
@@ -113,6 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("results", nargs="+", type=Path)
     parser.add_argument("-o", "--output", type=Path, help="folder for model_error.md and .png")
+    parser.add_argument("--metrics", nargs="+", choices=[m for m, _, _ in METRICS],
+                        help="metrics to tabulate (default: every one the results have)")
     args = parser.parse_args(argv)
     out = args.output or args.results[0].parent
     out.mkdir(parents=True, exist_ok=True)
@@ -120,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     for path in args.results:
         rows = read(path)
         summary, metrics = summarize(rows)
+        if args.metrics:
+            metrics = [m for m in metrics if m in args.metrics]
         name = path.stem
         named.append((name, summary, metrics))
         texts.append(markdown(name, summary, metrics))
