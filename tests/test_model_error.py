@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+import yaml
 
 import wmrsim
 from wmrsim.dynamics.computed_torque import ComputedTorque, ComputedTorqueParams, reduced_dynamics_mjcf
@@ -128,10 +129,19 @@ def test_bad_model_error_names_the_key(bad, where):
     assert "inner_loop.model_error" in str(err.value) and where in str(err.value)
 
 
-def test_a_diff_drive_has_no_wheelbase_to_get_wrong():
+def test_a_diff_drive_has_no_wheelbase_to_get_wrong(tmp_path, capsys):
     world = _world("diffdrive")
     with pytest.raises(ValueError, match="no wheelbase"):
         world.robot.perturbed(world.model, ModelError(wheelbase=1.1))
+    # refused when the scenario loads (exit 2, the key named), not in the middle of a run
+    from wmrsim.cli import main
+
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({**SCENARIO, "inner_loop": {"type": "computed_torque",
+                                                               "model_error": {"wheelbase": 1.1}}}))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "inner_loop" in err and "no wheelbase" in err and str(path) in err
 
 
 SCENARIO = {

@@ -401,7 +401,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
     if inner_loop is not None and top.robot in ROBOTS:
         problem = inner_loop.params.robot_problem(top.robot)
         if problem is not None:
-            problems.append(("inner_loop.parameters", problem))
+            problems.append(("inner_loop", problem))
     if controller is not None and task is not None:
         wanted = CONTROLLERS.get(controller.type).task_types
         if wanted is not None and task.type not in wanted:

@@ -77,13 +77,22 @@ class ComputedTorqueParams(InnerLoopParams):
         return self.model_copy(update={"parameters": str(path)})
 
     def robot_problem(self, robot: str) -> str | None:
+        if self.model_error is not None and self.model_error.named:
+            from wmrsim.robots import ROBOTS  # lazily: a world is compiled only for a model error
+            from wmrsim.world import build_world
+
+            world = build_world(ROBOTS.get(robot)(), Pose(0.0, 0.0, 0.0), timestep=0.001)
+            try:
+                world.robot.perturbed(world.model, self.model_error)
+            except ValueError as exc:
+                return str(exc)
         if self.parameters is None:
             return None
         from wmrsim.identify import read_parameters
 
         identified = read_parameters(Path(self.parameters)).robot
         if identified != robot:
-            return f"{self.parameters} identifies robot {identified!r}, not this scenario's {robot!r}"
+            return f"parameters: {self.parameters} identifies robot {identified!r}, not this scenario's {robot!r}"
         return None
 
 
