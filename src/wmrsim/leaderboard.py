@@ -350,22 +350,11 @@ def _execute(jobs: list[tuple[Scenario, int]], *, workers: int, backend: str, ad
     if backend not in ("local", "ray"):
         raise LeaderboardError(f"unknown backend {backend!r}; expected local or ray")
     if backend == "ray":
-        try:
-            import ray
-        except ImportError:
-            raise LeaderboardError("the ray backend needs Ray: pip install 'wmrsim[ray]'") from None
-        started = not ray.is_initialized()
-        if started:
-            options: dict[str, Any] = {"address": address, "include_dashboard": False, "log_to_driver": False}
-            if address is None:
-                options["num_cpus"] = workers
-            ray.init(**options)
-        try:
+        from wmrsim.parallel import ray_session
+
+        with ray_session(address=address, workers=workers, error=LeaderboardError) as ray:
             task = ray.remote(num_cpus=1, max_retries=0)(run_entry_case)
             return ray.get([task.remote(s, i) for s, i in jobs])
-        finally:
-            if started:
-                ray.shutdown()
     if workers == 1 or len(jobs) <= 1:
         return [run_entry_case(s, i) for s, i in jobs]
     from wmrsim.parallel import process_pool

@@ -1,4 +1,4 @@
-"""Local process pools for running cases in parallel (bench and sweep).
+"""Running cases in parallel: local process pools (bench, sweep, leaderboard) and a Ray session.
 
 Workers come from a ``forkserver`` whose server process has already imported the simulator, so
 each worker starts in milliseconds without inheriting the parent's threads (a Ray client, a
@@ -7,9 +7,12 @@ progress bar) the way a plain ``fork`` would. Each task is one case: a (Scenario
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 
 def default_workers() -> int:
@@ -30,3 +33,25 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     else:
         context = multiprocessing.get_context("spawn")
     return ProcessPoolExecutor(max_workers=workers, mp_context=context)
+
+
+@contextlib.contextmanager
+def ray_session(*, address: str | None, workers: int | None, error: type[Exception]) -> Iterator[Any]:
+    """The ``ray`` module, initialized: ``ray.init()`` starts a local instance with ``workers`` CPUs
+    unless ``address`` names a cluster, and is shut down afterwards (a session already running is
+    used as it is). Without Ray, raises ``error`` naming the extra to install."""
+    try:
+        import ray
+    except ImportError:
+        raise error("the ray backend needs Ray: pip install 'wmrsim[ray]'") from None
+    started = not ray.is_initialized()
+    if started:
+        options: dict[str, Any] = {"address": address, "include_dashboard": False, "log_to_driver": False}
+        if address is None and workers is not None:
+            options["num_cpus"] = workers
+        ray.init(**options)
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()

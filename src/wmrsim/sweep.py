@@ -466,17 +466,9 @@ def _run_isolated(case: Case) -> dict[str, Any]:
 
 def _run_ray(todo: list[Case], writer: _Writer, workers: int | None, address: str | None) -> None:
     """Ray tasks, one per case; ``ray.init()`` starts a local instance unless ``address`` names a cluster."""
-    try:
-        import ray
-    except ImportError:
-        raise SweepError("the ray backend needs Ray: pip install 'wmrsim[ray]'") from None
-    started = not ray.is_initialized()
-    if started:
-        options: dict[str, Any] = {"address": address, "include_dashboard": False, "log_to_driver": False}
-        if address is None and workers is not None:
-            options["num_cpus"] = workers
-        ray.init(**options)
-    try:
+    from wmrsim.parallel import ray_session
+
+    with ray_session(address=address, workers=workers, error=SweepError) as ray:
         task = ray.remote(num_cpus=1, max_retries=0)(run_one)
         pending = {task.remote(case.scenario, case.start, case.task_case): case for case in todo}
         while pending:
@@ -488,9 +480,6 @@ def _run_ray(todo: list[Case], writer: _Writer, workers: int | None, address: st
                 except ray.exceptions.RayError as exc:
                     outcome = _crashed_outcome(f"ray task failed: {type(exc).__name__}: {str(exc).splitlines()[0]}")
                 writer.write(case, outcome)
-    finally:
-        if started:
-            ray.shutdown()
 
 
 @dataclass(frozen=True)
