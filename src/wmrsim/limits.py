@@ -115,32 +115,48 @@ class CommandShaper:
 
     def __init__(self, limits: CommandLimits, *, steps_per_update: int, dt: float) -> None:
         self.limits, self.steps_per_update, self.dt = limits, steps_per_update, dt
-        self.command = self._from = self._target = Twist(0.0, 0.0)
+        #: the command v_c [m/s], omega_c [rad/s] (floats: the runner's hot path reads these)
+        self.v = self.omega = 0.0
+        self._from = self._target = (0.0, 0.0)
         self._step = 0
         #: True while the last target broke the curvature bound (clipped): counts as saturation
         self.curvature_saturated = False
         #: True when the speed-profile limits held the last step's v back (profile limits only)
         self.profile_saturated = False
         self._accel = 0.0
+        self._profile = limits.profile_limited
+        self._dv_max, self._dw_max = limits.a_max * dt, limits.alpha_max * dt
+
+    @property
+    def command(self) -> Twist:
+        """The current command v_c."""
+        return Twist(self.v, self.omega)
 
     def set_target(self, twist: Twist) -> None:
         """A new controller output: saturated, then approached over the next control period."""
         self.curvature_saturated = self.limits.curvature_exceeded(twist)
-        self._target = self.limits.saturate(twist)
-        self._from, self._step = self.command, 0
+        self._target = tuple(self.limits.saturate(twist))
+        self._from, self._step = (self.v, self.omega), 0
 
     def step(self) -> Twist:
         """Advance one physics step; returns dv_c/dt [m/s^2, rad/s^2] over it (``command`` is v_c)."""
+        return Twist(*self.advance())
+
+    def advance(self) -> tuple[float, float]:
+        """:meth:`step` in plain floats: (dv_c/dt, domega_c/dt) over the step; ``v``, ``omega`` are v_c."""
         self._step += 1
         fraction = self._step / self.steps_per_update
-        start, target = self._from, self._target
-        desired = target if fraction >= 1.0 else Twist(
-            start.v + fraction * (target.v - start.v), start.omega + fraction * (target.omega - start.omega)
-        )
-        previous = self.command
-        if self.limits.profile_limited:
-            self.command, self.profile_saturated = self.limits.profile_limit(desired, previous, self._accel, self.dt)
-            self._accel = (self.command.v - previous.v) / self.dt
-        else:
-            self.command = self.limits.rate_limit(desired, self.command, self.dt)
-        return Twist((self.command.v - previous.v) / self.dt, (self.command.omega - previous.omega) / self.dt)
+        (v0, w0), (v1, w1) = self._from, self._target
+        if fraction < 1.0:
+            v1, w1 = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+        pv, pw = self.v, self.omega
+        dt = self.dt
+        if self._profile:
+            command, self.profile_saturated = self.limits.profile_limit(Twist(v1, w1), Twist(pv, pw), self._accel, dt)
+            self.v, self.omega = command
+            self._accel = (self.v - pv) / dt
+        else:  # CommandLimits.rate_limit, inlined
+            dv, dw = v1 - pv, w1 - pw
+            scale = max(abs(dv) / self._dv_max, abs(dw) / self._dw_max, 1.0)
+            self.v, self.omega = pv + dv / scale, pw + dw / scale
+        return (self.v - pv) / dt, (self.omega - pw) / dt

@@ -2,6 +2,7 @@
 
 Each physics step the runner calls ``sense`` (measure the state, or say why it diverged), then
 ``actuate`` with the shaped command (inputs, clipping, joint rates), records, then ``advance``.
+This runs every physics step, so both work in plain floats and lists, not small numpy arrays.
 
 - :class:`MuJoCoPlant`: ``mj_step1`` (positions, velocities, M, bias of the current state), the
   robot's readout, the inner loop's inputs clipped to their limits, ``mj_step2``.
@@ -14,7 +15,6 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -36,16 +36,6 @@ _BAD_STATE_WARNINGS = [
 ]
 
 
-@dataclass
-class Actuation:
-    """What one step applied: torques [N m] per actuator (recorded and scored), whether any input
-    or the command was limited, and the actuated joints' rates [rad/s]."""
-
-    torques: np.ndarray
-    saturated: bool
-    joint_rates: np.ndarray
-
-
 class PlantDiverged(Exception):
     """The plant's state is unusable (``reason``); ``steps_done`` steps were recorded."""
 
@@ -55,27 +45,45 @@ class PlantDiverged(Exception):
 
 
 class SimPlant(ABC):
-    """A plant the runner steps: holds the measured pose, twist and lateral (sideways) velocity of P."""
+    """A plant the runner steps. After :meth:`sense` it holds the measured state of P as floats:
+    ``x``, ``y`` [m], ``theta`` [rad], ``v`` [m/s], ``omega`` [rad/s] and the sideways velocity
+    ``lateral`` [m/s] (``pose`` and ``twist`` give them as a Pose and a Twist)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, start: Pose) -> None:
         self.model, self.data, self.robot = model, data, robot
-        self.pose, self.twist, self.lateral = start, Twist(0.0, 0.0), 0.0
+        self.x, self.y, self.theta = start
+        self.v = self.omega = self.lateral = 0.0
+
+    @property
+    def pose(self) -> Pose:
+        return Pose(self.x, self.y, self.theta)
+
+    @property
+    def twist(self) -> Twist:
+        return Twist(self.v, self.omega)
 
     @abstractmethod
     def sense(self) -> str | None:
         """Measure the state at the start of the step; the reason it diverged, or None."""
 
     @abstractmethod
-    def actuate(self, command: Twist, rate: Twist, command_limited: bool) -> Actuation:
-        """Apply the command (v_c, with dv_c/dt ``rate``); raises :class:`PlantDiverged`."""
+    def actuate(self, v_c: float, omega_c: float, dv_c: float, domega_c: float,
+                command_limited: bool) -> tuple[list[float], bool, list[float]]:
+        """Apply the command v_c = (v_c, omega_c) with rate (dv_c, domega_c); returns the torques [N m]
+        per actuator (recorded and scored), whether any input or the command was limited, and the
+        actuated joints' rates [rad/s]. Raises :class:`PlantDiverged`."""
 
     @abstractmethod
-    def advance(self, command: Twist, dt: float) -> None:
+    def advance(self, dt: float) -> None:
         """Move to the next step; raises :class:`PlantDiverged` when the simulator reset itself."""
 
 
 class MuJoCoPlant(SimPlant):
-    """Rigid-body dynamics: the inner loop's inputs drive MuJoCo."""
+    """Rigid-body dynamics: the inner loop's inputs drive MuJoCo.
+
+    Names and views are resolved once; each step reads qpos and qvel once (``q``, ``qd``: lists
+    the inner loop reads too) and works in plain floats, since this runs every physics step.
+    """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, start: Pose, *,
                  inner: InnerLoop, input_limits: np.ndarray, limits: CommandLimits,
@@ -83,79 +91,113 @@ class MuJoCoPlant(SimPlant):
                  pushes: Pushes | None = None) -> None:
         super().__init__(model, data, robot, start)
         self.inner, self.limits = inner, limits
-        self.low, self.high = input_limits[:, 0], input_limits[:, 1]
+        self.low, self.high = input_limits[:, 0].tolist(), input_limits[:, 1].tolist()
         #: optional realism (docs/robustness.md): motor dynamics, floor friction per region, pushes
         self.motor, self.friction, self.pushes = motor, friction, pushes
+        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
+        self._base_xmat = data.xmat[robot.base_body_id]
+        self._free_qpos, self._free_dof = robot.free_qpos, robot.free_dof
+        self._runaway = (RUNAWAY_FACTOR * limits.v_max, RUNAWAY_FACTOR * limits.omega_max)
+        #: robots whose recorded torque is not the input itself (a position servo's)
+        self._mapped_torques = type(robot).input_torques is not Robot.input_torques
+        self.q: list[float] = []
+        self.qd: list[float] = []
 
     def sense(self) -> str | None:
         if self.friction is not None:  # the wheels' friction where they stand, before the contacts
             self.friction.update_from(self.data)
         mujoco.mj_step1(self.model, self.data)
-        robot = self.robot
-        self.pose = robot.pose(self.data)
-        forward, self.lateral, yaw_rate = robot.body_velocity(self.data, self.pose)
-        self.twist = Twist(forward, yaw_rate)
-        return self._state_problem()
-
-    def _state_problem(self) -> str | None:
-        """Why the MuJoCo state counts as diverged (NaN, tipped over, runaway), or None."""
-        pose, twist, limits = self.pose, self.twist, self.limits
-        if not math.isfinite(twist.v + twist.omega + pose.x + pose.y + pose.theta):
+        q = self.q = self._qpos.tolist()
+        qd = self.qd = self._qvel.tolist()
+        a, d = self._free_qpos, self._free_dof
+        w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
+        theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))  # Robot.pose
+        c, s = math.cos(theta), math.sin(theta)
+        vx, vy = qd[d], qd[d + 1]
+        self.x, self.y, self.theta = q[a], q[a + 1], theta
+        v, omega = self.v, self.omega = c * vx + s * vy, qd[d + 5]  # Robot.body_velocity
+        self.lateral = -s * vx + c * vy
+        if not math.isfinite(v + omega + q[a] + q[a + 1] + theta):
             return "state is not finite (NaN or inf)"
-        if not self.robot.is_upright(self.data):
+        if not self._base_xmat[8] >= 0.5:  # Robot.is_upright
             return "robot tipped over (base tilted more than 60 degrees)"
-        if abs(twist.v) > RUNAWAY_FACTOR * limits.v_max or abs(twist.omega) > RUNAWAY_FACTOR * limits.omega_max:
-            return (f"runaway state (v={twist.v:.3g} m/s, omega={twist.omega:.3g} rad/s beyond "
+        v_max, omega_max = self._runaway
+        if abs(v) > v_max or abs(omega) > omega_max:
+            return (f"runaway state (v={v:.3g} m/s, omega={omega:.3g} rad/s beyond "
                     f"{RUNAWAY_FACTOR:g}x the limits)")
         return None
 
-    def actuate(self, command: Twist, rate: Twist, command_limited: bool) -> Actuation:
-        raw = self.inner.inputs(command, rate, self.twist, self.pose)
-        if not math.isfinite(float(np.sum(raw))):
-            raise PlantDiverged(f"inner loop returned non-finite inputs {raw.tolist()}")
-        tau = np.clip(raw, self.low, self.high)
-        saturated = command_limited or not np.array_equal(tau, raw)
+    def actuate(self, v_c: float, omega_c: float, dv_c: float, domega_c: float,
+                command_limited: bool) -> tuple[list[float], bool, list[float]]:
+        raw = self.inner.step_inputs(v_c, omega_c, dv_c, domega_c, self)
+        if not math.isfinite(sum(raw)):
+            raise PlantDiverged(f"inner loop returned non-finite inputs {list(raw)}")
+        tau = [min(max(u, lo), hi) for u, lo, hi in zip(raw, self.low, self.high)]
+        saturated = command_limited or tau != raw
+        rates = self.robot.rates(self.qd)
         if self.motor is not None:
-            tau, clipped = self.motor.apply(tau, self.robot.joint_rates(self.data))
-            saturated = saturated or clipped
-        self.data.ctrl[:] = tau
-        return Actuation(self.robot.input_torques(self.data, tau), saturated, self.robot.joint_rates(self.data))
+            delivered, clipped = self.motor.apply(np.array(tau), np.array(rates))
+            tau, saturated = delivered.tolist(), saturated or clipped
+        self._ctrl[:] = tau
+        if self._mapped_torques:
+            return self.robot.input_torques(self.data, np.array(tau)).tolist(), saturated, rates
+        return tau, saturated, rates
 
-    def advance(self, command: Twist, dt: float) -> None:
-        t = self.data.time
+    def advance(self, dt: float) -> None:
+        data = self.data
+        t = data.time
         if self.pushes is not None:
-            self.pushes.apply(self.data, t)
-        mujoco.mj_step2(self.model, self.data)
-        if self.data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
-            bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if self.data.warning[w].number > 0)
+            self.pushes.apply(data, t)
+        mujoco.mj_step2(self.model, data)
+        if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
+            bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0)
             raise PlantDiverged(f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it", advanced=True)
 
 
 class KinematicPlant(SimPlant):
-    """Perfect velocity tracking: q' = S(q) nu_c, integrated exactly; no actuator inputs."""
+    """Perfect velocity tracking: q' = S(q) nu_c, integrated exactly; no actuator inputs.
+
+    ``pose_only``: keep only the pose of P (the kinematic twin of a MuJoCo run, which scores its
+    path alone): ``data.qpos`` and the joint rates are then not kept (zeros). A world with free
+    bodies (a ball) always steps them.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, start: Pose, *,
+                 pose_only: bool = False) -> None:
+        super().__init__(model, data, robot, start)
+        self._pose, self._twist = start, Twist(0.0, 0.0)
+        self.pose_only = pose_only
+        self._zeros = [0.0] * model.nu
+        self._maps_twist = type(robot).kinematic_twist is not Robot.kinematic_twist
 
     def sense(self) -> str | None:
         return None
 
-    def actuate(self, command: Twist, rate: Twist, command_limited: bool) -> Actuation:
+    def actuate(self, v_c: float, omega_c: float, dv_c: float, domega_c: float,
+                command_limited: bool) -> tuple[list[float], bool, list[float]]:
         robot = self.robot
-        self.twist = robot.kinematic_twist(command)  # the robot moves at the mapped v_c over [t, t + dt]
-        qvel = robot.velocity_map(self.data, self.pose) @ robot.kinematic_pseudo_velocity(command)
-        rates = robot.actuator_rates(qvel)
-        return Actuation(np.zeros(self.model.nu), command_limited, rates)
+        command = Twist(v_c, omega_c)
+        # the robot moves at the mapped v_c over [t, t + dt]
+        twist = self._twist = robot.kinematic_twist(command) if self._maps_twist else command
+        self.v, self.omega = twist
+        if self.pose_only and not len(self.world_v):
+            return self._zeros, command_limited, self._zeros
+        qvel = robot.velocity_map(self.data, self._pose) @ robot.kinematic_pseudo_velocity(command)
+        return self._zeros, command_limited, robot.actuator_rates(qvel).tolist()
 
     #: qpos and qvel indices of the task's free bodies (a ball), which stay physical: set by the runner
     world_q: np.ndarray = np.zeros(0, dtype=int)
     world_v: np.ndarray = np.zeros(0, dtype=int)
 
-    def advance(self, command: Twist, dt: float) -> None:
-        self.pose = self.robot.integrate(self.pose, self.twist, dt)
+    def advance(self, dt: float) -> None:
+        pose = self._pose = self.robot.integrate(self._pose, self._twist, dt)
+        self.x, self.y, self.theta = pose
         if len(self.world_v):  # step the physics for the free bodies, then put the robot back
             robot_q = self.data.qpos.copy()
             mujoco.mj_step(self.model, self.data)
             moved_q, moved_v = self.data.qpos[self.world_q], self.data.qvel[self.world_v]
             self.data.qpos[:] = robot_q
-            self.robot.set_kinematic_state(self.data, self.pose, self.twist, dt)
+            self.robot.set_kinematic_state(self.data, pose, self._twist, dt)
             self.data.qpos[self.world_q], self.data.qvel[self.world_v] = moved_q, moved_v
-        else:
-            self.robot.set_kinematic_state(self.data, self.pose, self.twist, dt)
+        elif not self.pose_only:
+            self.robot.set_kinematic_state(self.data, pose, self._twist, dt)

@@ -25,7 +25,7 @@ from wmrsim.dynamics import INNER_LOOPS, InnerLoop
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandShaper
 from wmrsim.robots import ROBOTS
-from wmrsim.robots.base import WHEEL_TORQUE
+from wmrsim.robots.base import WHEEL_TORQUE, Robot
 from wmrsim.scenario import Plant, Scenario
 from wmrsim.sensing import DelayLine, Odometer
 from wmrsim.tasks import TASKS, Task
@@ -129,10 +129,13 @@ def make_task(scenario: Scenario, case: int = 0) -> Task:
 
 
 def simulate(
-    scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0
+    scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0, pose_only: bool = False
 ) -> tuple[Trajectory, Diverged | None]:
-    """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence."""
-    loop = ClosedLoop(scenario, start, plant=plant, case=case)
+    """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence.
+
+    ``pose_only`` (kinematic plant only): record the pose, not the joints (the kinematic twin).
+    """
+    loop = ClosedLoop(scenario, start, plant=plant, case=case, pose_only=pose_only)
     while not loop.done:
         obs = loop.observe()
         if obs is not None:
@@ -161,7 +164,7 @@ class ClosedLoop:
     """
 
     def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0,
-                 inner: InnerLoop | None = None) -> None:
+                 inner: InnerLoop | None = None, pose_only: bool = False) -> None:
         plant = plant or scenario.plant
         self.scenario, self.start, self.plant, self.case = scenario, start, plant, case
         self.task = task = make_task(scenario, case)
@@ -197,7 +200,7 @@ class ClosedLoop:
         self.inner = inner
         input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
         self.sim: SimPlant = (
-            KinematicPlant(model, data, robot, start) if kinematic else
+            KinematicPlant(model, data, robot, start, pose_only=pose_only) if kinematic else
             MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits,
                         **self._realism(scenario, model, robot, input_limits)))
         if kinematic:
@@ -206,8 +209,15 @@ class ClosedLoop:
         self.dt = dt = scenario.timestep
         self.n_steps = round(scenario.duration / dt)
         self.every = scenario.steps_per_control
-        self.trajectory = Trajectory.allocate(self.n_steps + 1, nq=model.nq, input_names=input_names,
-                                              input_limits=robot.torque_limits(input_limits), dt=dt)
+        self._trajectory = Trajectory.allocate(self.n_steps + 1, nq=model.nq, input_names=input_names,
+                                               input_limits=robot.torque_limits(input_limits), dt=dt)
+        # each step appends its row here (cheaper than writing a dozen arrays); flushed on reading
+        self._rows: list[tuple] = []
+        self._inputs: list[list[float]] = []
+        self._rates: list[list[float]] = []
+        self._flushed = 0
+        self._record_qpos = not (kinematic and pose_only) or len(self.sim.world_v) > 0
+        self._map_command = robot.update_command if type(robot).update_command is not Robot.update_command else None
         self.shaper = CommandShaper(limits, steps_per_update=self.every, dt=dt)
         # what the controller senses (docs/robustness.md): the odometry estimate, the delays
         self.odometer = (Odometer(scenario.sensing, robot, data, start, period=scenario.control_period, case=case)
@@ -236,6 +246,30 @@ class ClosedLoop:
     def t(self) -> float:
         """Simulated time of the current step [s]."""
         return self.step * self.dt
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """The recorded trajectory so far (rows up to the current step)."""
+        self._flush()
+        return self._trajectory
+
+    def _flush(self) -> None:
+        """Write the rows recorded since the last flush into the trajectory's arrays."""
+        rows = self._rows
+        if not rows:
+            return
+        traj, a = self._trajectory, self._flushed
+        b = a + len(rows)
+        table = np.array(rows, dtype=float)
+        for k, name in enumerate(("t", "x", "y", "theta", "v", "omega", "lateral_velocity", "v_cmd", "omega_cmd")):
+            getattr(traj, name)[a:b] = table[:, k]
+        traj.saturated[a:b] = table[:, 9] != 0.0
+        traj.inputs[a:b] = self._inputs
+        traj.joint_rates[a:b] = self._rates
+        self._flushed = b
+        rows.clear()
+        self._inputs.clear()
+        self._rates.clear()
 
     def _diverge(self, reason: str, t: float, steps: int) -> None:
         self.trajectory.truncate(steps)
@@ -271,36 +305,39 @@ class ClosedLoop:
         if self.command_delay is not None:  # the inner loop gets the command of delay periods ago
             raw_command = self.command_delay.push(raw_command)
         self.shaper.set_target(raw_command)
-        sim, robot, shaper, traj, data, dt = self.sim, self.robot, self.shaper, self.trajectory, self.data, self.dt
+        sim, shaper, dt, n_steps = self.sim, self.shaper, self.dt, self.n_steps
+        sense, actuate, advance, shape, map_command = sim.sense, sim.actuate, sim.advance, shaper.advance, self._map_command
+        record, record_inputs, record_rates = self._rows.append, self._inputs.append, self._rates.append
+        qpos_rows, qpos = (self._trajectory.qpos, self.data.qpos) if self._record_qpos else (None, None)
+        estimate, odometer = self._estimate, self.odometer
         for _ in range(self.every):
             if i != self.step:  # the first step was sensed by observe()
-                problem = sim.sense()
+                problem = sense()
                 if problem is not None:
                     self._diverge(problem, t, i)
                     return
-            rate = shaper.step()
-            command = shaper.command
-            command_limited = robot.update_command(command, dt) or shaper.curvature_saturated
+            dv_c, domega_c = shape()
+            v_c, omega_c = shaper.v, shaper.omega
+            limited = shaper.curvature_saturated
+            if map_command is not None:  # the robot's command map (a car's steering angle)
+                limited = map_command(Twist(v_c, omega_c), dt) or limited
             try:
-                applied = sim.actuate(command, rate, command_limited)
+                torques, saturated, rates = actuate(v_c, omega_c, dv_c, domega_c, limited)
             except PlantDiverged as exc:
                 self._diverge(exc.reason, t, i)
                 return
-            pose, twist = sim.pose, sim.twist
-            traj.saturated[i] = applied.saturated
-            traj.joint_rates[i] = applied.joint_rates
-            traj.qpos[i] = data.qpos
-            traj.t[i], traj.x[i], traj.y[i], traj.theta[i] = t, pose.x, pose.y, pose.theta
-            traj.v[i], traj.omega[i], traj.lateral_velocity[i] = twist.v, twist.omega, sim.lateral
-            traj.v_cmd[i], traj.omega_cmd[i] = command
-            traj.inputs[i] = applied.torques
-            if self._estimate is not None:
-                self._estimate[i] = self.odometer.pose
-            if i == self.n_steps:
+            record((t, sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral, v_c, omega_c, saturated))
+            record_inputs(torques)
+            record_rates(rates)
+            if qpos_rows is not None:
+                qpos_rows[i] = qpos
+            if estimate is not None:
+                estimate[i] = odometer.pose
+            if i == n_steps:
                 self.step, self.done = i, True
                 return
             try:
-                sim.advance(command, dt)
+                advance(dt)
             except PlantDiverged as exc:
                 self._diverge(exc.reason, t + dt, i + 1)
                 return
@@ -342,7 +379,7 @@ def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Dive
     twin_time = 0.0
     if scenario.plant is Plant.mujoco:
         twin_began = time.perf_counter()
-        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case)
+        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case, pose_only=True)
         traj.kinematic = np.column_stack([twin.x, twin.y])
         twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps

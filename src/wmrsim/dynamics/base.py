@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
@@ -61,3 +61,14 @@ class InnerLoop(ABC):
 
         ``data`` holds the current positions and velocities (after mj_step1).
         """
+
+    def step_inputs(self, v_c: float, omega_c: float, dv_c: float, domega_c: float, plant: Any) -> list[float]:
+        """:meth:`inputs` in plain floats, as the runner calls it every physics step: the command
+        (v_c, omega_c) [m/s, rad/s] and its rate; ``plant`` (a ``wmrsim.plants.MuJoCoPlant``)
+        holds the measured state (``pose``, ``twist``; ``q``, ``qd``: qpos and qvel as lists).
+
+        The default calls :meth:`inputs`; loops on the hot path override it with scalar code.
+        """
+        return np.asarray(self.inputs(Twist(v_c, omega_c), Twist(dv_c, domega_c), plant.twist, plant.pose),
+                          dtype=float).tolist()
+

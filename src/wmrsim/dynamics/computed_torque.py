@@ -22,8 +22,10 @@ adapter's regressor Y (``Robot.regressor``) and the identified theta.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -33,6 +35,9 @@ from wmrsim.dynamics.base import INNER_LOOPS, InnerLoop, InnerLoopParams
 from wmrsim.dynamics.model_error import ModelError
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.robots.base import Robot
+
+if TYPE_CHECKING:
+    from wmrsim.plants import MuJoCoPlant
 
 
 class ModelSource(str, Enum):
@@ -121,6 +126,22 @@ def reduced_dynamics_mjcf(
     return Mbar, bias, S.T @ robot.input_map()
 
 
+@dataclass
+class _SparseModel:
+    """What :meth:`ComputedTorque.step_inputs` resolves once per case: the dofs S touches, buffers
+    for qacc and M qacc, views of MuJoCo's bias and passive forces, B per input on those dofs, the
+    servo input's index (-1: none)."""
+
+    dofs: tuple[int, ...]
+    dof_index: np.ndarray
+    acc: np.ndarray
+    Ma: np.ndarray
+    bias: np.ndarray
+    passive: np.ndarray
+    B: list[list[tuple[int, float]]]
+    servo: int
+
+
 @INNER_LOOPS.register("computed_torque")
 class ComputedTorque(InnerLoop):
     """Model-based velocity tracking: computed torque on the reduced dynamics (Fierro & Lewis 1997)."""
@@ -157,6 +178,22 @@ class ComputedTorque(InnerLoop):
                                  f"{identified.robot!r}, not {robot.name!r}")
             names = robot.regressor_names()
             self._theta = np.array([identified.parameters[n] for n in names])
+        self._reset_sparse(model, data, robot)
+
+    def _reset_sparse(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
+        """Set up :meth:`step_inputs`: the exact MJCF model in plain floats, or None (the array path)."""
+        self._sparse = None
+        if (self.params.model is not ModelSource.mjcf or self._perturbed or model.nu != 2
+                or type(self)._force is not ComputedTorque._force):
+            return
+        dofs = robot.map_dofs
+        B = robot.input_map()
+        servo, _ = robot.servo_inputs()
+        self._sparse = _SparseModel(
+            dofs=dofs, dof_index=np.array(dofs, dtype=int), acc=np.zeros(model.nv), Ma=np.zeros(model.nv),
+            bias=data.qfrc_bias, passive=data.qfrc_passive,
+            B=[[(k, float(B[dof, a])) for k, dof in enumerate(dofs) if B[dof, a] != 0.0] for a in range(model.nu)],
+            servo=int(servo[0]) if len(servo) else -1)
 
     def _model_state(self) -> mujoco.MjData:
         """The perturbed model's MjData at the plant's state (positions and velocities copied)."""
@@ -184,6 +221,62 @@ class ComputedTorque(InnerLoop):
         else:
             Mbar, bias, Bbar = reduced_dynamics_mjcf(self.model, self.data, self.robot, nu, pose=pose, M=self._M)
         return Mbar @ u, bias, Bbar
+
+    def step_inputs(self, v_c: float, omega_c: float, dv_c: float, domega_c: float, plant: "MuJoCoPlant") -> list[float]:
+        """:meth:`inputs` in plain floats, for the runner's hot path (``model: mjcf``, two inputs).
+
+        The generalized force is formed as S^T (M (S u + S_dot nu) + c - passive), the same
+        Mbar u + Vbar nu + Fbar with one sparse M-vector product (``mj_mulM``) in place of the
+        dense S^T M S: S is nonzero only on the robot's ``map_dofs``. Other models take the array path.
+        """
+        if self._sparse is None:
+            return super().step_inputs(v_c, omega_c, dv_c, domega_c, plant)
+        force, Bbar, _ = self._sparse_terms(v_c, omega_c, dv_c, domega_c, plant)
+        return self._solve(force, Bbar)
+
+    def _sparse_terms(self, v_c: float, omega_c: float, dv_c: float, domega_c: float, plant: "MuJoCoPlant"
+                      ) -> tuple[tuple[float, float], tuple[float, float, float, float], tuple[float, float]]:
+        """(Mbar u + Vbar nu + Fbar, Bbar as (b00, b01, b10, b11), nu_c) at the current state, in floats."""
+        sparse, robot, data, q = self._sparse, self.robot, self.data, plant.q
+        t0, t1, r0, r1 = robot.nu_target(v_c, omega_c, dv_c, domega_c)
+        n0, n1 = robot.measured_nu(data, plant.qd, plant.v, plant.omega)
+        angle = robot.angle_target(data, q)
+        if angle is not None:  # an angle target: track its rate plus k_position times its error
+            index, target, measured = angle
+            if index:
+                t1 += self.params.k_position * (target - measured)
+            else:
+                t0 += self.params.k_position * (target - measured)
+        u0 = r0 + self.params.k_v * (t0 - n0)
+        u1 = r1 + self.params.k_omega * (t1 - n1)
+        col0, col1, rate = robot.sparse_maps(data, q, plant.theta, (n0, n1))
+        sparse.acc.put(sparse.dof_index, [a * u0 + b * u1 + c for a, b, c in zip(col0, col1, rate)])
+        mujoco.mj_mulM(self.model, data, sparse.Ma, sparse.acc)
+        Ma, bias, passive = sparse.Ma.tolist(), sparse.bias.tolist(), sparse.passive.tolist()
+        f0 = f1 = 0.0
+        for a, b, dof in zip(col0, col1, sparse.dofs):
+            g = Ma[dof] + bias[dof] - passive[dof]
+            f0 += a * g
+            f1 += b * g
+        b00 = b10 = b01 = b11 = 0.0  # Bbar = S^T B
+        for k, gain in sparse.B[0]:
+            b00 += col0[k] * gain
+            b10 += col1[k] * gain
+        for k, gain in sparse.B[1]:
+            b01 += col0[k] * gain
+            b11 += col1[k] * gain
+        return (f0, f1), (b00, b01, b10, b11), (t0, t1)
+
+    def _solve(self, force: tuple[float, float], Bbar: tuple[float, float, float, float]) -> list[float]:
+        """The inputs for the generalized force: Bbar^-1 force (Cramer's rule), or beside a servo
+        (which gets its set point) the torque input from its own row."""
+        (f0, f1), (b00, b01, b10, b11) = force, Bbar
+        servo = self._sparse.servo
+        if servo >= 0:
+            set_point = float(self.robot.servo_inputs()[1][0])
+            return [set_point, f1 / b11] if servo == 0 else [f0 / b00, set_point]
+        det = b00 * b11 - b01 * b10
+        return [(b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det]
 
     def _force(self, inertial: np.ndarray, bias: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The generalized force the loop asks for: Mbar u + Vbar nu + Fbar (the robust loop adds gamma)."""

@@ -23,6 +23,9 @@ specific comes from the adapter; robots whose model assumes rolling (no slip map
 
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 from enum import Enum
@@ -33,6 +36,9 @@ from wmrsim.dynamics.base import INNER_LOOPS
 from wmrsim.dynamics.computed_torque import ComputedTorque, ComputedTorqueParams, reduced_dynamics_mjcf
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.robots.base import SLIP_MODEL, Robot
+
+if TYPE_CHECKING:
+    from wmrsim.plants import MuJoCoPlant
 
 
 class FrictionAt(str, Enum):
@@ -87,6 +93,7 @@ class FrictionComputedTorque(ComputedTorque):
             raise ValueError(f"computed_torque_friction needs a robot whose kinematic model slides; robot "
                              f"{robot.name!r} assumes rolling without slipping (use computed_torque)")
         self._J, self._N, geoms = slip
+        self._flat = [(tuple(J.ravel().tolist()), float(N)) for J, N in zip(self._J, self._N)]
         if self.params.mu is not None:
             self.mu = self.params.mu
         else:
@@ -96,6 +103,23 @@ class FrictionComputedTorque(ComputedTorque):
     def friction(self, nu: np.ndarray) -> np.ndarray:
         """Q_f(nu): the model's friction force over the pseudo-velocities [N, N m]."""
         return self.params.friction_scale * friction_force(self._J, self._N, self.mu, nu, self.params.slip_velocity)
+
+    def step_inputs(self, v_c: float, omega_c: float, dv_c: float, domega_c: float, plant: "MuJoCoPlant") -> list[float]:
+        """:meth:`inputs` in plain floats (the runner's hot path): the sparse computed torque minus Q_f."""
+        if self._sparse is None:
+            return super().step_inputs(v_c, omega_c, dv_c, domega_c, plant)
+        (f0, f1), Bbar, target = self._sparse_terms(v_c, omega_c, dv_c, domega_c, plant)
+        a0, a1 = target if self.params.friction_at is FrictionAt.command else (plant.v, plant.omega)
+        mu, eps2 = self.mu, self.params.slip_velocity ** 2
+        q0 = q1 = 0.0
+        for (j00, j01, j10, j11), load in self._flat:  # friction_force, contact by contact
+            s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
+            scale = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
+            w0, w1 = s0 * scale, s1 * scale
+            q0 += j00 * w0 + j10 * w1
+            q1 += j01 * w0 + j11 * w1
+        k = self.params.friction_scale
+        return self._solve((f0 - k * q0, f1 - k * q1), Bbar)
 
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
         robot = self.robot

@@ -378,6 +378,45 @@ class Robot(ABC):
         """
         return None
 
+    # ----- the same maps as plain floats, for the runner's hot path ------------------------------
+    # ``data`` holds the current state and ``q``, ``qd`` are its qpos and qvel as lists
+    # (``tolist()`` after mj_step1). The defaults go through the array methods above; the bundled
+    # robots override them with scalar code, since the closed loop calls them every physics step
+    # (tests/test_fast_path.py checks that both agree).
+    @property
+    def map_dofs(self) -> tuple[int, ...]:
+        """The dofs where S(q) or S_dot nu can be nonzero (every dof by default), ascending."""
+        return tuple(range(self.nv))
+
+    def sparse_maps(self, data: mujoco.MjData, q: list[float], theta: float, nu: tuple[float, float]
+                    ) -> tuple[list[float], list[float], list[float]]:
+        """(S[:, 0], S[:, 1], S_dot nu) on :attr:`map_dofs`; ``theta``: the heading [rad], ``nu`` measured."""
+        pose = Pose(q[self.free_qpos], q[self.free_qpos + 1], theta)
+        dofs = list(self.map_dofs)
+        S = self.velocity_map(data, pose)[dofs]
+        return S[:, 0].tolist(), S[:, 1].tolist(), self.velocity_map_rate(data, np.array(nu), pose)[dofs].tolist()
+
+    def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
+        """The measured pseudo-velocities :meth:`pseudo_velocity` for the measured twist (v, omega)."""
+        n0, n1 = self.pseudo_velocity(data, Twist(v, omega))
+        return float(n0), float(n1)
+
+    def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
+        """(nu_c, dnu_c/dt) of :meth:`velocity_target` for the command (v, omega) and its rate, flat."""
+        (t0, t1), (r0, r1) = self.velocity_target(Twist(v, omega), Twist(dv, domega))
+        return float(t0), float(t1), float(r0), float(r1)
+
+    def angle_target(self, data: mujoco.MjData, q: list[float]) -> tuple[int, float, float] | None:
+        """(index into nu, target angle, measured angle) [rad] of :meth:`position_target`, or None."""
+        index, target = self.position_target()
+        if not len(index):
+            return None
+        return int(index[0]), float(target[0]), float(self.positions(data)[0])
+
+    def rates(self, qd: list[float]) -> list[float]:
+        """:meth:`actuator_rates` of qvel ``qd``, as a list [rad/s]."""
+        return self.actuator_rates(np.array(qd)).tolist()
+
     # ----- identification: the reduced dynamics linear in their parameters ----------------------
     #: names of the parameters theta the reduced dynamics are linear in (``regressor``); empty: none
     regressor_names_units: ClassVar[tuple[tuple[str, str], ...]] = ()

@@ -138,6 +138,7 @@ class CarLike(Robot):
         self._B[self.steer_dof, steer] = model.actuator_gear[steer, 0]  # a torque motor's (not a servo's)
         self._limits = np.array(model.actuator_ctrlrange[self.actuator_ids])
         self.params = self._extract_params(model)
+        self._bind_sparse()
 
     def _extract_params(self, model: mujoco.MjModel) -> CarParams:
         data = self._at_identity(model)
@@ -246,17 +247,22 @@ class CarLike(Robot):
         A front wheel at (L, +-b) moves at v (1 -+ c tan phi, tan phi) (c = b / L); its rolling rate
         is the component along its heading delta: v ((1 -+ c t) cos delta + t sin delta) / r.
         """
+        left, right, dleft, dright = self._front_factors_flat(phi)
+        return np.array([left, right]), np.array([dleft, dright])
+
+    def _front_factors_flat(self, phi: float) -> tuple[float, float, float, float]:
+        """:meth:`_front_factors` as (left, right, d left/dphi, d right/dphi)."""
         p = self.params
         t, dt = math.tan(phi), 1.0 + math.tan(phi) ** 2
         c = p.b / p.L
-        out, dout = np.zeros(2), np.zeros(2)
-        for i, (sign, poly) in enumerate(((-1.0, p.poly_left), (1.0, p.poly_right))):
+        out = []
+        for sign, poly in ((-1.0, p.poly_left), (1.0, p.poly_right)):
             delta, ddelta = _poly(poly, phi), _poly(poly, phi, 1)
             along = 1.0 + sign * c * t
-            out[i] = along * math.cos(delta) + t * math.sin(delta)
-            dout[i] = ((sign * c * math.cos(delta) + math.sin(delta)) * dt
-                       + (-along * math.sin(delta) + t * math.cos(delta)) * ddelta)
-        return out, dout
+            out.append((along * math.cos(delta) + t * math.sin(delta),
+                        (sign * c * math.cos(delta) + math.sin(delta)) * dt
+                        + (-along * math.sin(delta) + t * math.cos(delta)) * ddelta))
+        return out[0][0], out[1][0], out[0][1], out[1][1]
 
     def velocity_map(self, data: mujoco.MjData, pose: Pose | None = None) -> np.ndarray:
         """S over qvel for nu = (v, phi_dot), the kinematic car's g1, g2 extended by every joint.
@@ -296,6 +302,61 @@ class CarLike(Robot):
         rate[self.front_dofs] = v * phi_dot * dfront / p.r
         rate[self.knuckle_dofs] = (_poly(p.poly_left, phi, 2) * phi_dot**2, _poly(p.poly_right, phi, 2) * phi_dot**2)
         return rate
+
+    # ----- the maps as plain floats (the closed loop's hot path; same arithmetic as above) ----
+    def _bind_sparse(self) -> None:
+        """Positions of each joint's dof in :attr:`map_dofs` (ascending dofs)."""
+        d = self.free_dof
+        named = {"x": d, "y": d + 1, "yaw": d + 5, "rear_left": self.rear_dofs[0], "rear_right": self.rear_dofs[1],
+                 "front_left": self.front_dofs[0], "front_right": self.front_dofs[1], "steer": self.steer_dof,
+                 "knuckle_left": self.knuckle_dofs[0], "knuckle_right": self.knuckle_dofs[1]}
+        self._map_dofs = tuple(sorted(int(k) for k in named.values()))
+        self._rear_dof_ints = (int(self.rear_dofs[0]), int(self.rear_dofs[1]))
+        self._at = {name: self._map_dofs.index(int(dof)) for name, dof in named.items()}
+
+    @property
+    def map_dofs(self) -> tuple[int, ...]:
+        return self._map_dofs
+
+    def sparse_maps(self, data: mujoco.MjData, q: list[float], theta: float, nu: tuple[float, float]
+                    ) -> tuple[list[float], list[float], list[float]]:
+        p, at = self.params, self._at
+        phi = q[self.steer_qpos]
+        t = math.tan(phi)
+        sec2 = 1.0 + math.tan(phi) ** 2
+        c, s = math.cos(theta), math.sin(theta)
+        front_left, front_right, dfront_left, dfront_right = self._front_factors_flat(phi)
+        n = len(self._map_dofs)
+        col0, col1, rate = [0.0] * n, [0.0] * n, [0.0] * n
+        col0[at["x"]], col0[at["y"]], col0[at["yaw"]] = c, s, t / p.L
+        col0[at["rear_left"]], col0[at["rear_right"]] = (1.0 - p.b * t / p.L) / p.r, (1.0 + p.b * t / p.L) / p.r
+        col0[at["front_left"]], col0[at["front_right"]] = front_left / p.r, front_right / p.r
+        col1[at["steer"]] = 1.0
+        col1[at["knuckle_left"]], col1[at["knuckle_right"]] = _poly(p.poly_left, phi, 1), _poly(p.poly_right, phi, 1)
+        v, phi_dot = nu
+        omega = v * t / p.L
+        rate[at["x"]], rate[at["y"]] = -v * omega * s, v * omega * c
+        rate[at["yaw"]] = v * sec2 * phi_dot / p.L
+        rear = p.b * sec2 * phi_dot * v / (p.L * p.r)
+        rate[at["rear_left"]], rate[at["rear_right"]] = -rear, rear
+        rate[at["front_left"]] = v * phi_dot * dfront_left / p.r
+        rate[at["front_right"]] = v * phi_dot * dfront_right / p.r
+        rate[at["knuckle_left"]] = _poly(p.poly_left, phi, 2) * phi_dot**2
+        rate[at["knuckle_right"]] = _poly(p.poly_right, phi, 2) * phi_dot**2
+        return col0, col1, rate
+
+    def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
+        return v, qd[self.steer_dof]
+
+    def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
+        return v, self._phi_rate_c, dv, self._phi_accel_c
+
+    def angle_target(self, data: mujoco.MjData, q: list[float]) -> tuple[int, float, float]:
+        return 1, self._phi_c, q[self.steer_qpos]
+
+    def rates(self, qd: list[float]) -> list[float]:
+        rear_left, rear_right = self._rear_dof_ints
+        return [0.5 * (qd[rear_left] + qd[rear_right]), qd[self.steer_dof]]
 
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Closed-form longitudinal/steering model (Mbar, Vbar nu + Fbar, Bbar) at steering angle phi.

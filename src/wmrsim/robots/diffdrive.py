@@ -81,6 +81,7 @@ class DiffDrive(Robot):
     def _bind_robot(self, model: mujoco.MjModel) -> None:
         p = self.prefix
         self.wheel_dofs = np.array([model.joint(p + w).dofadr[0] for w in self.wheels])
+        self._wheel_dof_ints = tuple(int(k) for k in self.wheel_dofs)
         self.wheel_qpos = np.array([model.joint(p + w).qposadr[0] for w in self.wheels])
         self.actuator_ids = np.array([model.actuator(p + w).id for w in self.wheels])
         self._B = np.zeros((model.nv, model.nu))
@@ -179,6 +180,32 @@ class DiffDrive(Robot):
         vw = nu[0] * nu[1]
         rate[d], rate[d + 1] = -vw * math.sin(theta), vw * math.cos(theta)
         return rate
+
+    # ----- the maps as plain floats (the closed loop's hot path; same arithmetic as above) ----
+    @property
+    def map_dofs(self) -> tuple[int, ...]:
+        d, (left, right) = self.free_dof, self.wheel_dofs
+        return (d, d + 1, d + 5, int(left), int(right))
+
+    def sparse_maps(self, data: mujoco.MjData, q: list[float], theta: float, nu: tuple[float, float]
+                    ) -> tuple[list[float], list[float], list[float]]:
+        c, s = math.cos(theta), math.sin(theta)
+        r, b = self.params.r, self.params.b
+        vw = nu[0] * nu[1]
+        return ([c, s, 0.0, 1.0 / r, 1.0 / r], [0.0, 0.0, 1.0, -b / r, b / r], [-vw * s, vw * c, 0.0, 0.0, 0.0])
+
+    def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
+        return v, omega
+
+    def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
+        return v, omega, dv, domega
+
+    def angle_target(self, data: mujoco.MjData, q: list[float]) -> None:
+        return None
+
+    def rates(self, qd: list[float]) -> list[float]:
+        left, right = self._wheel_dof_ints
+        return [qd[left], qd[right]]
 
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The closed form of :func:`reduced_dynamics_analytic` with this robot's parameters."""

@@ -111,6 +111,7 @@ class SkidSteer(Robot):
         self.left_dofs = np.array([model.joint(p + w).dofadr[0] for w in self.wheels_left])
         self.right_dofs = np.array([model.joint(p + w).dofadr[0] for w in self.wheels_right])
         self.wheel_dofs = np.concatenate([self.left_dofs, self.right_dofs])
+        self._side_dof_ints = tuple(int(k) for k in self.wheel_dofs)
         self.actuator_ids = np.array([model.actuator(p + side).id for side in ("left", "right")])
         self._B = np.zeros((model.nv, model.nu))
         for act in self.actuator_ids:  # a tendon actuator: gear times each joint's tendon coefficient
@@ -203,6 +204,35 @@ class SkidSteer(Robot):
         rate[d] = -v * omega * s + x * omega**2 * c
         rate[d + 1] = v * omega * c + x * omega**2 * s
         return rate
+
+    # ----- the maps as plain floats (the closed loop's hot path; same arithmetic as above) ----
+    @property
+    def map_dofs(self) -> tuple[int, ...]:
+        d = self.free_dof
+        return (d, d + 1, d + 5, *(int(k) for k in self.left_dofs), *(int(k) for k in self.right_dofs))
+
+    def sparse_maps(self, data: mujoco.MjData, q: list[float], theta: float, nu: tuple[float, float]
+                    ) -> tuple[list[float], list[float], list[float]]:
+        p = self.params
+        c, s = math.cos(theta), math.sin(theta)
+        ir, br = 1.0 / p.r, p.b_eff / p.r
+        v, omega = nu
+        x = p.x_icr
+        return ([c, s, 0.0, ir, ir, ir, ir], [x * s, -x * c, 1.0, -br, -br, br, br],
+                [-v * omega * s + x * omega**2 * c, v * omega * c + x * omega**2 * s, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+    def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
+        return v, omega
+
+    def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
+        return v, omega, dv, domega
+
+    def angle_target(self, data: mujoco.MjData, q: list[float]) -> None:
+        return None
+
+    def rates(self, qd: list[float]) -> list[float]:
+        l0, l1, r0, r1 = self._side_dof_ints
+        return [(qd[l0] + qd[l1]) / 2.0, (qd[r0] + qd[r1]) / 2.0]
 
     def contact_slip_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The sliding the ICR model implies at each tyre's contact (robot frame), for friction models.
