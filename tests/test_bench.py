@@ -254,7 +254,7 @@ def test_whole_baseline_worsened_exits_1_naming_each_entry(side: int, monkeypatc
     metrics without a direction the other way."""
     from wmrsim.runner import CaseResult
 
-    def fake_run_cases(jobs, *, workers, keep_trajectories=False):  # noqa: ANN001, ANN202
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset()):  # noqa: ANN001, ANN202
         out = {}
         for s, i in jobs:
             base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
@@ -442,3 +442,30 @@ def test_output_paths_of_the_wrong_kind_exit_2_before_the_run(no_run: None, tmp_
     assert "is a folder; expected a file name" in capsys.readouterr().err
     assert main(["bench", "parking", "--baseline", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
+
+
+def test_throughput_is_measured_and_a_slow_loop_only_warns(tree: Path, monkeypatch: pytest.MonkeyPatch,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """The bench measures the loop against raw mj_step on the same model; below the bound it warns
+    on stderr and in the JSON, and the exit code stays the comparison's (0)."""
+    from wmrsim import throughput
+
+    monkeypatch.setattr(throughput, "WARN_RATIO", 1e9)  # any real loop is "slow" against this bound
+    monkeypatch.setattr(bench, "throughput_warning", lambda rows: throughput.warning(rows, bound=1e9))
+    assert _bench(tree, tree / "parking_short.yaml", "--json") == 0
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    (row,) = report["throughput"]
+    assert row["scenario"] == "parking" and row["loop_steps_per_s"] > 0 and row["raw_steps_per_s"] > 0
+    assert row["ratio"] == pytest.approx(row["loop_steps_per_s"] / row["raw_steps_per_s"])
+    assert "parking" in report["throughput_warning"]
+    assert "wmrsim: warning: throughput" in err and "not a failure" in err
+
+
+def test_throughput_warning_names_only_the_slow_scenarios() -> None:
+    from wmrsim.throughput import Throughput, warning
+
+    rows = [Throughput("fast", loop=80.0, raw=100.0), Throughput("slow", loop=20.0, raw=100.0)]
+    text = warning(rows)
+    assert text is not None and "slow 0.20x" in text and "fast" not in text and "1 of 2" in text
+    assert warning([Throughput("fast", loop=80.0, raw=100.0)]) is None

@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import platform
+import statistics
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -34,6 +35,8 @@ from wmrsim.metrics import METRICS
 from wmrsim.runner import CaseResult, run_case
 from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario, load_yaml
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
+from wmrsim.throughput import Throughput, raw_steps_per_second
+from wmrsim.throughput import warning as throughput_warning
 
 BASELINE_FORMAT = 1
 #: the command that regenerates the committed baseline, run from the clone's root
@@ -185,24 +188,39 @@ def quick_cases(n_cases: int, k: int = QUICK_CASES) -> list[int]:
     return sorted({round(i * (n_cases - 1) / (k - 1)) for i in range(k)})
 
 
-def _run_one(scenario: Scenario, index: int, keep_trajectory: bool = False) -> CaseResult:
+def _run_one(scenario: Scenario, index: int, keep_trajectory: bool = False, raw: bool = False) -> CaseResult:
     case = run_case(scenario, scenario.starts[index], case=index)
     if not keep_trajectory:
         case.trajectory = None  # workers send back the scores, not the arrays
+    if raw and scenario.plant.value == "mujoco":  # bare mj_step on the same model, right after, same process
+        case.raw_steps_per_second = raw_steps_per_second(scenario, case=index)
     return case
 
 
 def run_cases(
-    jobs: Sequence[tuple[Scenario, int]], *, workers: int, keep_trajectories: bool = False
+    jobs: Sequence[tuple[Scenario, int]], *, workers: int, keep_trajectories: bool = False,
+    measure_raw: frozenset[tuple[str, int]] = frozenset(),
 ) -> dict[tuple[str, int], CaseResult]:
-    """Run (scenario, case index) pairs, on a process pool when ``workers`` > 1."""
+    """Run (scenario, case index) pairs, on a process pool when ``workers`` > 1; for the pairs in
+    ``measure_raw`` also measure bare mj_step on the same model (the throughput check)."""
     if workers == 1:
-        return {(s.name, i): _run_one(s, i, keep_trajectories) for s, i in jobs}
+        return {(s.name, i): _run_one(s, i, keep_trajectories, (s.name, i) in measure_raw) for s, i in jobs}
     from wmrsim.parallel import process_pool
 
     with process_pool(min(workers, max(len(jobs), 1))) as pool:
-        futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories) for s, i in jobs}
+        futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories, (s.name, i) in measure_raw)
+                   for s, i in jobs}
         return {key: future.result() for key, future in futures.items()}
+
+
+def throughput(reports: list["ScenarioReport"]) -> list[Throughput]:
+    """Per scenario, its first case's closed loop [physics steps/s] against raw mj_step on its model."""
+    rows = []
+    for s in reports:
+        case = s.results[0] if s.results else None
+        if case is not None and case.raw_steps_per_second and case.loop_wall_time_s > 0 and case.status == "ok":
+            rows.append(Throughput(s.name, case.sim_steps / case.loop_wall_time_s, case.raw_steps_per_second))
+    return rows
 
 
 def environment() -> dict[str, str]:
@@ -345,6 +363,8 @@ class BenchReport:
     wall_time_s: float
     sim_steps: int
     overrides: tuple[str, ...] = ()
+    #: per scenario, the closed loop against raw mj_step (the first case run); never fails the bench
+    throughput: list[Throughput] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -366,6 +386,9 @@ class BenchReport:
             "environment": self.environment,
             "baseline_environment": self.baseline_environment,
             "environment_differences": self.environment_differences,
+            "throughput": [{"scenario": t.scenario, "loop_steps_per_s": t.loop, "raw_steps_per_s": t.raw,
+                            "ratio": t.ratio} for t in self.throughput],
+            "throughput_warning": throughput_warning(self.throughput),
             "scenarios": [
                 {"name": s.name, "cases": s.cases, "n_cases": s.n_cases, "score_passed": s.passed,
                  "regressions": [asdict(f) for f in s.regressions],
@@ -439,7 +462,8 @@ def bench(
     picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
     began = time.perf_counter()
     done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
-                     keep_trajectories=keep_trajectories)
+                     keep_trajectories=keep_trajectories,
+                     measure_raw=frozenset((s.name, picks[s.name][0]) for s in scenarios if picks[s.name]))
     wall = time.perf_counter() - began
 
     reports = []
@@ -460,7 +484,7 @@ def bench(
                                       scenario=s, results=cases))
     return BenchReport(
         reports, environment(), baseline.get("environment", {}), quick, wall,
-        sum(c.sim_steps for c in done.values()), tuple(overrides),
+        sum(c.sim_steps for c in done.values()), tuple(overrides), throughput=throughput(reports),
     )
 
 
@@ -521,7 +545,20 @@ def format_report(report: BenchReport) -> str:
     if report.overrides:
         mode += ", with --set " + " ".join(report.overrides)
     out.append(f"{verdict} ({mode}, {report.sim_steps} physics steps in {report.wall_time_s:.1f} s)")
+    out += _throughput_lines(report)
     return "\n".join(out)
+
+
+def _throughput_lines(report: BenchReport, *, warn: bool = False) -> list[str]:
+    """The throughput summary line (and with ``warn`` the warning, where the loop ran below 0.5x
+    raw mj_step; the CLI prints that one to stderr)."""
+    if not report.throughput:
+        return []
+    ratios = sorted(t.ratio for t in report.throughput)
+    lines = [f"throughput: closed loop / raw mj_step on the same model: median {statistics.median(ratios):.2f}x, "
+             f"lowest {ratios[0]:.2f}x ({len(ratios)} scenarios, first case each)"]
+    warned = throughput_warning(report.throughput) if warn else None
+    return lines + ([warned] if warned else [])
 
 
 def format_markdown(report: BenchReport) -> str:
@@ -542,6 +579,9 @@ def format_markdown(report: BenchReport) -> str:
         out += [f"| {f.kind} | {f.scenario} | {'' if f.case is None else f.case} | {f.metric} | "
                 f"{_fmt(f.baseline)} | {_fmt(f.now)} | {f.detail} |" for f in findings]
     out += ["", f"{report.sim_steps} physics steps in {report.wall_time_s:.1f} s."]
+    throughput_note = _throughput_lines(report, warn=True)
+    if throughput_note:
+        out += ["", *(f"> {line}" for line in throughput_note)]
     return "\n".join(out) + "\n"
 
 

@@ -274,6 +274,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
                          quick=args.quick, workers=workers, keep_trajectories=bool(args.report))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
+    slow = bench.throughput_warning(report.throughput)
+    if slow:  # a warning, never a failure: timings on a shared machine are noisy
+        print(f"wmrsim: {slow}", file=sys.stderr)
     if args.markdown:
         atomic_write_text(Path(args.markdown), bench.format_markdown(report))
     if args.json:

@@ -135,10 +135,14 @@ class MuJoCoPlant(SimPlant):
         tau = [min(max(u, lo), hi) for u, lo, hi in zip(raw, self.low, self.high)]
         saturated = command_limited or tau != raw
         rates = self.robot.rates(self.qd)
+        ctrl = self._ctrl
         if self.motor is not None:
             delivered, clipped = self.motor.apply(np.array(tau), np.array(rates))
             tau, saturated = delivered.tolist(), saturated or clipped
-        self._ctrl[:] = tau
+        if len(tau) == 2:  # two scalar writes cost less than one slice assignment
+            ctrl[0], ctrl[1] = tau
+        else:
+            ctrl[:] = tau
         if self._mapped_torques:
             return self.robot.input_torques(self.data, np.array(tau)).tolist(), saturated, rates
         return tau, saturated, rates

@@ -39,7 +39,7 @@ class CaseResult:
     """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail.
 
     ``wall_time_s`` [s] is the simulation of the scenario's plant and the scoring;
-    ``twin_wall_time_s`` [s] the kinematic twin's run (0 on the kinematic plant). Neither is in
+    ``twin_wall_time_s`` [s] the kinematic twin's run (0 on the kinematic plant). No timing is in
     ``to_dict()`` (the case JSON, which the baseline stores, holds no timings).
     """
 
@@ -54,6 +54,10 @@ class CaseResult:
     sim_steps: int = 0
     wall_time_s: float = 0.0
     twin_wall_time_s: float = 0.0
+    #: [s] the closed loop alone (``simulate``), without the twin and the scoring
+    loop_wall_time_s: float = 0.0
+    #: [physics steps/s] bare mj_step on this case's model, where ``wmrsim bench`` measured it
+    raw_steps_per_second: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -362,7 +366,10 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
     """
     began = time.perf_counter()
     traj, diverged = simulate(scenario, start, case=case)
-    return score_case(scenario, start, traj, diverged, case=case, began=began)
+    loop_time = time.perf_counter() - began
+    result = score_case(scenario, start, traj, diverged, case=case, began=began)
+    result.loop_wall_time_s = loop_time
+    return result
 
 
 def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Diverged | None, *,

@@ -126,6 +126,19 @@ def reduced_dynamics_mjcf(
     return Mbar, bias, S.T @ robot.input_map()
 
 
+def _input_gains(B: list[list[tuple[int, float]]], col0: list[float], col1: list[float]
+                 ) -> tuple[float, float, float, float]:
+    """Bbar = S^T B as (b00, b01, b10, b11), from B per input on the map dofs and S's columns there."""
+    b00 = b10 = b01 = b11 = 0.0
+    for k, gain in B[0]:
+        b00 += col0[k] * gain
+        b10 += col1[k] * gain
+    for k, gain in B[1]:
+        b01 += col0[k] * gain
+        b11 += col1[k] * gain
+    return b00, b01, b10, b11
+
+
 @dataclass
 class _SparseModel:
     """What :meth:`ComputedTorque.step_inputs` resolves once per case: the dofs S touches, buffers
@@ -140,6 +153,13 @@ class _SparseModel:
     passive: np.ndarray
     B: list[list[tuple[int, float]]]
     servo: int
+    k_v: float
+    k_omega: float
+    k_position: float
+    #: the robot's pseudo-velocities are (v, omega) themselves (``Robot.nu_is_twist``)
+    twist: bool
+    #: Bbar where it is constant (``Robot.constant_input_gains``), else None (formed each step)
+    Bbar: tuple[float, float, float, float] | None
 
 
 @INNER_LOOPS.register("computed_torque")
@@ -193,7 +213,11 @@ class ComputedTorque(InnerLoop):
             dofs=dofs, dof_index=np.array(dofs, dtype=int), acc=np.zeros(model.nv), Ma=np.zeros(model.nv),
             bias=data.qfrc_bias, passive=data.qfrc_passive,
             B=[[(k, float(B[dof, a])) for k, dof in enumerate(dofs) if B[dof, a] != 0.0] for a in range(model.nu)],
-            servo=int(servo[0]) if len(servo) else -1)
+            servo=int(servo[0]) if len(servo) else -1, k_v=self.params.k_v, k_omega=self.params.k_omega,
+            k_position=self.params.k_position, twist=robot.nu_is_twist, Bbar=None)
+        if robot.constant_input_gains:
+            col0, col1, _ = robot.sparse_maps(data, data.qpos.tolist(), 0.0, (0.0, 0.0))
+            self._sparse.Bbar = _input_gains(self._sparse.B, col0, col1)
 
     def _model_state(self) -> mujoco.MjData:
         """The perturbed model's MjData at the plant's state (positions and velocities copied)."""
@@ -238,34 +262,31 @@ class ComputedTorque(InnerLoop):
                       ) -> tuple[tuple[float, float], tuple[float, float, float, float], tuple[float, float]]:
         """(Mbar u + Vbar nu + Fbar, Bbar as (b00, b01, b10, b11), nu_c) at the current state, in floats."""
         sparse, robot, data, q = self._sparse, self.robot, self.data, plant.q
-        t0, t1, r0, r1 = robot.nu_target(v_c, omega_c, dv_c, domega_c)
-        n0, n1 = robot.measured_nu(data, plant.qd, plant.v, plant.omega)
-        angle = robot.angle_target(data, q)
-        if angle is not None:  # an angle target: track its rate plus k_position times its error
-            index, target, measured = angle
-            if index:
-                t1 += self.params.k_position * (target - measured)
-            else:
-                t0 += self.params.k_position * (target - measured)
-        u0 = r0 + self.params.k_v * (t0 - n0)
-        u1 = r1 + self.params.k_omega * (t1 - n1)
+        if sparse.twist:  # nu = (v, omega): the command is the target, no angle target
+            t0, t1, r0, r1, n0, n1 = v_c, omega_c, dv_c, domega_c, plant.v, plant.omega
+        else:
+            t0, t1, r0, r1 = robot.nu_target(v_c, omega_c, dv_c, domega_c)
+            n0, n1 = robot.measured_nu(data, plant.qd, plant.v, plant.omega)
+            angle = robot.angle_target(data, q)
+            if angle is not None:  # an angle target: track its rate plus k_position times its error
+                index, target, measured = angle
+                if index:
+                    t1 += sparse.k_position * (target - measured)
+                else:
+                    t0 += sparse.k_position * (target - measured)
+        u0 = r0 + sparse.k_v * (t0 - n0)
+        u1 = r1 + sparse.k_omega * (t1 - n1)
         col0, col1, rate = robot.sparse_maps(data, q, plant.theta, (n0, n1))
-        sparse.acc.put(sparse.dof_index, [a * u0 + b * u1 + c for a, b, c in zip(col0, col1, rate)])
-        mujoco.mj_mulM(self.model, data, sparse.Ma, sparse.acc)
-        Ma, bias, passive = sparse.Ma.tolist(), sparse.bias.tolist(), sparse.passive.tolist()
+        acc, Ma = sparse.acc, sparse.Ma
+        acc.put(sparse.dof_index, [a * u0 + b * u1 + c for a, b, c in zip(col0, col1, rate)])
+        mujoco.mj_mulM(self.model, data, Ma, acc)
+        Ma, bias, passive = Ma.tolist(), sparse.bias.tolist(), sparse.passive.tolist()
         f0 = f1 = 0.0
         for a, b, dof in zip(col0, col1, sparse.dofs):
             g = Ma[dof] + bias[dof] - passive[dof]
             f0 += a * g
             f1 += b * g
-        b00 = b10 = b01 = b11 = 0.0  # Bbar = S^T B
-        for k, gain in sparse.B[0]:
-            b00 += col0[k] * gain
-            b10 += col1[k] * gain
-        for k, gain in sparse.B[1]:
-            b01 += col0[k] * gain
-            b11 += col1[k] * gain
-        return (f0, f1), (b00, b01, b10, b11), (t0, t1)
+        return (f0, f1), sparse.Bbar or _input_gains(sparse.B, col0, col1), (t0, t1)
 
     def _solve(self, force: tuple[float, float], Bbar: tuple[float, float, float, float]) -> list[float]:
         """The inputs for the generalized force: Bbar^-1 force (Cramer's rule), or beside a servo

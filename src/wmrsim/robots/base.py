@@ -79,6 +79,11 @@ class Robot(ABC):
     #: the geoms that touch the floor as tyres, priority 1 over the floor (a scenario's ``surface``
     #: sets their sliding friction: world.apply_surface; its patches: disturbances.FrictionPatches)
     tyres: ClassVar[tuple[str, ...]] = ()
+    #: the pseudo-velocities are (v, omega) themselves, with no angle target (the inner loops' fast
+    #: path then skips nu_target, measured_nu and angle_target)
+    nu_is_twist: ClassVar[bool] = False
+    #: S^T B does not depend on the state (S is constant on the actuated dofs)
+    constant_input_gains: ClassVar[bool] = False
 
     def __init__(self) -> None:
         self.prefix = f"{self.name}/"

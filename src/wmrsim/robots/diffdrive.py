@@ -60,6 +60,8 @@ class DiffDriveParams:
 class DiffDrive(Robot):
     """Pioneer-3DX-like differential drive: wheels (left, right) on torque motors, rear caster."""
 
+    nu_is_twist = True
+    constant_input_gains = True
     name = "diffdrive"
     model_file = "diffdrive.xml"
     description = "Pioneer-3DX-like differential drive, 8.95 kg, r=0.0975 m, b=0.19 m, 0.5 N m wheels"

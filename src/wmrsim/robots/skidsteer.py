@@ -79,6 +79,8 @@ class SkidSteer(Robot):
     the side (the tendon), whose wheels a belt (joint equality) keeps at one rate.
     """
 
+    nu_is_twist = True
+    constant_input_gains = True
     name = "skidsteer"
     model_file = "skidsteer.xml"
     description = ("Jackal-like skid-steer, 16.5 kg, wheelbase 0.262 m, track 0.376 m, r=0.098 m, 12 N m per side; "
