@@ -1,0 +1,126 @@
+"""The closed loop's scalar hot path against the array reference it replaces.
+
+The plants, the shaper and the computed torque work in plain floats every physics step
+(docs/performance.md). These tests hold them to the array methods they stand for: the robots'
+sparse maps equal the dense S(q) and S_dot nu, the scalar computed torque equals the array one,
+and a whole run on the fast path follows the array path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import wmrsim
+from wmrsim.dynamics import INNER_LOOPS
+from wmrsim.kinematics import Pose, Twist
+from wmrsim.robots import ROBOTS
+from wmrsim.robots.base import Robot
+from wmrsim.runner import ClosedLoop
+from wmrsim.world import build_world
+
+ROBOT_NAMES = ("diffdrive", "skidsteer", "skidsteer_diffdrive_model", "carlike", "carlike_servo")
+
+
+def _random_state(world, rng: np.random.Generator) -> None:
+    """A random pose, velocities and (for the car) steering angle and command state."""
+    robot, data = world.robot, world.data
+    robot.set_pose(data, Pose(*rng.uniform(-3, 3, size=2), rng.uniform(-math.pi, math.pi)))
+    if hasattr(robot, "set_steering"):
+        robot.set_steering(data, rng.uniform(-0.35, 0.35))
+        robot._phi_c, robot._phi_rate_c, robot._phi_accel_c = rng.uniform(-0.3, 0.3, size=3)
+    data.qvel[:] = rng.normal(size=world.model.nv)
+    mujoco.mj_forward(world.model, data)
+
+
+@pytest.fixture(params=ROBOT_NAMES)
+def robot_world(request):
+    return build_world(ROBOTS.get(request.param)(), Pose(0.0, 0.0, 0.0), timestep=0.001)
+
+
+def test_sparse_maps_are_the_dense_maps_on_map_dofs(robot_world) -> None:
+    """S and S_dot nu on map_dofs equal the dense maps (bit for bit), which are zero elsewhere."""
+    world, rng = robot_world, np.random.default_rng(3)
+    robot, data = world.robot, world.data
+    dofs = list(robot.map_dofs)
+    others = [k for k in range(world.model.nv) if k not in dofs]
+    for _ in range(20):
+        _random_state(world, rng)
+        pose, nu = robot.pose(data), tuple(rng.normal(size=2))
+        S, rate = robot.velocity_map(data, pose), robot.velocity_map_rate(data, np.array(nu), pose)
+        col0, col1, sparse_rate = robot.sparse_maps(data, data.qpos.tolist(), pose.theta, nu)
+        assert col0 == S[dofs, 0].tolist() and col1 == S[dofs, 1].tolist()
+        assert sparse_rate == rate[dofs].tolist()
+        assert not S[others].any() and not rate[others].any()
+        # the base class's array-based defaults give the same (what a plugin robot gets)
+        assert Robot.sparse_maps(robot, data, data.qpos.tolist(), pose.theta, nu) == (col0, col1, sparse_rate)
+
+
+def test_scalar_readouts_match_the_array_methods(robot_world) -> None:
+    world, rng = robot_world, np.random.default_rng(5)
+    robot, data = world.robot, world.data
+    for _ in range(10):
+        _random_state(world, rng)
+        qd, twist = data.qvel.tolist(), robot.twist(data)
+        assert robot.measured_nu(data, qd, *twist) == tuple(robot.pseudo_velocity(data, twist).tolist())
+        assert robot.measured_nu(data, qd, *twist) == Robot.measured_nu(robot, data, qd, *twist)
+        assert robot.rates(qd) == robot.actuator_rates(data.qvel).tolist()
+        command, rate = Twist(*rng.normal(size=2)), Twist(*rng.normal(size=2))
+        target, target_rate = robot.velocity_target(command, rate)
+        assert robot.nu_target(*command, *rate) == (*target.tolist(), *target_rate.tolist())
+        assert robot.angle_target(data, data.qpos.tolist()) == Robot.angle_target(robot, data, data.qpos.tolist())
+
+
+@pytest.mark.parametrize("inner", ["computed_torque", "computed_torque_friction"])
+def test_scalar_computed_torque_equals_the_array_law(robot_world, inner: str) -> None:
+    """step_inputs (one mj_mulM on the sparse S) gives the inputs of inputs() (dense S^T M S) to rounding."""
+    world, rng = robot_world, np.random.default_rng(11)
+    robot = world.robot
+    if inner == "computed_torque_friction" and robot.contact_slip_map() is None:
+        pytest.skip("the friction loop needs a robot that slides")
+    loop = INNER_LOOPS.get(inner)(None)
+    loop.reset(world.model, world.data, robot)
+    assert loop._sparse is not None  # the fast path applies to every bundled robot
+
+    class State:  # what MuJoCoPlant holds after sense()
+        pass
+
+    for _ in range(20):
+        _random_state(world, rng)
+        mujoco.mj_step1(world.model, world.data)
+        plant = State()
+        plant.q, plant.qd = world.data.qpos.tolist(), world.data.qvel.tolist()
+        pose, twist = robot.pose(world.data), robot.twist(world.data)
+        plant.theta, (plant.v, plant.omega), plant.pose, plant.twist = pose.theta, twist, pose, twist
+        command, rate = Twist(*rng.normal(size=2)), Twist(*rng.normal(size=2))
+        fast = loop.step_inputs(*command, *rate, plant)
+        reference = loop.inputs(command, rate, twist, pose)
+        np.testing.assert_allclose(fast, reference, rtol=1e-9, atol=1e-12 * np.abs(reference).max())
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("parking", []), ("car_line_tracking", ["task.transient=0.5"]), ("skid_parking", []), ("goalkeeper_shots", []),
+])
+def test_a_run_on_the_fast_path_follows_the_array_path(name: str, overrides: list[str]) -> None:
+    """The same case with the inner loop's scalar path switched off (the array law every step):
+    the trajectories agree to rounding (1e-9 m, rad, m/s)."""
+    scenario = wmrsim.load_scenario(name, overrides=["duration=1.5", *overrides])
+
+    def run(fast: bool):
+        loop = ClosedLoop(scenario, scenario.starts[0])
+        if not fast:
+            loop.inner._sparse = None
+        while not loop.done:
+            obs = loop.observe()
+            loop.apply(loop.controller.command(obs, obs.t))
+        return loop.finish()[0]
+
+    fast, reference = run(True), run(False)
+    for column in ("x", "y", "theta", "v", "omega", "lateral_velocity"):
+        np.testing.assert_allclose(getattr(fast, column), getattr(reference, column), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.inputs, reference.inputs, rtol=0, atol=1e-7)
+    np.testing.assert_array_equal(fast.saturated, reference.saturated)
+    assert np.abs(fast.inputs).max() > 1e-3  # the run drives the robot
