@@ -69,10 +69,14 @@ class CarParams:
 def _poly(c: tuple[float, ...], x: float, order: int = 0) -> float:
     """The ``order``-th derivative of sum_k c_k x^k at x."""
     total = 0.0
-    for k in range(order, len(c)):
-        factor = math.prod(range(k - order + 1, k + 1))
-        total += c[k] * factor * x ** (k - order)
+    for power, coefficient in _poly_terms(c, order):
+        total += coefficient * x**power
     return total
+
+
+def _poly_terms(c: tuple[float, ...], order: int) -> tuple[tuple[int, float], ...]:
+    """The terms (power, coefficient) of the ``order``-th derivative of sum_k c_k x^k, ascending."""
+    return tuple((k - order, c[k] * math.prod(range(k - order + 1, k + 1))) for k in range(order, len(c)))
 
 
 @ROBOTS.register("carlike")
@@ -250,14 +254,15 @@ class CarLike(Robot):
         left, right, dleft, dright = self._front_factors_flat(phi)
         return np.array([left, right]), np.array([dleft, dright])
 
-    def _front_factors_flat(self, phi: float) -> tuple[float, float, float, float]:
-        """:meth:`_front_factors` as (left, right, d left/dphi, d right/dphi)."""
+    def _front_factors_flat(self, phi: float, polys: tuple[float, ...] | None = None) -> tuple[float, float, float, float]:
+        """:meth:`_front_factors` as (left, right, d left/dphi, d right/dphi); ``polys``:
+        :meth:`_knuckle_polys` at phi if already evaluated."""
         p = self.params
         t, dt = math.tan(phi), 1.0 + math.tan(phi) ** 2
         c = p.b / p.L
+        left0, left1, _, right0, right1, _ = polys or self._knuckle_polys(phi)
         out = []
-        for sign, poly in ((-1.0, p.poly_left), (1.0, p.poly_right)):
-            delta, ddelta = _poly(poly, phi), _poly(poly, phi, 1)
+        for sign, delta, ddelta in ((-1.0, left0, left1), (1.0, right0, right1)):
             along = 1.0 + sign * c * t
             out.append((along * math.cos(delta) + t * math.sin(delta),
                         (sign * c * math.cos(delta) + math.sin(delta)) * dt
@@ -303,6 +308,18 @@ class CarLike(Robot):
         rate[self.knuckle_dofs] = (_poly(p.poly_left, phi, 2) * phi_dot**2, _poly(p.poly_right, phi, 2) * phi_dot**2)
         return rate
 
+    def _knuckle_polys(self, phi: float) -> tuple[float, float, float, float, float, float]:
+        """The Ackermann polynomials at phi: (left, left', left'', right, right', right''), each as
+        :func:`_poly` computes it (same terms, same order), with the powers of phi formed once."""
+        powers = [phi**k for k in range(self._poly_degree + 1)]
+        out = []
+        for terms in self._poly_terms:
+            total = 0.0
+            for power, coefficient in terms:
+                total += coefficient * powers[power]
+            out.append(total)
+        return tuple(out)
+
     # ----- the maps as plain floats (the closed loop's hot path; same arithmetic as above) ----
     def _bind_sparse(self) -> None:
         """Positions of each joint's dof in :attr:`map_dofs` (ascending dofs)."""
@@ -311,6 +328,9 @@ class CarLike(Robot):
                  "front_left": self.front_dofs[0], "front_right": self.front_dofs[1], "steer": self.steer_dof,
                  "knuckle_left": self.knuckle_dofs[0], "knuckle_right": self.knuckle_dofs[1]}
         self._map_dofs = tuple(sorted(int(k) for k in named.values()))
+        p = self.params
+        self._poly_terms = [_poly_terms(poly, order) for poly in (p.poly_left, p.poly_right) for order in (0, 1, 2)]
+        self._poly_degree = max(len(p.poly_left), len(p.poly_right)) - 1
         self._rear_dof_ints = (int(self.rear_dofs[0]), int(self.rear_dofs[1]))
         self._at = {name: self._map_dofs.index(int(dof)) for name, dof in named.items()}
 
@@ -325,14 +345,15 @@ class CarLike(Robot):
         t = math.tan(phi)
         sec2 = 1.0 + math.tan(phi) ** 2
         c, s = math.cos(theta), math.sin(theta)
-        front_left, front_right, dfront_left, dfront_right = self._front_factors_flat(phi)
+        polys = self._knuckle_polys(phi)
+        front_left, front_right, dfront_left, dfront_right = self._front_factors_flat(phi, polys)
         n = len(self._map_dofs)
         col0, col1, rate = [0.0] * n, [0.0] * n, [0.0] * n
         col0[at["x"]], col0[at["y"]], col0[at["yaw"]] = c, s, t / p.L
         col0[at["rear_left"]], col0[at["rear_right"]] = (1.0 - p.b * t / p.L) / p.r, (1.0 + p.b * t / p.L) / p.r
         col0[at["front_left"]], col0[at["front_right"]] = front_left / p.r, front_right / p.r
         col1[at["steer"]] = 1.0
-        col1[at["knuckle_left"]], col1[at["knuckle_right"]] = _poly(p.poly_left, phi, 1), _poly(p.poly_right, phi, 1)
+        col1[at["knuckle_left"]], col1[at["knuckle_right"]] = polys[1], polys[4]
         v, phi_dot = nu
         omega = v * t / p.L
         rate[at["x"]], rate[at["y"]] = -v * omega * s, v * omega * c
@@ -341,8 +362,8 @@ class CarLike(Robot):
         rate[at["rear_left"]], rate[at["rear_right"]] = -rear, rear
         rate[at["front_left"]] = v * phi_dot * dfront_left / p.r
         rate[at["front_right"]] = v * phi_dot * dfront_right / p.r
-        rate[at["knuckle_left"]] = _poly(p.poly_left, phi, 2) * phi_dot**2
-        rate[at["knuckle_right"]] = _poly(p.poly_right, phi, 2) * phi_dot**2
+        rate[at["knuckle_left"]] = polys[2] * phi_dot**2
+        rate[at["knuckle_right"]] = polys[5] * phi_dot**2
         return col0, col1, rate
 
     def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
