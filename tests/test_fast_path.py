@@ -124,3 +124,21 @@ def test_a_run_on_the_fast_path_follows_the_array_path(name: str, overrides: lis
     np.testing.assert_allclose(fast.inputs, reference.inputs, rtol=0, atol=1e-7)
     np.testing.assert_array_equal(fast.saturated, reference.saturated)
     assert np.abs(fast.inputs).max() > 1e-3  # the run drives the robot
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("parking", []), ("car_line_tracking", ["task.transient=0.5"]), ("line_tracking_odometry", ["task.transient=0.5"]),
+    ("goalkeeper_shots", []),
+])
+def test_the_pose_only_twin_follows_the_full_kinematic_plant(name: str, overrides: list[str]) -> None:
+    """The kinematic twin skips the joints only where nothing reads them: its path is the full
+    kinematic plant's exactly, odometry (which reads the wheels) and a ball included."""
+    from wmrsim.runner import simulate
+    from wmrsim.scenario import Plant
+
+    scenario = wmrsim.load_scenario(name, overrides=["duration=1.5", *overrides])
+    full, _ = simulate(scenario, scenario.starts[0], plant=Plant.kinematic)
+    twin, _ = simulate(scenario, scenario.starts[0], plant=Plant.kinematic, pose_only=True)
+    np.testing.assert_array_equal(twin.x, full.x)
+    np.testing.assert_array_equal(twin.y, full.y)
+    assert np.ptp(full.x) + np.ptp(full.y) > 1e-3  # it moved

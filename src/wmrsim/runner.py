@@ -133,18 +133,15 @@ def make_task(scenario: Scenario, case: int = 0) -> Task:
 
 
 def simulate(
-    scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0, pose_only: bool = False
+    scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0, pose_only: bool = False,
+    compiled: mujoco.MjModel | None = None,
 ) -> tuple[Trajectory, Diverged | None]:
     """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence.
 
     ``pose_only`` (kinematic plant only): record the pose, not the joints (the kinematic twin).
+    ``compiled``: the case's world compiled before (copied; see :func:`wmrsim.world.build_world`).
     """
-    loop = ClosedLoop(scenario, start, plant=plant, case=case, pose_only=pose_only)
-    while not loop.done:
-        obs = loop.observe()
-        if obs is not None:
-            loop.apply(loop.controller.command(obs, obs.t))
-    return loop.finish()
+    return ClosedLoop(scenario, start, plant=plant, case=case, pose_only=pose_only, compiled=compiled).run()
 
 
 class ClosedLoop:
@@ -168,7 +165,8 @@ class ClosedLoop:
     """
 
     def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0,
-                 inner: InnerLoop | None = None, pose_only: bool = False) -> None:
+                 inner: InnerLoop | None = None, pose_only: bool = False,
+                 compiled: mujoco.MjModel | None = None) -> None:
         plant = plant or scenario.plant
         self.scenario, self.start, self.plant, self.case = scenario, start, plant, case
         self.task = task = make_task(scenario, case)
@@ -179,7 +177,7 @@ class ClosedLoop:
                 task.decorate(arena)
                 decorate_patches(arena, scenario.surface)
         world = build_world(robot, start, timestep=scenario.timestep, decorate=decorate,
-                            initialize=task.initialize, surface=scenario.surface)
+                            initialize=task.initialize, surface=scenario.surface, compiled=compiled)
         self.model, self.data = model, data = world.model, world.data
         task.bind(WorldView(model, data))
         self.controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
@@ -204,7 +202,7 @@ class ClosedLoop:
         self.inner = inner
         input_names = tuple(model.actuator(i).name.removeprefix(robot.prefix) for i in range(model.nu))
         self.sim: SimPlant = (
-            KinematicPlant(model, data, robot, start, pose_only=pose_only) if kinematic else
+            KinematicPlant(model, data, robot, start, pose_only=pose_only and self._pose_only_suffices()) if kinematic else
             MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits,
                         **self._realism(scenario, model, robot, input_limits)))
         if kinematic:
@@ -220,7 +218,7 @@ class ClosedLoop:
         self._inputs: list[list[float]] = []
         self._rates: list[list[float]] = []
         self._flushed = 0
-        self._record_qpos = not (kinematic and pose_only) or len(self.sim.world_v) > 0
+        self._record_qpos = not (kinematic and self.sim.pose_only) or len(self.sim.world_v) > 0
         self._map_command = robot.update_command if type(robot).update_command is not Robot.update_command else None
         self.shaper = CommandShaper(limits, steps_per_update=self.every, dt=dt)
         # what the controller senses (docs/robustness.md): the odometry estimate, the delays
@@ -234,6 +232,14 @@ class ClosedLoop:
         self.step = 0
         self.done = False
         self.diverged: Diverged | None = None
+
+    def _pose_only_suffices(self) -> bool:
+        """Whether nothing reads the twin's joints: no odometry (its encoders are the wheels'
+        angles) and a task that reads only the pose it is given (``Task.reads_robot_state``)."""
+        reads = self.task.reads_robot_state
+        if reads is None:
+            reads = type(self.task).bind is not Task.bind
+        return not reads and not self.scenario.sensing.enabled
 
     @staticmethod
     def _realism(scenario: Scenario, model: mujoco.MjModel, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
@@ -349,6 +355,14 @@ class ClosedLoop:
             t = i * dt
         self.step = i
 
+    def run(self) -> tuple[Trajectory, Diverged | None]:
+        """Drive the loop with the scenario's controller to the end; :meth:`finish`'s result."""
+        while not self.done:
+            obs = self.observe()
+            if obs is not None:
+                self.apply(self.controller.command(obs, obs.t))
+        return self.finish()
+
     def finish(self) -> tuple[Trajectory, Diverged | None]:
         """The recorded trajectory (with the task's extra columns) and the divergence, if any."""
         traj = self.trajectory
@@ -365,20 +379,24 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
     Bounds on metrics with their own aggregate (``save_rate``) are scored by :func:`aggregate`.
     """
     began = time.perf_counter()
-    traj, diverged = simulate(scenario, start, case=case)
+    loop = ClosedLoop(scenario, start, case=case)
+    traj, diverged = loop.run()
     loop_time = time.perf_counter() - began
-    result = score_case(scenario, start, traj, diverged, case=case, began=began)
+    # the twin reuses the compiled world, unless friction patches changed it during the run
+    compiled = None if scenario.surface.patches else loop.model
+    result = score_case(scenario, start, traj, diverged, case=case, began=began, compiled=compiled)
     result.loop_wall_time_s = loop_time
     return result
 
 
 def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Diverged | None, *,
-               case: int = 0, began: float | None = None) -> CaseResult:
+               case: int = 0, began: float | None = None, compiled: mujoco.MjModel | None = None) -> CaseResult:
     """Score one simulated case (``traj`` and its divergence, from :meth:`ClosedLoop.finish`).
 
     On the MuJoCo plant it first runs the kinematic twin (the scenario's controller from ``start``
     on the kinematic plant) for ``kinematic_deviation``. ``began`` [s, ``time.perf_counter``] is
-    when the simulation started (``wall_time_s`` counts from it); None: now. :func:`run_case` and
+    when the simulation started (``wall_time_s`` counts from it); None: now. ``compiled``: the
+    case's compiled world, for the twin to reuse (None: it compiles its own). :func:`run_case` and
     ``wmrsim.env`` both score with this function.
     """
     began = time.perf_counter() if began is None else began
@@ -386,7 +404,7 @@ def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Dive
     twin_time = 0.0
     if scenario.plant is Plant.mujoco:
         twin_began = time.perf_counter()
-        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case, pose_only=True)
+        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case, pose_only=True, compiled=compiled)
         traj.kinematic = np.column_stack([twin.x, twin.y])
         twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps

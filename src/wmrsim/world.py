@@ -8,6 +8,8 @@ task (a goal-pose arrow; later: walls, reference paths, a ball). Markers are vis
 
 from __future__ import annotations
 
+import copy
+
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,7 +31,7 @@ class World:
     model: mujoco.MjModel
     data: mujoco.MjData
     robot: Robot
-    mjcf_root: mjcf.RootElement
+    mjcf_root: mjcf.RootElement | None
 
 
 #: geom group of the task markers (goal arrow, reference path); videos hide it and draw the same
@@ -119,21 +121,27 @@ def build_world(
     decorate: Callable[[mjcf.RootElement], None] | None = None,
     initialize: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
     surface: Any = None,
+    compiled: mujoco.MjModel | None = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
     ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling;
     ``initialize(model, data)`` sets their initial state (``Task.initialize``: a kicked ball's
     velocity) once the robot stands at ``start``. ``surface`` (a ``disturbances.Surface``, or None)
-    sets the floor's friction for the robot's tyres: :func:`apply_surface`.
+    sets the floor's friction for the robot's tyres: :func:`apply_surface`. ``compiled``: this very
+    world compiled before (the kinematic twin reuses its run's): a copy of it is used and no MJCF
+    is assembled (``mjcf_root`` is then None).
     """
-    arena = mjcf.from_path(str(model_path("arena.xml")))
-    arena.option.timestep = timestep
-    if decorate is not None:
-        decorate(arena)
-    frame = arena.attach(robot.mjcf_model())
-    frame.add("freejoint")
-    model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+    if compiled is not None:
+        arena, model = None, copy.copy(compiled)
+    else:
+        arena = mjcf.from_path(str(model_path("arena.xml")))
+        arena.option.timestep = timestep
+        if decorate is not None:
+            decorate(arena)
+        frame = arena.attach(robot.mjcf_model())
+        frame.add("freejoint")
+        model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
     if surface is not None and surface.friction is not None:
         apply_surface(model, robot, friction=surface.friction)
     data = mujoco.MjData(model)

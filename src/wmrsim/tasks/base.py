@@ -73,6 +73,11 @@ class Task(ABC):
     def initialize(self, model: Any, data: Any) -> None:
         """Set the initial state of the task's own bodies (called once, at build time, before mj_forward)."""
 
+    #: whether ``observe`` reads the robot's own bodies or joints from the world (views kept by
+    #: ``bind``); the kinematic twin then keeps them up to date, else it integrates the pose alone.
+    #: None: whenever the task overrides ``bind``. A task's free bodies (a ball) always stay physical.
+    reads_robot_state: bool | None = None
+
     def bind(self, world: Any) -> None:
         """Keep read-only views of named bodies (``world.body(name)``, a ``wmrsim.world.WorldView``).
 

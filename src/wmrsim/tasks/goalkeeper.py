@@ -92,6 +92,8 @@ class GoalkeeperTaskParams(TaskParams):
 class GoalkeeperTask(Task):
     """Hold the arc of radius d around the goal centre (Indiveri 2002): no ball, arc metrics only."""
 
+    reads_robot_state = False  # it reads the ball, a free body, and the pose it is given
+
     Params = GoalkeeperTaskParams
     description = "keep to an arc of radius d around the own goal's centre, from range and bearing only"
     metrics = ("radial_error_rms", "final_radial_error", "alpha_error_rms", "time_to_arc", *COMMON_METRICS)
