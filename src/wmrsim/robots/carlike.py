@@ -332,7 +332,8 @@ class CarLike(Robot):
         self._poly_terms = [_poly_terms(poly, order) for poly in (p.poly_left, p.poly_right) for order in (0, 1, 2)]
         self._poly_degree = max(len(p.poly_left), len(p.poly_right)) - 1
         self._rear_dof_ints = (int(self.rear_dofs[0]), int(self.rear_dofs[1]))
-        self._at = {name: self._map_dofs.index(int(dof)) for name, dof in named.items()}
+        #: each named dof's position in map_dofs, in the order of ``named``
+        self._positions = tuple(self._map_dofs.index(int(dof)) for dof in named.values())
 
     @property
     def map_dofs(self) -> tuple[int, ...]:
@@ -340,30 +341,32 @@ class CarLike(Robot):
 
     def sparse_maps(self, data: mujoco.MjData, q: list[float], theta: float, nu: tuple[float, float]
                     ) -> tuple[list[float], list[float], list[float]]:
-        p, at = self.params, self._at
+        p = self.params
+        L, b, r = p.L, p.b, p.r
+        x, y, yaw, rear_left, rear_right, front_left, front_right, steer, knuckle_left, knuckle_right = self._positions
         phi = q[self.steer_qpos]
         t = math.tan(phi)
         sec2 = 1.0 + math.tan(phi) ** 2
         c, s = math.cos(theta), math.sin(theta)
         polys = self._knuckle_polys(phi)
-        front_left, front_right, dfront_left, dfront_right = self._front_factors_flat(phi, polys)
+        front_l, front_r, dfront_l, dfront_r = self._front_factors_flat(phi, polys)
         n = len(self._map_dofs)
         col0, col1, rate = [0.0] * n, [0.0] * n, [0.0] * n
-        col0[at["x"]], col0[at["y"]], col0[at["yaw"]] = c, s, t / p.L
-        col0[at["rear_left"]], col0[at["rear_right"]] = (1.0 - p.b * t / p.L) / p.r, (1.0 + p.b * t / p.L) / p.r
-        col0[at["front_left"]], col0[at["front_right"]] = front_left / p.r, front_right / p.r
-        col1[at["steer"]] = 1.0
-        col1[at["knuckle_left"]], col1[at["knuckle_right"]] = polys[1], polys[4]
+        col0[x], col0[y], col0[yaw] = c, s, t / L
+        col0[rear_left], col0[rear_right] = (1.0 - b * t / L) / r, (1.0 + b * t / L) / r
+        col0[front_left], col0[front_right] = front_l / r, front_r / r
+        col1[steer] = 1.0
+        col1[knuckle_left], col1[knuckle_right] = polys[1], polys[4]
         v, phi_dot = nu
-        omega = v * t / p.L
-        rate[at["x"]], rate[at["y"]] = -v * omega * s, v * omega * c
-        rate[at["yaw"]] = v * sec2 * phi_dot / p.L
-        rear = p.b * sec2 * phi_dot * v / (p.L * p.r)
-        rate[at["rear_left"]], rate[at["rear_right"]] = -rear, rear
-        rate[at["front_left"]] = v * phi_dot * dfront_left / p.r
-        rate[at["front_right"]] = v * phi_dot * dfront_right / p.r
-        rate[at["knuckle_left"]] = polys[2] * phi_dot**2
-        rate[at["knuckle_right"]] = polys[5] * phi_dot**2
+        omega = v * t / L
+        rate[x], rate[y] = -v * omega * s, v * omega * c
+        rate[yaw] = v * sec2 * phi_dot / L
+        rear = b * sec2 * phi_dot * v / (L * r)
+        rate[rear_left], rate[rear_right] = -rear, rear
+        rate[front_left] = v * phi_dot * dfront_l / r
+        rate[front_right] = v * phi_dot * dfront_r / r
+        rate[knuckle_left] = polys[2] * phi_dot**2
+        rate[knuckle_right] = polys[5] * phi_dot**2
         return col0, col1, rate
 
     def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
