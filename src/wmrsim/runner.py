@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from wmrsim import compiled
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
@@ -230,6 +231,8 @@ class ClosedLoop:
         self.step = 0
         self.done = False
         self.diverged: Diverged | None = None
+        #: the optional compiled period (wmrsim.compiled; None: the Python path below)
+        self._kernel = compiled.plan(self)
 
     @staticmethod
     def _realism(scenario: Scenario, model: mujoco.MjModel, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
@@ -305,6 +308,9 @@ class ClosedLoop:
         if self.command_delay is not None:  # the inner loop gets the command of delay periods ago
             raw_command = self.command_delay.push(raw_command)
         self.shaper.set_target(raw_command)
+        if self._kernel is not None:
+            self._kernel.apply(self)
+            return
         sim, shaper, dt, n_steps = self.sim, self.shaper, self.dt, self.n_steps
         sense, actuate, advance, shape, map_command = sim.sense, sim.actuate, sim.advance, shaper.advance, self._map_command
         record, record_inputs, record_rates = self._rows.append, self._inputs.append, self._rates.append

@@ -417,6 +417,17 @@ class Robot(ABC):
         """:meth:`actuator_rates` of qvel ``qd``, as a list [rad/s]."""
         return self.actuator_rates(np.array(qd)).tolist()
 
+    def sparse_coefficients(self) -> tuple[np.ndarray, tuple[tuple[int, ...], ...]] | None:
+        """:meth:`sparse_maps` and :meth:`rates` as tables for the compiled kernel (``wmrsim.compiled``), or None.
+
+        (K, rate_dofs): K (len(map_dofs), 10) with, per map dof, S[:, 0] = K0 + K1 c + K2 s,
+        S[:, 1] = K3 + K4 c + K5 s and S_dot nu = K6 n0 n1 c + K7 n0 n1 s + K8 n1^2 c + K9 n1^2 s
+        (c, s = cos, sin of the heading; nu = (n0, n1) measured); rate_dofs: per input, the dofs
+        whose mean qvel is its rate [rad/s]. Only robots whose measured and target nu are the twist
+        itself, with no angle target, provide it (the kernel checks it against sparse_maps).
+        """
+        return None
+
     # ----- identification: the reduced dynamics linear in their parameters ----------------------
     #: names of the parameters theta the reduced dynamics are linear in (``regressor``); empty: none
     regressor_names_units: ClassVar[tuple[tuple[str, str], ...]] = ()

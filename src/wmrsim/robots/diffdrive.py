@@ -207,6 +207,16 @@ class DiffDrive(Robot):
         left, right = self._wheel_dof_ints
         return [qd[left], qd[right]]
 
+    def sparse_coefficients(self) -> tuple[np.ndarray, tuple[tuple[int, ...], ...]]:
+        r, b = self.params.r, self.params.b
+        K = np.zeros((5, 10))
+        K[0, 1], K[1, 2], K[2, 3] = 1.0, 1.0, 1.0  # S[:, 0] = (c, s, 0, ...), S[:, 1] = (0, 0, 1, ...)
+        K[3, 0] = K[4, 0] = 1.0 / r
+        K[3, 3], K[4, 3] = -b / r, b / r
+        K[0, 7], K[1, 6] = -1.0, 1.0  # S_dot nu = v omega (-s, c)
+        left, right = self._wheel_dof_ints
+        return K, ((left,), (right,))
+
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The closed form of :func:`reduced_dynamics_analytic` with this robot's parameters."""
         return reduced_dynamics_analytic(self.params, Twist(*nu))

@@ -234,6 +234,18 @@ class SkidSteer(Robot):
         l0, l1, r0, r1 = self._side_dof_ints
         return [(qd[l0] + qd[l1]) / 2.0, (qd[r0] + qd[r1]) / 2.0]
 
+    def sparse_coefficients(self) -> tuple[np.ndarray, tuple[tuple[int, ...], ...]]:
+        p = self.params
+        ir, br, x = 1.0 / p.r, p.b_eff / p.r, p.x_icr
+        K = np.zeros((7, 10))
+        K[0, 1], K[1, 2], K[2, 3] = 1.0, 1.0, 1.0  # S[:, 0] = (c, s, 0, ...), S[:, 1] = (x s, -x c, 1, ...)
+        K[0, 5], K[1, 4] = x, -x
+        K[3:, 0] = ir
+        K[3:5, 3], K[5:, 3] = -br, br
+        K[0, 7], K[0, 8], K[1, 6], K[1, 9] = -1.0, x, 1.0, x  # v omega (-s, c) + x omega^2 (c, s)
+        l0, l1, r0, r1 = self._side_dof_ints
+        return K, ((l0, l1), (r0, r1))
+
     def contact_slip_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The sliding the ICR model implies at each tyre's contact (robot frame), for friction models.
 
