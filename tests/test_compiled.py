@@ -1,0 +1,113 @@
+"""The compiled kernel (wmrsim.compiled) records what the Python path records, where it applies."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import wmrsim
+from wmrsim import compiled
+from wmrsim.runner import ClosedLoop
+
+pytest.importorskip("numba", reason="numba is not installed (pip install 'wmrsim[jit]'): the kernel is off")
+
+ARRAYS = ("t", "x", "y", "theta", "v", "omega", "lateral_velocity", "v_cmd", "omega_cmd", "saturated",
+          "inputs", "joint_rates", "qpos")
+
+
+def _scenario(name: str, duration: float = 1.5, **changes):
+    return dataclasses.replace(wmrsim.load_scenario(name), duration=duration, **changes)
+
+
+def _run(monkeypatch, scenario, jit: bool, poke=None, snapshot_at: int | None = None):
+    """Drive a ClosedLoop with the scenario's controller; (loop, trajectory, divergence, mid-run copy).
+
+    ``poke(loop)`` runs at each control instant (it may change ``loop.data``)."""
+    monkeypatch.setenv(compiled.JIT_ENV, "1" if jit else "0")
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    snapshot = None
+    while not loop.done:
+        if poke is not None:
+            poke(loop)
+        obs = loop.observe()
+        if obs is not None:
+            loop.apply(loop.controller.command(obs, obs.t))
+        if snapshot is None and snapshot_at is not None and loop.step >= snapshot_at:
+            snapshot = {k: np.array(getattr(loop.trajectory, k)) for k in ARRAYS}  # what an env reads mid-episode
+    traj, diverged = loop.finish()
+    return loop, traj, diverged, snapshot
+
+
+def _assert_same(a, b):
+    assert len(a.t) == len(b.t)
+    for name in ARRAYS:
+        x, y = np.asarray(getattr(a, name), dtype=float), np.asarray(getattr(b, name), dtype=float)
+        np.testing.assert_allclose(y, x, rtol=0, atol=1e-12, err_msg=name)
+    assert a.extra.keys() == b.extra.keys()
+
+
+@pytest.mark.parametrize("name", ["parking", "line_tracking", "skid_parking"])
+def test_kernel_records_the_python_trajectory(monkeypatch, name):
+    scenario = _scenario(name)
+    loop, fast, diverged, mid_fast = _run(monkeypatch, scenario, True, snapshot_at=700)
+    assert loop._kernel is not None, compiled._why_not(loop)
+    _, slow, reference, mid_slow = _run(monkeypatch, scenario, False, snapshot_at=700)
+    assert diverged is None and reference is None
+    _assert_same(slow, fast)
+    for k in ARRAYS:
+        np.testing.assert_allclose(mid_fast[k].astype(float), mid_slow[k].astype(float), rtol=0, atol=1e-12)
+    assert np.ptp(fast.x) > 0.05 and np.abs(fast.inputs).max() > 0  # it really drove
+
+
+def _push(force):
+    def poke(loop):  # a constant external wrench on the base [N, N m] (not a scenario feature: the kernel still runs)
+        loop.data.xfrc_applied[loop.robot.base_body_id] = force
+    return poke
+
+
+def _poison(loop):  # at 0.5 s a NaN generalized force: MuJoCo finds a bad qacc in step2 and resets the state
+    if loop.step == 500:
+        loop.data.qfrc_applied[loop.robot.free_dof] = np.nan
+
+
+@pytest.mark.parametrize("poke, reason", [
+    (_push([400.0, 0, 0, 0, 0, 0]), "runaway state"),
+    (_push([0, 0, 0, 60.0, 0, 0]), "tipped over"),
+    (_poison, "MuJoCo found an unstable state (bad qacc)"),
+])
+def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
+    scenario = _scenario("parking", duration=3.0)
+    loop, fast, diverged, _ = _run(monkeypatch, scenario, True, poke)
+    assert loop._kernel is not None
+    _, slow, reference, _ = _run(monkeypatch, scenario, False, poke)
+    assert reference is not None and reason in reference.reason
+    assert (diverged.reason, diverged.t, diverged.steps) == (reference.reason, reference.t, reference.steps)
+    assert reference.steps % scenario.steps_per_control != 0 or reason.startswith("MuJoCo")  # the kernel found it
+    _assert_same(slow, fast)
+
+
+@pytest.mark.parametrize("name", ["car_parking", "line_tracking_odometry"])
+def test_loops_the_kernel_does_not_cover_run_in_python(monkeypatch, name):
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    scenario = _scenario(name, duration=0.2)
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    assert loop._kernel is None and compiled._why_not(loop) is not None
+
+
+def test_a_wrong_coefficient_table_is_refused(monkeypatch):
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    scenario = _scenario("parking", duration=0.2)
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    K, rate_dofs = loop.robot.sparse_coefficients()
+    K = K.copy()
+    K[3, 3] *= 1.0 + 1e-15  # a wheel's -b / r off by one ulp
+    monkeypatch.setattr(loop.robot, "sparse_coefficients", lambda: (K, rate_dofs))
+    assert compiled._why_not(loop) == "the coefficient table disagrees with sparse_maps"
+
+
+def test_wmrsim_jit_0_turns_it_off(monkeypatch):
+    monkeypatch.setenv(compiled.JIT_ENV, "0")
+    scenario = _scenario("parking", duration=0.2)
+    assert ClosedLoop(scenario, scenario.starts[0])._kernel is None
