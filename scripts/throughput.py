@@ -13,12 +13,14 @@ repetitions of physics steps/s of:
 
 Prints a table with the ratios to raw and the machine's load average, and writes
 ``benchmarks/throughput.json`` (``--output``). Usage:
-``python scripts/throughput.py [SCENARIO ...] [--repeat 5] [--inner-loop NAME] [--output PATH]``.
+``python scripts/throughput.py [SCENARIO ...] [--repeat 5] [--inner-loop NAME] [--jit | --no-jit] [--output PATH]``
+(``--jit``/``--no-jit`` set ``WMRSIM_JIT``: the optional compiled kernel, ``wmrsim.compiled``, on or off).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import platform
@@ -97,7 +99,11 @@ def main() -> None:
     parser.add_argument("--inner-loop", default=None, help="override inner_loop.type")
     parser.add_argument("--repeat", type=int, default=5, help="repetitions; the median is reported")
     parser.add_argument("--output", type=Path, default=Path("benchmarks/throughput.json"))
+    parser.add_argument("--jit", action=argparse.BooleanOptionalAction, default=None,
+                        help="the compiled kernel on or off (sets WMRSIM_JIT); default: as the environment says")
     args = parser.parse_args()
+    if args.jit is not None:
+        os.environ["WMRSIM_JIT"] = "1" if args.jit else "0"
     load_before = os.getloadavg()
     rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop) for name in args.scenarios]
     load_after = os.getloadavg()
@@ -113,6 +119,7 @@ def main() -> None:
     args.output.write_text(json.dumps({
         "mujoco": mujoco.__version__, "wmrsim": wmrsim.__version__, "python": platform.python_version(),
         "machine": platform.machine(), "cpus": os.cpu_count(), "repeat": args.repeat,
+        "jit": os.environ.get("WMRSIM_JIT", "1") != "0" and importlib.util.find_spec("numba") is not None,
         "load_average": {"before": load_before, "after": load_after}, "results": rows,
     }, indent=2) + "\n")
     print(f"wrote {args.output}")

@@ -125,43 +125,61 @@ def _build() -> Any:
         raise ImportError("libmujoco.so not found beside the mujoco package")
     llvm.load_library_permanently(libs[0])
     # pointers are passed as integers (x86-64 / aarch64 pass both in the same registers)
-    global _step1, _step2, _mul_m
+    global _step1, _step2, _mul_m, _sense_jit
     _step1 = types.ExternalFunction("mj_step1", types.void(types.uintp, types.uintp))
     _step2 = types.ExternalFunction("mj_step2", types.void(types.uintp, types.uintp))
     _mul_m = types.ExternalFunction("mj_mulM", types.void(types.uintp, types.uintp, types.uintp, types.uintp))
-    return numba.njit(cache=True)(_period)
+    _sense_jit = numba.njit(cache=True)(_sense)
+    return _sense_jit, numba.njit(cache=True)(_period)
 
 
-_step1 = _step2 = _mul_m = None  # MuJoCo's C functions, declared by _build
+_step1 = _step2 = _mul_m = _sense_jit = None  # MuJoCo's C functions and the compiled _sense, set by _build
+
+
+def _sense(m, d, ints, fl, qpos, qvel, xmat, out):
+    """MuJoCoPlant.sense: mj_step1, the readout into ``out`` and the divergence checks; a status."""
+    a, dd, base = ints[0], ints[1], ints[5]
+    _step1(m, d)
+    w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
+    theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    c, s = math.cos(theta), math.sin(theta)
+    vx, vy = qvel[dd], qvel[dd + 1]
+    px, py = qpos[a], qpos[a + 1]
+    v, omega = c * vx + s * vy, qvel[dd + 5]
+    out[0], out[1], out[2], out[3], out[4], out[5] = px, py, theta, v, omega, -s * vx + c * vy
+    if not math.isfinite(v + omega + px + py + theta):
+        return NOT_FINITE
+    if not xmat[base * 9 + 8] >= 0.5:
+        return TIPPED
+    if abs(v) > fl[3] or abs(omega) > fl[4]:
+        return RUNAWAY
+    return OK
 
 
 def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, shaper, qpos, qvel, ctrl, bias, passive,
            xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, i, limited):
-    a, dd, every, n_steps, friction, base = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
-    dt, k_v, k_omega, v_run, w_run = fl[0], fl[1], fl[2], fl[3], fl[4]
+    """Physics steps from step ``i`` to the next control instant; (status, step reached).
+
+    ``ints``, ``fl``: the loop's constants (:class:`Kernel`); ``K``, ``dofs``, ``bgain``: the robot's
+    S and S_dot nu tables on its map dofs and B on them; ``rdofs``, ``rcount``: the joints whose mean
+    rate each input's is; ``contacts``: (J_i flattened, N_i) of the friction term; ``shaper``:
+    (v_c, omega_c, from, target, step), updated; qpos ... xmat, ``clock`` (mjData.time): views of
+    MjData; ``cols``, ``saturated``, ``inputs``, ``rates``, ``qrows``: the trajectory, row i on.
+    """
+    every, n_steps, friction = ints[2], ints[3], ints[4]
+    dt, k_v, k_omega = fl[0], fl[1], fl[2]
     mu, eps2, k_f, at_command, dv_max, dw_max = fl[5], fl[6], fl[7], fl[8], fl[9], fl[10]
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
     nmap = dofs.shape[0]
     t = i * dt
     for j in range(every):
-        # ---- MuJoCoPlant.sense
+        # ---- MuJoCoPlant.sense (the first step's state is the one observe() sensed into ``out``)
         if j > 0:
-            _step1(m, d)
-        w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
-        theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+            status = _sense_jit(m, d, ints, fl, qpos, qvel, xmat, out)
+            if status != OK:
+                return status, i
+        px, py, theta, v, omega, lateral = out[0], out[1], out[2], out[3], out[4], out[5]
         c, s = math.cos(theta), math.sin(theta)
-        vx, vy = qvel[dd], qvel[dd + 1]
-        px, py = qpos[a], qpos[a + 1]
-        v, omega = c * vx + s * vy, qvel[dd + 5]
-        lateral = -s * vx + c * vy
-        out[0], out[1], out[2], out[3], out[4], out[5] = px, py, theta, v, omega, lateral
-        if j > 0:
-            if not math.isfinite(v + omega + px + py + theta):
-                return NOT_FINITE, i
-            if not xmat[base * 9 + 8] >= 0.5:
-                return TIPPED, i
-            if abs(v) > v_run or abs(omega) > w_run:
-                return RUNAWAY, i
         # ---- CommandShaper.advance (first-order hold, rate limit)
         shaper[6] += 1.0
         fraction = shaper[6] / every
@@ -264,7 +282,7 @@ class Kernel:
         global _kernel
         if _kernel is None:
             _kernel = _build()
-        self.period = _kernel
+        self._sense, self.period = _kernel
         model, data, robot, sim, inner = loop.model, loop.data, loop.robot, loop.sim, loop.inner
         K, rate_dofs = robot.sparse_coefficients()
         self.K = np.ascontiguousarray(K, dtype=float)
@@ -290,7 +308,7 @@ class Kernel:
             inner.mu if friction else 0.0, p.slip_velocity ** 2 if friction else 0.0,
             p.friction_scale if friction else 0.0, float(friction and p.friction_at is FrictionAt.command),
             loop.shaper._dv_max, loop.shaper._dw_max, sim.low[0], sim.high[0], sim.low[1], sim.high[1]])
-        self.m, self.d = model._address, data._address
+        self.m, self.d, self.sim, self.data = model._address, data._address, sim, data
         self.qpos, self.qvel, self.ctrl = data.qpos, data.qvel, data.ctrl
         self.bias, self.passive, self.xmat = data.qfrc_bias, data.qfrc_passive, data.xmat.reshape(-1)
         # data.time is a float property: view it in place (mjData keeps ``time`` just before ``energy``)
@@ -306,6 +324,14 @@ class Kernel:
         for k, name in enumerate(self.names):
             setattr(traj, name, self.cols[k])
         self.traj = traj
+        sim.sense = self.sense  # observe() senses through the kernel too
+
+    def sense(self) -> str | None:
+        """``MuJoCoPlant.sense`` compiled: step1, the plant's x, y, theta, v, omega, lateral; the divergence reason or None."""
+        status = self._sense(self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.out)
+        sim = self.sim
+        sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = self.out[:6].tolist()
+        return None if status == OK else self.reason(status, None)
 
     def apply(self, loop: "ClosedLoop") -> None:
         """Run the physics steps of one control period from ``loop.step`` (the shaper's target set)."""
@@ -329,7 +355,7 @@ class Kernel:
             loop._diverge(self.reason(status, loop), j * loop.dt + loop.dt if status == RESET else j * loop.dt,
                           j + 1 if status == RESET else j)
 
-    def reason(self, status: int, loop: "ClosedLoop") -> str:
+    def reason(self, status: int, loop: "ClosedLoop | None") -> str:
         """The divergence reason, worded as the Python path's (``MuJoCoPlant``)."""
         out = self.out.tolist()
         v, omega, raw0, raw1 = out[3], out[4], out[6], out[7]
@@ -342,5 +368,5 @@ class Kernel:
                     f"{RUNAWAY_FACTOR:g}x the limits)")
         if status == BAD_INPUTS:
             return f"inner loop returned non-finite inputs {[raw0, raw1]}"
-        bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if loop.data.warning[w].number > 0)
+        bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if self.data.warning[w].number > 0)
         return f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it"
