@@ -111,3 +111,21 @@ def test_wmrsim_jit_0_turns_it_off(monkeypatch):
     monkeypatch.setenv(compiled.JIT_ENV, "0")
     scenario = _scenario("parking", duration=0.2)
     assert ClosedLoop(scenario, scenario.starts[0])._kernel is None
+
+
+def test_an_unusable_numba_falls_back_with_a_warning(monkeypatch):
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    monkeypatch.setattr(compiled, "_kernel", None)
+
+    def broken():
+        raise ImportError("numba built for another numpy")
+
+    monkeypatch.setattr(compiled, "_build", broken)
+    scenario = _scenario("parking", duration=0.1)
+    with pytest.warns(RuntimeWarning, match="numba built for another numpy"):
+        loop = ClosedLoop(scenario, scenario.starts[0])
+    assert loop._kernel is None
+    while not loop.done:  # the Python path runs the case
+        obs = loop.observe()
+        loop.apply(loop.controller.command(obs, obs.t))
+    assert len(loop.trajectory) == 101

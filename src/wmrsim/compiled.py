@@ -21,10 +21,12 @@ when a loop qualifies, so a plain install never loads it.
 from __future__ import annotations
 
 import ctypes
+import functools
 import glob
 import importlib.util
 import math
 import os
+import warnings
 from typing import TYPE_CHECKING, Any
 
 import mujoco
@@ -44,9 +46,14 @@ OK, DONE, NOT_FINITE, TIPPED, RUNAWAY, BAD_INPUTS, RESET = range(7)
 _kernel: Any = None  # the compiled period, built on first use
 
 
+@functools.cache
+def _numba_installed() -> bool:
+    return importlib.util.find_spec("numba") is not None
+
+
 def available() -> bool:
     """Whether the kernel may be used: numba importable and ``WMRSIM_JIT`` not ``"0"``."""
-    return os.environ.get(JIT_ENV, "1") != "0" and importlib.util.find_spec("numba") is not None
+    return os.environ.get(JIT_ENV, "1") != "0" and _numba_installed()
 
 
 def _why_not(loop: "ClosedLoop") -> str | None:
@@ -111,7 +118,12 @@ def plan(loop: "ClosedLoop") -> "Kernel | None":
     """The kernel for ``loop`` where it qualifies and :func:`available`; None: the Python path."""
     if not available() or _why_not(loop) is not None:
         return None
-    return Kernel(loop)
+    try:
+        return Kernel(loop)
+    except (ImportError, OSError, RuntimeError) as exc:  # numba or libmujoco unusable: the Python path
+        warnings.warn(f"wmrsim.compiled: the compiled kernel is off ({exc}); set {JIT_ENV}=0 to silence this",
+                      RuntimeWarning, stacklevel=2)
+        return None
 
 
 def _build() -> Any:
@@ -313,8 +325,11 @@ class Kernel:
         self.bias, self.passive, self.xmat = data.qfrc_bias, data.qfrc_passive, data.xmat.reshape(-1)
         # data.time is a float property: view it in place (mjData keeps ``time`` just before ``energy``)
         self.clock = np.ctypeslib.as_array((ctypes.c_double * 1).from_address(data.energy.ctypes.data - 8))
-        if self.clock[0] != data.time:
-            raise RuntimeError("cannot locate mjData.time")  # not expected: the layout of mjData changed
+        now, data.time = data.time, 1234.5678  # check the view with a value it cannot hold by chance
+        found = self.clock[0] == 1234.5678
+        data.time = now
+        if not found:
+            raise RuntimeError("cannot locate mjData.time (the layout of mjData changed)")
         self.acc, self.Ma = np.zeros(model.nv), np.zeros(model.nv)
         self.out = np.zeros(8)
         self.shaper = np.zeros(7)
