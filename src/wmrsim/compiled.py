@@ -43,7 +43,7 @@ JIT_ENV = "WMRSIM_JIT"
 # kernel status codes
 OK, DONE, NOT_FINITE, TIPPED, RUNAWAY, BAD_INPUTS, RESET = range(7)
 
-_kernel: Any = None  # the compiled period, built on first use
+_kernel: Any = None  # the compiled (sense, period), built on first use
 
 
 @functools.cache
@@ -88,6 +88,8 @@ def _table_matches(loop: "ClosedLoop") -> bool:
     """Check the robot's table against its Python maps (``sparse_maps``, ``rates``, identity nu) at a few states."""
     robot, data = loop.robot, loop.data
     K, rate_dofs = robot.sparse_coefficients()
+    if K.shape != (len(robot.map_dofs), 10) or len(rate_dofs) != 2:
+        return False
     rng = np.random.default_rng(0)
     qd = rng.normal(size=loop.model.nv).tolist()
     q = data.qpos.tolist()
@@ -103,7 +105,7 @@ def _table_matches(loop: "ClosedLoop") -> bool:
                 or robot.angle_target(data, q) is not None):
             return False
     rates = [_mean(qd, dofs) for dofs in rate_dofs]
-    return len(K) == len(robot.map_dofs) and rates == robot.rates(qd)
+    return rates == robot.rates(qd)
 
 
 def _mean(qd: list[float], dofs: tuple[int, ...]) -> float:
