@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -129,3 +132,11 @@ def test_an_unusable_numba_falls_back_with_a_warning(monkeypatch):
         obs = loop.observe()
         loop.apply(loop.controller.command(obs, obs.t))
     assert len(loop.trajectory) == 101
+
+
+def test_numba_loads_only_for_a_loop_that_uses_it():
+    code = ("import sys, wmrsim; from wmrsim.runner import ClosedLoop; "
+            "s = wmrsim.load_scenario('car_parking'); ClosedLoop(s, s.starts[0]); print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, compiled.JIT_ENV: "1"})
+    assert out.stdout.strip() == "False"
