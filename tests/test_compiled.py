@@ -6,13 +6,14 @@ import dataclasses
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import wmrsim
 from wmrsim import compiled
-from wmrsim.runner import ClosedLoop
+from wmrsim.runner import ClosedLoop, simulate
 
 pytest.importorskip("numba", reason="numba is not installed (pip install 'wmrsim[jit]'): the kernel is off")
 
@@ -140,3 +141,21 @@ def test_numba_loads_only_for_a_loop_that_uses_it():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, compiled.JIT_ENV: "1"})
     assert out.stdout.strip() == "False"
+
+
+BUNDLED = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_every_bundled_scenario_records_the_same_with_or_without_the_kernel(monkeypatch, name):
+    scenario = _scenario(name, duration=0.6)
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    qualifies = compiled._why_not(ClosedLoop(scenario, scenario.starts[0])) is None
+    assert qualifies == (not name.startswith("car_") and name not in {
+        "line_tracking_odometry", "line_tracking_slip", "parking_model_error", "skid_turn_in_place",
+        "skid_turn_in_place_slippery"})
+    a = simulate(scenario, scenario.starts[-1])
+    monkeypatch.setenv(compiled.JIT_ENV, "0")
+    b = simulate(scenario, scenario.starts[-1])
+    _assert_same(b[0], a[0])
+    assert (a[1] and a[1].reason) == (b[1] and b[1].reason)
