@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from wmrsim import compiled
+from wmrsim.compiled import plan as plan_kernel
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
@@ -232,7 +232,7 @@ class ClosedLoop:
         self.done = False
         self.diverged: Diverged | None = None
         #: the optional compiled period (wmrsim.compiled; None: the Python path below)
-        self._kernel = compiled.plan(self)
+        self._kernel = plan_kernel(self)
 
     @staticmethod
     def _realism(scenario: Scenario, model: mujoco.MjModel, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
