@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from wmrsim.compiled import plan as plan_kernel
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
@@ -232,6 +233,8 @@ class ClosedLoop:
         self.step = 0
         self.done = False
         self.diverged: Diverged | None = None
+        #: the optional compiled period (wmrsim.compiled; None: the Python path below)
+        self._kernel = plan_kernel(self)
 
     def _pose_only_suffices(self) -> bool:
         """Whether nothing reads the twin's joints: no odometry (its encoders are the wheels'
@@ -315,6 +318,9 @@ class ClosedLoop:
         if self.command_delay is not None:  # the inner loop gets the command of delay periods ago
             raw_command = self.command_delay.push(raw_command)
         self.shaper.set_target(raw_command)
+        if self._kernel is not None:
+            self._kernel.apply(self)
+            return
         sim, shaper, dt, n_steps = self.sim, self.shaper, self.dt, self.n_steps
         sense, actuate, advance, shape, map_command = sim.sense, sim.actuate, sim.advance, shaper.advance, self._map_command
         record, record_inputs, record_rates = self._rows.append, self._inputs.append, self._rates.append
