@@ -3,9 +3,12 @@
 For each scenario (first case), one after the other in one process, the median over ``--repeat``
 repetitions of physics steps/s of:
 
-- ``raw``: a bare Python loop of ``mj_step`` with constant inputs (the physical limit);
-- ``loop``: ``wmrsim.runner.simulate`` on the MuJoCo plant (controller at its period, command
-  shaping, inner loop every physics step, divergence checks, recording);
+- ``raw``: a bare Python loop of ``mj_step`` with constant inputs (the physical limit;
+  ``wmrsim.throughput.raw_steps_per_second``);
+- ``loop``: ``ClosedLoop.run`` on the MuJoCo plant (controller at its period, command shaping,
+  inner loop every physics step, divergence checks, recording), its world built before the clock
+  starts as raw's is; with the compiled kernel (``wmrsim.compiled``) where it applies, and
+  ``py/raw`` the same loop on the Python path, measured beside it;
 - ``case``: ``wmrsim.runner.run_case`` (the loop, the kinematic twin and the metrics), per MuJoCo
   physics step;
 - ``dm_control``: the same model, controller and computed torque as a dm_control
@@ -36,8 +39,8 @@ import mujoco  # noqa: E402
 import wmrsim  # noqa: E402
 from wmrsim.robots import ROBOTS  # noqa: E402
 from wmrsim.robots.base import WHEEL_TORQUE  # noqa: E402
-from wmrsim.runner import make_task, run_case, simulate  # noqa: E402
-from wmrsim.world import build_world  # noqa: E402
+from wmrsim.runner import ClosedLoop, run_case  # noqa: E402
+from wmrsim.throughput import raw_steps_per_second  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import dm_control_reference  # noqa: E402
@@ -45,23 +48,13 @@ import dm_control_reference  # noqa: E402
 DEFAULT_SCENARIOS = ("parking", "line_tracking", "circle_tracking", "car_line_tracking", "goalkeeper_arc")
 
 
-def raw_steps_per_second(scenario: wmrsim.Scenario, steps: int) -> float:
-    """Bare ``mj_step`` on the scenario's compiled world (task decorations included)."""
-    task = make_task(scenario)
-    robot = ROBOTS.get(scenario.robot)()
-    world = build_world(robot, scenario.starts[0], timestep=scenario.timestep, decorate=task.decorate,
-                        initialize=task.initialize)
-    model, data = world.model, world.data
-    data.ctrl[:] = 0.1
+def loop_steps_per_second(scenario: wmrsim.Scenario, *, jit: bool) -> tuple[float, int]:
+    """The closed loop's physics steps/s, its world built before the clock starts (as raw's is);
+    ``jit``: with the compiled kernel where it applies (WMRSIM_JIT), else the Python path."""
+    os.environ["WMRSIM_JIT"] = "1" if jit else "0"
+    loop = ClosedLoop(scenario, scenario.starts[0])
     began = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
-    return steps / (time.perf_counter() - began)
-
-
-def loop_steps_per_second(scenario: wmrsim.Scenario) -> tuple[float, int]:
-    began = time.perf_counter()
-    traj, _ = simulate(scenario, scenario.starts[0])
+    traj, _ = loop.run()
     return (len(traj) - 1) / (time.perf_counter() - began), len(traj) - 1
 
 
@@ -71,23 +64,29 @@ def case_steps_per_second(scenario: wmrsim.Scenario) -> float:
     return case.sim_steps / (time.perf_counter() - began)
 
 
-def measure(name: str, *, repeat: int, inner_loop: str | None) -> dict:
+def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool) -> dict:
     overrides = [f"inner_loop.type={inner_loop}"] if inner_loop else []
     scenario = wmrsim.load_scenario(name, overrides=overrides)
     torque_only = all(kind == WHEEL_TORQUE for kind in ROBOTS.get(scenario.robot).input_kinds)
-    loop, case, raw, ref = [], [], [], []
+    loop, python, case, raw, ref = [], [], [], [], []
     steps = 0
     for _ in range(repeat):  # interleaved, so a load change affects every column alike
-        rate, steps = loop_steps_per_second(scenario)
+        rate, steps = loop_steps_per_second(scenario, jit=jit)
         loop.append(rate)
-        raw.append(raw_steps_per_second(scenario, steps))
+        raw.append(raw_steps_per_second(scenario, steps=steps))
+        if jit:  # the Python path beside it
+            python.append(loop_steps_per_second(scenario, jit=False)[0])
+            os.environ["WMRSIM_JIT"] = "1"
         case.append(case_steps_per_second(scenario))
         if torque_only and scenario.inner_loop.type == "computed_torque":
             ref.append(dm_control_reference.steps_per_second(scenario)[0])
     row = {"scenario": name, "robot": scenario.robot, "inner_loop": scenario.inner_loop.type, "steps": steps,
+           "kernel": jit and ClosedLoop(scenario, scenario.starts[0])._kernel is not None,
            "raw": statistics.median(raw), "loop": statistics.median(loop), "case": statistics.median(case),
+           "python_loop": statistics.median(python) if python else statistics.median(loop),
            "dm_control": statistics.median(ref) if ref else None}
     row["loop_ratio"] = row["loop"] / row["raw"]
+    row["python_ratio"] = row["python_loop"] / row["raw"]
     row["case_ratio"] = row["case"] / row["raw"]
     row["over_dm_control"] = row["loop"] / row["dm_control"] if ref else None
     return row
@@ -102,24 +101,25 @@ def main() -> None:
     parser.add_argument("--jit", action=argparse.BooleanOptionalAction, default=None,
                         help="the compiled kernel on or off (sets WMRSIM_JIT); default: as the environment says")
     args = parser.parse_args()
-    if args.jit is not None:
-        os.environ["WMRSIM_JIT"] = "1" if args.jit else "0"
+    jit = args.jit if args.jit is not None else (os.environ.get("WMRSIM_JIT", "1") != "0"
+                                                  and importlib.util.find_spec("numba") is not None)
     load_before = os.getloadavg()
-    rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop) for name in args.scenarios]
+    rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop, jit=jit) for name in args.scenarios]
     load_after = os.getloadavg()
     print(f"mujoco {mujoco.__version__}, wmrsim {wmrsim.__version__}, median of {args.repeat}, "
-          f"load average {load_before[0]:.2f} before, {load_after[0]:.2f} after, {os.cpu_count()} cpus")
-    print(f"{'scenario':<20} {'raw/s':>9} {'loop/s':>9} {'loop/raw':>8} {'case/s':>9} {'case/raw':>8} "
-          f"{'dm_ctl/s':>9} {'loop/dm':>7}")
+          f"load average {load_before[0]:.2f} before, {load_after[0]:.2f} after, {os.cpu_count()} cpus, "
+          f"compiled kernel {'on where it applies' if jit else 'off'}")
+    print(f"{'scenario':<20} {'raw/s':>9} {'loop/s':>9} {'loop/raw':>8} {'kernel':>6} {'py/raw':>7} {'case/s':>9} "
+          f"{'case/raw':>8} {'dm_ctl/s':>9} {'loop/dm':>7}")
     for r in rows:
         ref = f"{r['dm_control']:9.0f} {r['over_dm_control']:7.2f}" if r["dm_control"] else f"{'-':>9} {'-':>7}"
-        print(f"{r['scenario']:<20} {r['raw']:9.0f} {r['loop']:9.0f} {r['loop_ratio']:8.3f} {r['case']:9.0f} "
-              f"{r['case_ratio']:8.3f} {ref}")
+        print(f"{r['scenario']:<20} {r['raw']:9.0f} {r['loop']:9.0f} {r['loop_ratio']:8.3f} "
+              f"{'yes' if r['kernel'] else 'no':>6} {r['python_ratio']:7.3f} {r['case']:9.0f} {r['case_ratio']:8.3f} {ref}")
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps({
         "mujoco": mujoco.__version__, "wmrsim": wmrsim.__version__, "python": platform.python_version(),
         "machine": platform.machine(), "cpus": os.cpu_count(), "repeat": args.repeat,
-        "jit": os.environ.get("WMRSIM_JIT", "1") != "0" and importlib.util.find_spec("numba") is not None,
+        "jit": jit,
         "load_average": {"before": load_before, "after": load_after}, "results": rows,
     }, indent=2) + "\n")
     print(f"wrote {args.output}")

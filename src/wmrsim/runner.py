@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from wmrsim.compiled import plan as plan_kernel
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
+from wmrsim.compiled import plan as plan_kernel
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.disturbances import FrictionPatches, Pushes, decorate_patches
 from wmrsim.dynamics import INNER_LOOPS, InnerLoop
