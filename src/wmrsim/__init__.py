@@ -3,6 +3,10 @@
 Public API: :func:`load_scenario`, :func:`run`, :class:`Result`, :class:`Scenario`,
 :class:`ScenarioError` and ``__version__``. Everything else lives in the submodules
 (``wmrsim.controllers``, ``wmrsim.tasks``, ``wmrsim.plots``, ...).
+
+Importing the package loads nothing heavy: the API names are resolved on first use (PEP 562), so
+``wmrsim --help`` does not pay for mujoco, dm_control or pydantic; dm_control itself is imported
+through ``wmrsim._mjcf`` (with its rendering switched off) when a world is first built.
 """
 
 import os as _os
@@ -11,32 +15,26 @@ import os as _os
 # on headless machines and keeps dm_control from printing a GLFW warning.
 _os.environ.setdefault("MUJOCO_GL", "egl")
 
-
-def _import_mjcf_without_gl() -> None:
-    """Import dm_control (used here only to compose MJCF) with its own rendering switched off.
-
-    Imported under MUJOCO_GL=egl, dm_control opens an EGL display at once, and its import fails
-    where EGL is missing, taking every wmrsim command down with it. wmrsim renders through
-    ``mujoco.Renderer`` (render.py), whose backend mujoco picks from MUJOCO_GL when it is imported,
-    before this.
-    """
-    import mujoco  # noqa: F401  (picks its GL backend from MUJOCO_GL now)
-
-    chosen = _os.environ["MUJOCO_GL"]
-    _os.environ["MUJOCO_GL"] = "disable"
-    try:
-        import dm_control.mjcf  # noqa: F401
-    finally:
-        _os.environ["MUJOCO_GL"] = chosen
-
-
-_import_mjcf_without_gl()
-del _import_mjcf_without_gl
-
 #: the package version (the same as the installed distribution's metadata)
 __version__ = "0.2.0"
 
-from wmrsim.runner import Result, run  # noqa: E402
-from wmrsim.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
-
 __all__ = ["__version__", "load_scenario", "run", "Result", "Scenario", "ScenarioError"]
+
+#: public name -> the submodule that defines it (imported on first access)
+_LAZY = {"run": "runner", "Result": "runner", "load_scenario": "scenario", "Scenario": "scenario",
+         "ScenarioError": "scenario"}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'wmrsim' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"wmrsim.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

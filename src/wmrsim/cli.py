@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 from wmrsim import cli_media
-from wmrsim.scenario import ScenarioError
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -170,7 +169,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from wmrsim.scenario import load_scenario
+    from wmrsim.scenario import ScenarioError, load_scenario
 
     bad = 0
     for path in args.files:
@@ -229,7 +228,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
     sections: dict[str, list[tuple[str, str]]] = {"scenarios": [], "controllers": []}
     for name in bundled_scenarios():
-        s = load_scenario(name)
+        s = load_scenario(name, check_world=False)  # only its tags, controller and robot are shown
         tags = f"[{', '.join(s.tags)}] " if s.tags else ""
         sections["scenarios"].append((name, f"{tags}{s.controller.type} on {s.robot}"))
     for name in CONTROLLERS.names():
@@ -580,19 +579,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `wmrsim list | head`: the reader left, nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_PASS
-    except (ScenarioError, UsageError, cli_media.MediaError, *_input_errors()) as exc:
+    except (UsageError, cli_media.MediaError, *_input_errors()) as exc:
         print(f"wmrsim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
 
 def _input_errors() -> tuple[type[Exception], ...]:
-    """Bad-input errors of the bench and sweep modules (exit 2)."""
+    """Bad-input errors of the scenario, bench and sweep modules (exit 2). Imported only when an
+    error is raised, so that ``wmrsim --help`` loads none of them."""
     from wmrsim.bench import BenchError
     from wmrsim.leaderboard import LeaderboardError
     from wmrsim.recorded import OutputError
+    from wmrsim.scenario import ScenarioError
     from wmrsim.sweep import SweepError
 
-    return (BenchError, LeaderboardError, OutputError, SweepError)
+    return (ScenarioError, BenchError, LeaderboardError, OutputError, SweepError)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ gives one :class:`PluginWarning` naming it and is skipped; the built-ins and the
 from __future__ import annotations
 
 import difflib
+import importlib
 import warnings
 from collections.abc import Callable, Iterator
 from importlib import metadata
@@ -40,19 +41,47 @@ class Registry(Generic[T]):
     def __init__(self, kind: str, *, entry_point_group: str | None = None) -> None:
         self.kind = kind
         self._items: dict[str, T] = {}
+        #: name -> the module whose import registers it (:meth:`declare`), not imported yet
+        self._lazy: dict[str, str] = {}
         self._entry_point_group = entry_point_group
         self._entry_points_loaded = entry_point_group is None
 
     def register(self, name: str) -> Callable[[T], T]:
-        """Decorator: ``@CONTROLLERS.register("polar_pose")``. A second use of a name raises."""
+        """Decorator: ``@CONTROLLERS.register("polar_pose")``. A second use of a name raises, and
+        so does a name :meth:`declare` reserves for another module."""
 
         def decorator(obj: T) -> T:
+            if name in self._lazy and getattr(obj, "__module__", None) != self._lazy[name]:
+                self._import(name)  # the declared owner registers it first, as if imported eagerly
             if name in self._items:
                 raise ValueError(f"{self.kind} {name!r} is already registered ({self._items[name]!r})")
             self._items[name] = obj
+            self._lazy.pop(name, None)
             return obj
 
         return decorator
+
+    def declare(self, module: str, *names: str) -> None:
+        """Reserve ``names``, which the import of ``module`` registers: that module is imported on
+        the first :meth:`get` of one of them, so a run imports only the modules it uses."""
+        for name in names:
+            if name in self._items or name in self._lazy:
+                raise ValueError(f"{self.kind} {name!r} is already registered")
+            self._lazy[name] = module
+
+    def _import(self, name: str) -> None:
+        module = self._lazy.get(name)
+        if module is None:
+            return
+        importlib.import_module(module)
+        if name not in self._items:
+            raise RuntimeError(f"importing {module} did not register the {self.kind} {name!r} it declares")
+
+    def load_all(self) -> None:
+        """Import every declared module (and the entry points): afterwards everything is registered."""
+        self._load_entry_points()
+        for name in list(self._lazy):
+            self._import(name)
 
     def _load_entry_points(self) -> None:
         if self._entry_points_loaded:
@@ -75,17 +104,18 @@ class Registry(Generic[T]):
         try:
             if not isinstance(name, str):  # e.g. ``type: [a]`` or ``type: false`` in a scenario
                 raise KeyError(name)
+            self._import(name)
             return self._items[name]
         except KeyError:
-            raise UnknownNameError(self.kind, name, list(self._items)) from None
+            raise UnknownNameError(self.kind, name, [*self._items, *self._lazy]) from None
 
     def names(self) -> list[str]:
         self._load_entry_points()
-        return sorted(self._items)
+        return sorted([*self._items, *self._lazy])
 
     def __contains__(self, name: object) -> bool:
         self._load_entry_points()
-        return isinstance(name, str) and name in self._items
+        return isinstance(name, str) and (name in self._items or name in self._lazy)
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())

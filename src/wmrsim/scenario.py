@@ -176,7 +176,7 @@ class Scenario:
 
 
 class _Top(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
     name: str
     description: str = ""
     tags: tuple[str, ...] = ()
@@ -207,7 +207,7 @@ class _Top(BaseModel):
 
 
 class _Limits(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
     v_max: float | None = Field(None, gt=0, description="[m/s]")
     omega_max: float | None = Field(None, gt=0, description="[rad/s]")
     a_max: float | None = Field(None, gt=0, description="[m/s^2]")
@@ -219,7 +219,7 @@ class _Limits(BaseModel):
 
 
 class _Bound(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
     max: float | None = None
     min: float | None = None
 
@@ -386,9 +386,12 @@ def read_yaml(path: Path) -> dict[str, Any]:
 
 
 def load_scenario(
-    source: str | Path | dict[str, Any], *, overrides: list[str] = (), force: bool = False
+    source: str | Path | dict[str, Any], *, overrides: list[str] = (), force: bool = False, check_world: bool = True
 ) -> Scenario:
-    """Load and validate a scenario from a path, a bundled name or a dict (which is left unchanged)."""
+    """Load and validate a scenario from a path, a bundled name or a dict (which is left unchanged).
+
+    ``check_world=False`` skips the checks that compile the world (``preflight.py``), e.g. to list
+    scenarios without running them."""
     if isinstance(source, dict):
         problems = value_problems(source)  # before the copy: a deep dict must not exhaust the stack
         if problems:
@@ -398,7 +401,7 @@ def load_scenario(
         path = resolve_path(source)
         raw, origin = read_yaml(path), str(path)
     raw = apply_overrides(raw, list(overrides), origin)
-    return validate(raw, origin, force=force)
+    return validate(raw, origin, force=force, check_world=check_world)
 
 
 def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_world: bool = True) -> Scenario:

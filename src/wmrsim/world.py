@@ -15,7 +15,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from dm_control import mjcf
+from wmrsim._mjcf import mjcf
 
 from wmrsim.kinematics import Pose
 from wmrsim.resources import model_path

@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 
 import mujoco
+
+import wmrsim._mjcf  # noqa: F401,I001  (dm_control first imported with its rendering off)
 from dm_control import _render
 from dm_control import mujoco as dm_mujoco
 from dm_control._render import constants

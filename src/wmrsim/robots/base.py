@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
-from dm_control import mjcf
+from wmrsim._mjcf import mjcf
 
 from wmrsim.kinematics import Pose, Twist, integrate_unicycle
 from wmrsim.limits import CommandLimits

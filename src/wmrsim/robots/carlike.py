@@ -17,7 +17,7 @@ import numpy as np
 
 from wmrsim.kinematics import Pose, Twist, steering_for_twist
 from wmrsim.limits import CommandLimits
-from dm_control import mjcf
+from wmrsim._mjcf import mjcf
 
 from wmrsim.robots.base import (
     FRONT_AXLE,

@@ -1,0 +1,84 @@
+"""Start-up stays lean: what ``wmrsim --help`` and ``wmrsim run parking --json`` import.
+
+Each check runs in a fresh interpreter and reads ``sys.modules``: a module-level import of a heavy
+package (matplotlib, imageio, ray, gymnasium, scipy...) or of a subsystem the command does not use
+(rendering, plots, reports, sweeps, the leaderboard, the environment API, other tasks' code) fails
+it. No timing is asserted; ``scripts/startup.py`` measures the times.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+#: third-party packages no plain run needs (plots, video, parallel runs, Gymnasium, identification)
+HEAVY = ("matplotlib", "imageio", "imageio_ffmpeg", "PIL", "ray", "gymnasium", "shimmy", "scipy", "tqdm", "jinja2",
+         "rich", "pandas", "IPython")
+#: wmrsim modules a run of the parking scenario (pose task, polar controller) does not need
+UNUSED = ("wmrsim.render", "wmrsim.plots", "wmrsim.report", "wmrsim.bench", "wmrsim.leaderboard", "wmrsim.sweep",
+          "wmrsim.parallel", "wmrsim.identify", "wmrsim.env", "wmrsim.references", "wmrsim.field",
+          "wmrsim.tasks.goalkeeper", "wmrsim.tasks.tracking", "wmrsim.tasks.path_following",
+          "wmrsim.controllers.goalkeeper", "wmrsim.controllers.tracking", "wmrsim.controllers.open_loop")
+
+
+def _modules_after(code: str) -> dict:
+    """Run ``code`` in a fresh interpreter; the set of top-level packages and wmrsim modules it left in sys.modules."""
+    probe = code + "\nimport json, sys\nprint(json.dumps(sorted(sys.modules)))\n"
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    proc = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    names = json.loads(proc.stdout.strip().splitlines()[-1])
+    return {"top": {n.split(".")[0] for n in names}, "all": set(names)}
+
+
+def test_importing_the_cli_loads_no_simulation_stack():
+    """``wmrsim --help`` pays for argparse only: not mujoco, numpy, dm_control, pydantic or yaml."""
+    loaded = _modules_after("import wmrsim.cli")
+    assert not loaded["top"] & {"mujoco", "numpy", "dm_control", "pydantic", "yaml", *HEAVY}
+    assert {m for m in loaded["all"] if m.startswith("wmrsim.")} <= {"wmrsim.cli", "wmrsim.cli_media"}
+
+
+def test_the_package_api_resolves_on_first_use():
+    loaded = _modules_after("import wmrsim\nassert callable(wmrsim.run) and wmrsim.Result.__name__ == 'Result'")
+    assert "mujoco" in loaded["top"] and "wmrsim.runner" in loaded["all"]
+    assert not loaded["top"] & set(HEAVY)
+
+
+@pytest.mark.parametrize("stage", ["load", "run"])
+def test_a_parking_run_imports_only_what_it_uses(stage):
+    """Loading the parking scenario, and a short run of it through the CLI with --json, import
+    neither the heavy optional packages nor the unused subsystems; the other tasks' and
+    controllers' modules stay unloaded (registries import a module when a scenario names it)."""
+    code = {
+        "load": "from wmrsim.scenario import load_scenario\nload_scenario('parking')",
+        "run": ("import contextlib, io\nfrom wmrsim.cli import main\n"
+                "with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+                "    main(['run', 'parking', '--json', '--set', 'duration=0.02', '--set', 'start=[[1.8, 0.0, 0.0]]'])\n"
+                "assert '\"scenario\": \"parking\"' in out.getvalue()"),
+    }[stage]
+    loaded = _modules_after(code)
+    assert {"mujoco", "dm_control", "pydantic", "wmrsim.tasks.pose", "wmrsim.controllers.pose"} <= loaded["all"]
+    assert not loaded["top"] & set(HEAVY)
+    assert not loaded["all"] & set(UNUSED)
+
+
+def test_declared_registry_names_are_the_ones_their_modules_register():
+    """Every lazily declared task and controller is registered by the module that declares it,
+    and importing every module registers nothing undeclared."""
+    code = (
+        "from wmrsim.controllers import CONTROLLERS\nfrom wmrsim.tasks import TASKS\n"
+        "declared = {r.kind: dict(r._lazy) for r in (CONTROLLERS, TASKS)}\n"
+        "names = {r.kind: r.names() for r in (CONTROLLERS, TASKS)}\n"
+        "for r in (CONTROLLERS, TASKS):\n"
+        "    r.load_all()\n"
+        "    assert r.names() == names[r.kind], (r.names(), names[r.kind])\n"
+        "    for name, module in declared[r.kind].items():\n"
+        "        assert r.get(name).__module__ == module, (name, module)\n"
+        "    assert not r._lazy\n"
+    )
+    loaded = _modules_after(code)
+    assert {"wmrsim.tasks.goalkeeper", "wmrsim.controllers.tracking"} <= loaded["all"]
