@@ -82,3 +82,21 @@ def test_declared_registry_names_are_the_ones_their_modules_register():
     )
     loaded = _modules_after(code)
     assert {"wmrsim.tasks.goalkeeper", "wmrsim.controllers.tracking"} <= loaded["all"]
+
+
+def test_bundled_scenarios_read_the_same_with_the_fast_loader():
+    """The bundled scenarios go through libyaml's parser (``wmrsim list`` reads all of them): every
+    one reads to the same values and types as through the pure-Python :class:`YamlLoader`, and a
+    1.2-style float such as ``1e-3`` is a float with both."""
+    import yaml
+
+    from wmrsim.resources import scenario_dir
+    from wmrsim.scenario import _BundledLoader, bundled_scenarios, load_yaml, read_yaml
+
+    assert bundled_scenarios()
+    for name in bundled_scenarios():
+        path = scenario_dir() / f"{name}.yaml"
+        text = path.read_text(encoding="utf-8")
+        assert repr(yaml.load(text, Loader=_BundledLoader)) == repr(load_yaml(text)), name  # noqa: S506
+        assert repr(read_yaml(path)) == repr(load_yaml(text)), name
+    assert yaml.load("a: 1e-3\nb: 2E6\nc: '1e6'", Loader=_BundledLoader) == {"a": 1e-3, "b": 2e6, "c": "1e6"}  # noqa: S506

@@ -65,7 +65,17 @@ class YamlDumper(yaml.SafeDumper):
 
 _YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)
                               |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+))$""", re.X)
-for _cls in (YamlLoader, YamlDumper):
+
+
+class _BundledLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """:class:`YamlLoader`'s rules on libyaml's parser (when PyYAML has it), about ten times faster.
+
+    Used for the bundled scenarios only (``wmrsim list`` and ``bench`` read them all), which a test
+    reads with both loaders to the same values; any error there is reported by :class:`YamlLoader`.
+    """
+
+
+for _cls in (YamlLoader, YamlDumper, _BundledLoader):
     _cls.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
 
 
@@ -369,10 +379,23 @@ def read_text(path: Path) -> str:
                                          f"{exc.start}); expected YAML text")]) from None
 
 
+def _load_bundled(text: str, path: Path) -> Any:
+    """The YAML of a bundled scenario through :class:`_BundledLoader`; None for any other file, or
+    when that loader fails (:class:`YamlLoader` then reads it and reports the problem)."""
+    if path.parent.resolve() != scenario_dir().resolve():
+        return None
+    try:
+        return yaml.load(text, Loader=_BundledLoader)  # noqa: S506 - a SafeLoader
+    except Exception:
+        return None
+
+
 def read_yaml(path: Path) -> dict[str, Any]:
     text = read_text(path)
     try:
-        raw = load_yaml(text)
+        raw = _load_bundled(text, path)
+        if raw is None:
+            raw = load_yaml(text)
     except RecursionError:
         raise ScenarioError(str(path), [("", f"nested too deeply (at most {MAX_DEPTH} levels)")]) from None
     except yaml.YAMLError as exc:

@@ -1,0 +1,110 @@
+"""Start-up cost of the ``wmrsim`` command against ``python -c "import mujoco"``.
+
+Each figure is the median wall time [s] of ``--repeat`` fresh subprocesses (default 5):
+
+- ``import_mujoco``: ``python -c "import mujoco"``, the floor any MuJoCo tool pays;
+- ``import_deps``: that plus ``dm_control.mjcf``, pydantic and PyYAML, which building and
+  validating any scenario needs: the floor of a run's start-up;
+- ``import_cli``: ``python -c "import wmrsim.cli"`` (what ``wmrsim --help`` pays before argparse);
+- ``help`` and ``list``: ``wmrsim --help`` and ``wmrsim list``;
+- ``run``: ``wmrsim run SCENARIO --json`` (default ``parking``), and ``sim``, the simulation's own
+  time read from its JSON (``wall_time_s + twin_wall_time_s``: world builds, both plants, scoring).
+
+``overhead = run - sim`` (per run, then the median) is what the command costs beyond the
+simulation: interpreter, imports, loading and checking the scenario, printing. The goal of issue 13
+is ``overhead / import_mujoco <= 1.5``. Python must be able to read cached bytecode for the
+figures to mean what a user sees: under ``PYTHONDONTWRITEBYTECODE=1`` an editable install
+recompiles wmrsim's sources at every start (``--compile`` writes the cache once first).
+
+Usage: ``python scripts/startup.py [--repeat 5] [--scenario parking] [--set KEY=VALUE ...]
+[--compile] [--output PATH]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def _wall(cmd: list[str], env: dict[str, str]) -> tuple[float, str]:
+    """Wall time [s] of one subprocess and its stdout; a failure (exit code >= 2) stops the script."""
+    began = time.perf_counter()
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    elapsed = time.perf_counter() - began
+    if proc.returncode not in (0, 1):  # 1: the run completed and failed its score
+        sys.exit(f"{' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr}")
+    return elapsed, proc.stdout
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="subprocess runs per figure (default 5)")
+    parser.add_argument("--scenario", default="parking", help="scenario for the run figure (default parking)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, as for wmrsim run")
+    parser.add_argument("--compile", action="store_true", help="write wmrsim's bytecode cache first")
+    parser.add_argument("--output", type=Path, help="also write the figures as JSON here")
+    args = parser.parse_args()
+
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    py = sys.executable
+    if args.compile:
+        import compileall
+
+        import wmrsim
+
+        compileall.compile_dir(str(Path(wmrsim.__file__).parent), quiet=1)
+    wmrsim_cmd = [py, "-m", "wmrsim.cli"]
+    run_cmd = [*wmrsim_cmd, "run", args.scenario, "--json", *(x for kv in args.set for x in ("--set", kv))]
+    commands = {
+        "import_mujoco": [py, "-c", "import mujoco"],
+        "import_deps": [py, "-c", "import os, mujoco; os.environ['MUJOCO_GL'] = 'disable'; "
+                        "import dm_control.mjcf, pydantic, yaml; from pydantic import BaseModel, Field"],
+        "import_cli": [py, "-c", "import wmrsim.cli"],
+        "help": [*wmrsim_cmd, "--help"],
+        "list": [*wmrsim_cmd, "list"],
+    }
+    figures: dict[str, float] = {}
+    for key, cmd in commands.items():
+        figures[key] = statistics.median(_wall(cmd, env)[0] for _ in range(args.repeat))
+    runs, sims = [], []
+    for _ in range(args.repeat):
+        elapsed, out = _wall(run_cmd, env)
+        result = json.loads(out)
+        runs.append(elapsed)
+        sims.append(result["wall_time_s"] + result.get("twin_wall_time_s", 0.0))
+    figures["run"] = statistics.median(runs)
+    figures["sim"] = statistics.median(sims)
+    figures["overhead"] = statistics.median(r - s for r, s in zip(runs, sims))
+    figures["ratio"] = figures["overhead"] / figures["import_mujoco"]
+
+    for key, label in (("import_mujoco", 'python -c "import mujoco"'),
+                       ("import_deps", "  + dm_control.mjcf, pydantic, yaml (what a run cannot do without)"),
+                       ("import_cli", 'python -c "import wmrsim.cli"'),
+                       ("help", "wmrsim --help"), ("list", "wmrsim list"),
+                       ("run", f"wmrsim {' '.join(run_cmd[len(wmrsim_cmd):])}"),
+                       ("sim", "  of which the simulation (JSON wall_time_s + twin_wall_time_s)"),
+                       ("overhead", "  run - simulation")):
+        print(f"{figures[key]:8.3f} s  {label}")
+    print(f"{figures['ratio']:8.2f}    (run - simulation) / import mujoco   (goal <= 1.5)")
+    print(f"{figures['import_deps'] / figures['import_mujoco']:8.2f}    import of the dependencies / import mujoco")
+    load = os.getloadavg()
+    package = Path(importlib.util.find_spec("wmrsim").origin).parent
+    cached = any(package.glob("__pycache__/cli.*.pyc"))
+    print(f"median of {args.repeat}; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; "
+          f"wmrsim bytecode cached: {'yes' if cached else 'no'}; {platform.python_implementation()} {platform.python_version()}")
+    if args.output:
+        args.output.write_text(json.dumps({**figures, "repeat": args.repeat, "scenario": args.scenario,
+                                           "overrides": args.set, "load_average": load,
+                                           "bytecode_cached": cached}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
