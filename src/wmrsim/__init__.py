@@ -26,14 +26,19 @@ _LAZY = {"run": "runner", "Result": "runner", "load_scenario": "scenario", "Scen
 
 
 def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'wmrsim' has no attribute {name!r}")
+    """The API names of ``_LAZY``; and a submodule (``wmrsim.scenario``), imported on first access,
+    as importing the package once did for all of them."""
     import importlib
+    import importlib.util
 
-    value = getattr(importlib.import_module(f"wmrsim.{module}"), name)
-    globals()[name] = value
-    return value
+    module = _LAZY.get(name)
+    if module is not None:
+        value = getattr(importlib.import_module(f"wmrsim.{module}"), name)
+        globals()[name] = value
+        return value
+    if not name.startswith("__") and importlib.util.find_spec(f"wmrsim.{name}") is not None:
+        return importlib.import_module(f"wmrsim.{name}")
+    raise AttributeError(f"module 'wmrsim' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
