@@ -27,7 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field
 class ActuatorSpec(BaseModel):
     """``actuators``: motor dynamics of the wheel-torque inputs (both fields off by default)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     time_constant: float | None = Field(None, gt=0, description="first-order lag of the wheel torque [s]")
     no_load_speed: float | None = Field(None, gt=0, description="DC-motor no-load wheel speed [rad/s] "
                                         "(torque falls to zero there)")

@@ -31,7 +31,7 @@ POST_DAMPING_RATIO = 0.12
 class GoalSpec(BaseModel):
     """The goal (RoboCup middle-size: a 2 m by 1 m mouth)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid")
     center: tuple[float, float] = Field((0.0, 0.0), description="centre C [x, y] (m) of the goal line between the posts")
     direction: float = Field(0.0, description="direction [rad] of the normal from the goal line into the field")
     width: float = Field(2.0, gt=0, description="mouth width [m] between the posts' inner faces")
@@ -44,7 +44,7 @@ class GoalSpec(BaseModel):
 class FieldSpec(BaseModel):
     """The field's lines in front of the goal (visual only)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid")
     length: float = Field(9.0, gt=0, description="field depth [m] drawn from the goal line (half of an 18 m field)")
     width: float = Field(12.0, gt=0, description="field width [m] along the goal line")
     goal_area_depth: float = Field(0.75, ge=0, description="depth [m] of the goal-area box (0: none)")
@@ -62,7 +62,7 @@ class BallSpec(BaseModel):
     stops in 1.7 s, 1.8 m/s^2) would be too much for an indoor floor.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid")
     radius: float = Field(0.11, gt=0, description="radius R [m] (size 5: 0.11 m)")
     mass: float = Field(0.43, gt=0, description="mass [kg] (size 5: 0.41-0.45 kg)")
     sliding_friction: float = Field(0.6, ge=0, description="sliding friction coefficient [-] with the floor")

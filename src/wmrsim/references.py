@@ -625,7 +625,7 @@ class FigureEightTrajectory(ReferenceTrajectory):
 # typed specifications (scenario YAML) and registries
 # ----------------------------------------------------------------------------------------------
 class _Spec(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 def _point(value: Any) -> Point:

@@ -186,7 +186,7 @@ class Scenario:
 
 
 class _Top(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     name: str
     description: str = ""
     tags: tuple[str, ...] = ()
@@ -217,7 +217,7 @@ class _Top(BaseModel):
 
 
 class _Limits(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     v_max: float | None = Field(None, gt=0, description="[m/s]")
     omega_max: float | None = Field(None, gt=0, description="[rad/s]")
     a_max: float | None = Field(None, gt=0, description="[m/s^2]")
@@ -229,7 +229,7 @@ class _Limits(BaseModel):
 
 
 class _Bound(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     max: float | None = None
     min: float | None = None
 

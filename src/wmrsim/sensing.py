@@ -36,7 +36,7 @@ from wmrsim.kinematics import Pose, Twist, integrate_unicycle, wrap_angle
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class OdometrySpec(_Spec):

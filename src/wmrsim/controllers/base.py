@@ -67,7 +67,7 @@ class ControllerContext:
 class ControllerParams(BaseModel):
     """Base of every controller's typed parameters (frozen, unknown keys refused)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     def violated_conditions(self) -> list[str]:
         """Conditions (stability, singularity) these gains break; empty when fine. ``--force`` skips."""

@@ -22,7 +22,7 @@ BOUNDARY_TOL = 1e-9
 
 
 class _Segment(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
     duration: float = Field(gt=0, description="segment duration [s]")
 
 

@@ -36,7 +36,7 @@ def parse_pose(value: Any) -> Pose:
 class TaskParams(BaseModel):
     """Base of every task's typed parameters (frozen, unknown keys refused)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
     transient: float = Field(
         0.5, ge=0, description="time [s] excluded from tracking-error and slip metrics"
     )

@@ -72,7 +72,7 @@ def reading_from_poses(pose: Pose, goal_center: np.ndarray, ball: np.ndarray | N
 class SensorNoise(BaseModel):
     """Optional camera noise: Gaussian on ranges and bearings, and ball dropouts, from one seeded generator."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid")
     range_std: float = Field(0.0, ge=0, description="standard deviation [m] added to both ranges")
     bearing_std: float = Field(0.0, ge=0, description="standard deviation [rad] added to alpha and the ball bearing")
     ball_dropout: float = Field(0.0, ge=0, le=1, description="probability [-] that a frame misses the ball")
@@ -162,7 +162,7 @@ class Shot(BaseModel):
     that slides until friction has spun it up (a shell then keeps 3/5 of the speed).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True, defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True)
     start: tuple[float, float] = Field(alias="from", description="ball start [x, y] (m)")
     speed: float = Field(gt=0, description="ball speed [m/s] at t = 0")
     aim: float | None = Field(None, description="lateral aim [m] along the goal line from its centre")

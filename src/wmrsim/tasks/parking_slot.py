@@ -23,7 +23,7 @@ SLOT_RGBA = (0.55, 0.5, 0.45, 1.0)
 class SlotBox(BaseModel):
     """An axis-aligned box of the slot: centre [x, y] [m], size [length along x, width along y] [m], height [m]."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid")
     center: tuple[float, float]
     size: tuple[float, float]
     height: float = Field(0.1, gt=0)
@@ -33,7 +33,7 @@ class Footprint(BaseModel):
     """The robot's footprint about P: ``rear`` [m] behind P, ``front`` [m] ahead, ``half_width`` [m]
     (defaults: the bundled car, chassis and tyres)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
+    model_config = ConfigDict(frozen=True, extra="forbid")
     rear: float = 0.075
     front: float = 0.405
     half_width: float = 0.1625
