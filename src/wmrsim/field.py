@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from dm_control import mjcf
+from wmrsim._mjcf import mjcf
 from pydantic import BaseModel, ConfigDict, Field
 
 from wmrsim.world import MARKER_GROUP
