@@ -104,13 +104,17 @@ def test_scalar_computed_torque_equals_the_array_law(robot_world, inner: str) ->
 @pytest.mark.parametrize("name, overrides", [
     ("parking", []), ("car_line_tracking", ["task.transient=0.5"]), ("skid_parking", []), ("goalkeeper_shots", []),
 ])
-def test_a_run_on_the_fast_path_follows_the_array_path(name: str, overrides: list[str]) -> None:
+def test_a_run_on_the_fast_path_follows_the_array_path(name: str, overrides: list[str],
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     """The same case with the inner loop's scalar path switched off (the array law every step):
-    the trajectories agree to rounding (1e-9 m, rad, m/s)."""
+    the trajectories agree to rounding (1e-9 m, rad, m/s). The Python path both times (the
+    compiled kernel, tests/test_compiled.py, reproduces it bit for bit)."""
+    monkeypatch.setenv("WMRSIM_JIT", "0")
     scenario = wmrsim.load_scenario(name, overrides=["duration=1.5", *overrides])
 
     def run(fast: bool):
         loop = ClosedLoop(scenario, scenario.starts[0])
+        assert loop._kernel is None
         if not fast:
             loop.inner._sparse = None
         while not loop.done:

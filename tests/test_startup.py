@@ -28,7 +28,8 @@ UNUSED = ("wmrsim.render", "wmrsim.plots", "wmrsim.report", "wmrsim.bench", "wmr
 def _modules_after(code: str) -> dict:
     """Run ``code`` in a fresh interpreter; the set of top-level packages and wmrsim modules it left in sys.modules."""
     probe = code + "\nimport json, sys\nprint(json.dumps(sorted(sys.modules)))\n"
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    # a plain install: the optional compiled kernel (extra jit; numba pulls in more) stays off
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "WMRSIM_JIT": "0"}
     proc = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     names = json.loads(proc.stdout.strip().splitlines()[-1])
