@@ -7,8 +7,9 @@ repetitions of physics steps/s of:
   ``wmrsim.throughput.raw_steps_per_second``);
 - ``loop``: ``ClosedLoop.run`` on the MuJoCo plant (controller at its period, command shaping,
   inner loop every physics step, divergence checks, recording), its world built before the clock
-  starts as raw's is; with the compiled kernel (``wmrsim.compiled``) where it applies, and
-  ``py/raw`` the same loop on the Python path, measured beside it;
+  starts as raw's is; with the compiled kernel (``wmrsim.compiled``) where it applies (after one
+  untimed warm-up run, so numba's one-time load is not counted), and ``py/raw`` the same loop on
+  the Python path, measured beside it;
 - ``case``: ``wmrsim.runner.run_case`` (the loop, the kinematic twin and the metrics), per MuJoCo
   physics step;
 - ``dm_control``: the same model, controller and computed torque as a dm_control
@@ -69,6 +70,7 @@ def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool) -> dic
     scenario = wmrsim.load_scenario(name, overrides=overrides)
     torque_only = all(kind == WHEEL_TORQUE for kind in ROBOTS.get(scenario.robot).input_kinds)
     loop, python, case, raw, ref = [], [], [], [], []
+    loop_steps_per_second(scenario, jit=jit)  # warm-up: the kernel's one-time load (numba's cache) is not timed
     steps = 0
     for _ in range(repeat):  # interleaved, so a load change affects every column alike
         rate, steps = loop_steps_per_second(scenario, jit=jit)
