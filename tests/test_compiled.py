@@ -159,3 +159,42 @@ def test_every_bundled_scenario_records_the_same_with_or_without_the_kernel(monk
     b = simulate(scenario, scenario.starts[-1])
     _assert_same(b[0], a[0])
     assert (a[1] and a[1].reason) == (b[1] and b[1].reason)
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("parking", []), ("skid_parking", []), ("line_tracking", ["task.transient=0.5"]),
+    ("circle_tracking", ["task.transient=0.5"]),
+])
+def test_compiled_twin_records_what_the_python_twin_records(name: str, overrides: list[str],
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """The kinematic twin's compiled period (wmrsim.compiled.TwinKernel) writes the same rows as
+    ClosedLoop._twin_period, bit for bit (the unicycle and the ICR model, angle wrapping included)."""
+    from wmrsim.runner import ClosedLoop
+    from wmrsim.scenario import Plant
+
+    scenario = wmrsim.load_scenario(name, overrides=["duration=4.0", *overrides])
+
+    def run(jit: str):
+        monkeypatch.setenv("WMRSIM_JIT", jit)
+        loop = ClosedLoop(scenario, scenario.starts[0], plant=Plant.kinematic, pose_only=True)
+        assert (loop._twin_kernel is not None) == (jit == "1")
+        return loop.run()[0]
+
+    compiled, python = run("1"), run("0")
+    for column in ("t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd", "lateral_velocity", "saturated",
+                   "inputs", "joint_rates"):
+        np.testing.assert_array_equal(getattr(compiled, column), getattr(python, column), err_msg=column)
+    assert np.ptp(python.x) + np.ptp(python.y) > 0.05  # it moved
+
+
+def test_compiled_remainder_is_cpythons() -> None:
+    """The kernel's angle wrap matches math.remainder, halfway cases included."""
+    import math
+
+    from wmrsim import compiled
+
+    compiled._build_twin()
+    rng = np.random.default_rng(2)
+    values = [*rng.uniform(-40.0, 40.0, 2000), math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 0.0, -0.0, 1e-300]
+    for x in values:
+        assert compiled._remainder_jit(x, 2.0 * math.pi) == math.remainder(x, 2.0 * math.pi)

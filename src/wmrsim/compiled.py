@@ -387,3 +387,143 @@ class Kernel:
             return f"inner loop returned non-finite inputs {[raw0, raw1]}"
         bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if self.data.warning[w].number > 0)
         return f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it"
+
+
+# ---------------------------------------------------------------------------------------------
+# the kinematic twin: one control period of the pose-only kinematic plant
+
+
+_twin_kernel: Any = None  # the compiled twin period, built on first use
+
+
+def plan_twin(loop: "ClosedLoop") -> "TwinKernel | None":
+    """The compiled period of the pose-only kinematic twin (``ClosedLoop._twin_period``) where it
+    applies and :func:`available`: a robot that integrates as a unicycle or under the ICR model,
+    with no command map, and no speed-profile limits; None: the Python path."""
+    from wmrsim.robots.base import Robot
+    from wmrsim.robots.skidsteer import SkidSteer
+
+    robot = loop.robot
+    integrates = type(robot).integrate in (Robot.integrate, SkidSteer.integrate)
+    if (not available() or not integrates or loop._map_command is not None or loop.sim._maps_twist
+            or loop.scenario.limits.profile_limited):
+        return None
+    try:
+        return TwinKernel(loop)
+    except (ImportError, OSError) as exc:
+        warnings.warn(f"wmrsim.compiled: the compiled twin is off ({exc}); set {JIT_ENV}=0 to silence this",
+                      RuntimeWarning, stacklevel=2)
+        return None
+
+
+def _remainder(x: float, y: float) -> float:
+    """CPython's ``math.remainder(x, y)`` for finite x and y > 0, operation for operation
+    (numba has no math.remainder); ``%`` on positive floats is C's fmod."""
+    absx = abs(x)
+    m = absx % y
+    c = y - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:
+        r = m - 2.0 * ((0.5 * (absx - m)) % y)
+    return math.copysign(1.0, x) * r
+
+
+def _unicycle(x: float, y: float, theta: float, v: float, omega: float, dt: float) -> tuple[float, float, float]:
+    """``kinematics.integrate_unicycle``, the same operations (and ``wrap_angle``)."""
+    dtheta = omega * dt
+    if abs(dtheta) < 1e-9:
+        mid = theta + 0.5 * dtheta
+        dx = v * dt * math.cos(mid)
+        dy = v * dt * math.sin(mid)
+    else:
+        radius = v / omega
+        dx = radius * (math.sin(theta + dtheta) - math.sin(theta))
+        dy = -radius * (math.cos(theta + dtheta) - math.cos(theta))
+    wrapped = _remainder_jit(theta + dtheta, 2.0 * math.pi)
+    return x + dx, y + dy, (math.pi if wrapped <= -math.pi else wrapped)
+
+
+def _twin(shaper, pose, i, every, n_steps, dt, x_icr, limited, t_col, x_col, y_col, theta_col, v_col, omega_col,
+          v_cmd, omega_cmd, saturated):  # pragma: no cover - compiled
+    """One period of ``ClosedLoop._twin_period``; shaper = (v, omega, from v, from omega, target v,
+    target omega, step, steps per update, dv_max, dw_max), pose = (x, y, theta), both updated in
+    place. Returns (step reached, 1 if the case ended)."""
+    v, omega, v0, w0, v1, w1 = shaper[0], shaper[1], shaper[2], shaper[3], shaper[4], shaper[5]
+    step, per, dv_max, dw_max = int(shaper[6]), int(shaper[7]), shaper[8], shaper[9]
+    x, y, theta = pose[0], pose[1], pose[2]
+    done = 0
+    for _ in range(every):
+        step += 1
+        fraction = step / per
+        tv, tw = v1, w1
+        if fraction < 1.0:
+            tv, tw = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+        dv, dw = tv - v, tw - omega
+        scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
+        v, omega = v + dv / scale, omega + dw / scale
+        t_col[i], x_col[i], y_col[i], theta_col[i] = i * dt, x, y, theta
+        v_col[i], omega_col[i], v_cmd[i], omega_cmd[i], saturated[i] = v, omega, v, omega, limited
+        if i == n_steps:
+            done = 1
+            break
+        if x_icr == 0.0:
+            x, y, theta = _unicycle_jit(x, y, theta, v, omega, dt)
+        else:  # kinematics.integrate_skid
+            qx, qy, qtheta = _unicycle_jit(x + x_icr * math.cos(theta), y + x_icr * math.sin(theta), theta, v, omega, dt)
+            x, y, theta = qx - x_icr * math.cos(qtheta), qy - x_icr * math.sin(qtheta), qtheta
+        i += 1
+    shaper[0], shaper[1], shaper[6] = v, omega, step
+    pose[0], pose[1], pose[2] = x, y, theta
+    return i, done
+
+
+_remainder_jit = _unicycle_jit = None  # the compiled helpers, set by _build_twin
+
+
+def _build_twin() -> Any:
+    import numba
+
+    global _remainder_jit, _unicycle_jit
+    _remainder_jit = numba.njit(cache=True)(_remainder)
+    _unicycle_jit = numba.njit(cache=True)(_unicycle)
+    return numba.njit(cache=True)(_twin)
+
+
+class TwinKernel:
+    """The compiled period of one pose-only kinematic twin (:func:`plan_twin`); it writes the
+    trajectory's columns in place (inputs and joint rates stay zero, as on the kinematic plant)."""
+
+    def __init__(self, loop: "ClosedLoop") -> None:
+        global _twin_kernel
+        if _twin_kernel is None:
+            _twin_kernel = _build_twin()
+        self.period = _twin_kernel
+        from wmrsim.robots.skidsteer import SkidSteer
+
+        shaper = loop.shaper
+        # the ICR model's offset for the skid-steer (kinematics.integrate_skid), else the unicycle
+        self.x_icr = float(loop.robot.params.x_icr) if type(loop.robot).integrate is SkidSteer.integrate else 0.0
+        self.state = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, shaper.steps_per_update, shaper._dv_max,
+                               shaper._dw_max])
+        self.pose = np.zeros(3)
+
+    def apply(self, loop: "ClosedLoop") -> None:
+        """The physics steps of one control period from ``loop.step`` (the shaper's target set)."""
+        shaper, sim, traj, state, pose = loop.shaper, loop.sim, loop._trajectory, self.state, self.pose
+        state[0], state[1] = shaper.v, shaper.omega
+        (state[2], state[3]), (state[4], state[5]) = shaper._from, shaper._target
+        state[6] = shaper._step
+        pose[0], pose[1], pose[2] = sim._pose
+        i, done = self.period(state, pose, loop.step, loop.every, loop.n_steps, loop.dt, self.x_icr,
+                              shaper.curvature_saturated, traj.t, traj.x, traj.y, traj.theta, traj.v, traj.omega,
+                              traj.v_cmd, traj.omega_cmd, traj.saturated)
+        shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
+        from wmrsim.kinematics import Pose, Twist
+
+        sim._pose, sim._twist = Pose(*pose.tolist()), Twist(shaper.v, shaper.omega)
+        sim.x, sim.y, sim.theta = sim._pose
+        sim.v, sim.omega = sim._twist
+        loop.step, loop.done = i, bool(done)

@@ -20,6 +20,7 @@ import numpy as np
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.compiled import plan as plan_kernel
+from wmrsim.compiled import plan_twin
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.disturbances import FrictionPatches, Pushes, decorate_patches
 from wmrsim.dynamics import INNER_LOOPS, InnerLoop
@@ -221,6 +222,8 @@ class ClosedLoop:
         self._flushed = 0
         self._record_qpos = not (kinematic and self.sim.pose_only) or len(self.sim.world_v) > 0
         self._map_command = robot.update_command if type(robot).update_command is not Robot.update_command else None
+        #: the pose-only kinematic twin with nothing physical in its world takes a lean loop
+        self._twin = kinematic and self.sim.pose_only and not len(self.sim.world_v)
         self.shaper = CommandShaper(limits, steps_per_update=self.every, dt=dt)
         # what the controller senses (docs/robustness.md): the odometry estimate, the delays
         self.odometer = (Odometer(scenario.sensing, robot, data, start, period=scenario.control_period, case=case)
@@ -235,6 +238,7 @@ class ClosedLoop:
         self.diverged: Diverged | None = None
         #: the optional compiled period (wmrsim.compiled; None: the Python path below)
         self._kernel = plan_kernel(self)
+        self._twin_kernel = plan_twin(self) if self._twin else None
 
     def _pose_only_suffices(self) -> bool:
         """Whether nothing reads the twin's joints: no odometry (its encoders are the wheels'
@@ -321,6 +325,12 @@ class ClosedLoop:
         if self._kernel is not None:
             self._kernel.apply(self)
             return
+        if self._twin_kernel is not None:
+            self._twin_kernel.apply(self)
+            return
+        if self._twin:
+            self._twin_period(i, t)
+            return
         sim, shaper, dt, n_steps = self.sim, self.shaper, self.dt, self.n_steps
         sense, actuate, advance, shape, map_command = sim.sense, sim.actuate, sim.advance, shaper.advance, self._map_command
         record, record_inputs, record_rates = self._rows.append, self._inputs.append, self._rates.append
@@ -360,6 +370,36 @@ class ClosedLoop:
             i += 1
             t = i * dt
         self.step = i
+
+    def _twin_period(self, i: int, t: float) -> None:
+        """:meth:`apply`'s steps for the pose-only kinematic twin: the same operations as the
+        kinematic plant's sense, actuate and advance, inlined (nothing diverges, no joints)."""
+        sim, shaper, robot, dt, n_steps = self.sim, self.shaper, self.robot, self.dt, self.n_steps
+        shape, map_command, integrate = shaper.advance, self._map_command, robot.integrate
+        kinematic_twist = robot.kinematic_twist if sim._maps_twist else None
+        record, record_inputs, record_rates, zeros = self._rows.append, self._inputs.append, self._rates.append, sim._zeros
+        pose, twist = sim._pose, sim._twist
+        for _ in range(self.every):
+            shape()
+            v_c, omega_c = shaper.v, shaper.omega
+            limited = shaper.curvature_saturated
+            if map_command is not None:
+                limited = map_command(Twist(v_c, omega_c), dt) or limited
+            twist = kinematic_twist(Twist(v_c, omega_c)) if kinematic_twist is not None else Twist(v_c, omega_c)
+            record((t, pose.x, pose.y, pose.theta, twist.v, twist.omega, 0.0, v_c, omega_c, limited))
+            record_inputs(zeros)
+            record_rates(zeros)
+            if i == n_steps:
+                self.step, self.done = i, True
+                break
+            pose = integrate(pose, twist, dt)
+            i += 1
+            t = i * dt
+        else:
+            self.step = i
+        sim._pose, sim._twist = pose, twist
+        sim.x, sim.y, sim.theta = pose
+        sim.v, sim.omega = twist
 
     def run(self) -> tuple[Trajectory, Diverged | None]:
         """Drive the loop with the scenario's controller to the end; :meth:`finish`'s result."""
