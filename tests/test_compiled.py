@@ -65,6 +65,49 @@ def test_kernel_records_the_python_trajectory(monkeypatch, name):
     assert np.ptp(fast.x) > 0.05 and np.abs(fast.inputs).max() > 0  # it really drove
 
 
+def _assert_identical(a, b):
+    """Every recorded array bit for bit (the kernel runs the same floating-point operations)."""
+    assert len(a.t) == len(b.t)
+    for name in ARRAYS:
+        np.testing.assert_array_equal(np.asarray(getattr(b, name)), np.asarray(getattr(a, name)), err_msg=name)
+
+
+@pytest.mark.parametrize("name, robot, duration", [
+    ("car_line_tracking", "carlike", 1.5),
+    ("car_parking", "carlike", 5.0),  # forward, the cusp and the start of the reverse arcs
+    ("car_line_tracking", "carlike_servo", 1.5),
+])
+def test_kernel_records_the_python_trajectory_of_the_car(monkeypatch, name, robot, duration):
+    scenario = _scenario(name, duration=duration, robot=robot)
+    loop, fast, diverged, mid_fast = _run(monkeypatch, scenario, True, snapshot_at=700)
+    assert loop._kernel is not None and loop._kernel.kind == compiled.STEERED, compiled._why_not(loop)
+    slow_loop, slow, reference, mid_slow = _run(monkeypatch, scenario, False, snapshot_at=700)
+    assert slow_loop._kernel is None and diverged is None and reference is None
+    _assert_identical(slow, fast)
+    for k in ARRAYS:
+        np.testing.assert_array_equal(mid_fast[k], mid_slow[k], err_msg=k)
+    # the steering command state handed back by the kernel is the Python path's
+    assert loop.robot.command_state() == slow_loop.robot.command_state()
+    steer = loop.robot.steer_qpos
+    assert np.ptp(fast.qpos[:, steer]) > 0.1  # it really steered (rad)
+    assert np.hypot(np.ptp(fast.x), np.ptp(fast.y)) > 0.1 and np.abs(fast.inputs[:, 0]).max() > 0.05  # and drove [m, N m]
+    if robot == "carlike_servo":  # the recorded steer input is the servo's torque, not its set point [rad]
+        assert 1e-3 < np.abs(fast.inputs[:, 1]).max() <= loop.robot.servo_torque
+
+
+def test_a_wrong_steering_table_is_refused(monkeypatch):
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    scenario = _scenario("car_line_tracking", duration=0.2)
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    assert loop._kernel is not None
+    F, P, I, rate_dofs = loop.robot.steering_coefficients()
+    F = F.copy()
+    F[0] = np.nextafter(F[0], 1.0)  # the wheelbase off by one ulp
+    monkeypatch.setattr(loop.robot, "steering_coefficients", lambda: (F, P, I, rate_dofs))
+    with pytest.warns(RuntimeWarning, match="the steering tables disagree with the robot's sparse_maps"):
+        assert compiled.plan(loop) is None
+
+
 def _push(force):
     def poke(loop):  # a constant external wrench on the base [N, N m] (not a scenario feature: the kernel still runs)
         loop.data.xfrc_applied[loop.robot.base_body_id] = force
@@ -92,12 +135,20 @@ def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
     _assert_same(slow, fast)
 
 
-@pytest.mark.parametrize("name", ["car_parking", "line_tracking_odometry"])
+@pytest.mark.parametrize("name", ["car_delay", "line_tracking_odometry"])
 def test_loops_the_kernel_does_not_cover_run_in_python(monkeypatch, name):
     monkeypatch.setenv(compiled.JIT_ENV, "1")
     scenario = _scenario(name, duration=0.2)
     loop = ClosedLoop(scenario, scenario.starts[0])
     assert loop._kernel is None and compiled._why_not(loop) is not None
+
+
+def test_a_car_with_a_speed_profile_limit_runs_in_python(monkeypatch):
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    base = _scenario("car_line_tracking", duration=0.2)
+    scenario = dataclasses.replace(base, limits=dataclasses.replace(base.limits, a_brake_max=1.0))
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    assert loop._kernel is None and compiled._why_not(loop) == "speed-profile limits"
 
 
 def test_a_wrong_coefficient_table_is_refused(monkeypatch):
@@ -137,7 +188,7 @@ def test_an_unusable_numba_falls_back_with_a_warning(monkeypatch):
 
 def test_numba_loads_only_for_a_loop_that_uses_it():
     code = ("import sys, wmrsim; from wmrsim.runner import ClosedLoop; "
-            "s = wmrsim.load_scenario('car_parking'); ClosedLoop(s, s.starts[0]); print('numba' in sys.modules)")
+            "s = wmrsim.load_scenario('car_delay'); ClosedLoop(s, s.starts[0]); print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, compiled.JIT_ENV: "1"})
     assert out.stdout.strip() == "False"
@@ -151,11 +202,12 @@ def test_every_bundled_scenario_records_the_same_with_or_without_the_kernel(monk
     scenario = _scenario(name, duration=0.6)
     monkeypatch.setenv(compiled.JIT_ENV, "1")
     qualifies = compiled._why_not(ClosedLoop(scenario, scenario.starts[0])) is None
-    assert qualifies == (not name.startswith("car_") and name not in {
+    assert qualifies == (name not in {
+        "car_delay", "car_model_error", "car_model_error_delay",
         "line_tracking_odometry", "line_tracking_slip", "parking_model_error", "skid_turn_in_place",
         "skid_turn_in_place_slippery"})
     a = simulate(scenario, scenario.starts[-1])
     monkeypatch.setenv(compiled.JIT_ENV, "0")
     b = simulate(scenario, scenario.starts[-1])
-    _assert_same(b[0], a[0])
+    _assert_identical(b[0], a[0])
     assert (a[1] and a[1].reason) == (b[1] and b[1].reason)

@@ -12,6 +12,15 @@ compiled code, in the same floating-point order, calling MuJoCo's C API (``mj_st
   (Fierro & Lewis 1997; the friction term Q_f of Kozlowski & Pazderski 2004 for
   ``computed_torque_friction``) -> input limits -> ctrl -> record -> step2.
 
+Two kinds of robot: those whose maps S, S_dot nu are affine in cos/sin of the heading, given as a
+coefficient table (``Robot.sparse_coefficients``: the differential drive, the skid-steer), and the
+steered car (``Robot.steering_coefficients``: ``carlike``, ``carlike_servo``), whose branch adds the
+command map (the steering target phi_c with its angle, rate and acceleration limits,
+``CarLike.update_command``), the pseudo-velocities (v, phi_dot) with the angle target, the maps in
+the steering angle phi (tan phi and the Ackermann polynomials; De Luca, Oriolo & Samson 1998),
+Bbar formed every step, and for the position servo the drive torque solved from its own row and
+the servo's torque recorded. Both kinds are checked against the robot's Python methods before use.
+
 The Python path stays the reference (tests/test_compiled.py checks that both record the same
 trajectories); this is an accelerator. It is used when numba is installed (``pip install
 'wmrsim[jit]'``) and the environment variable ``WMRSIM_JIT`` is not ``0``; numba is imported only
@@ -21,6 +30,7 @@ when a loop qualifies, so a plain install never loads it.
 from __future__ import annotations
 
 import ctypes
+import ctypes.util
 import functools
 import glob
 import importlib.util
@@ -42,6 +52,10 @@ JIT_ENV = "WMRSIM_JIT"
 
 # kernel status codes
 OK, DONE, NOT_FINITE, TIPPED, RUNAWAY, BAD_INPUTS, RESET = range(7)
+# robot kinds: maps affine in cos/sin of the heading (a coefficient table), the steered car
+AFFINE, STEERED = range(2)
+# indices into the steering ints (``Robot.steering_coefficients``)
+_STEER_QPOS, _STEER_DOF, _TERMS, _SERVO = 10, 11, 12, 18
 
 _kernel: Any = None  # the compiled (sense, period), built on first use
 
@@ -69,14 +83,22 @@ def _why_not(loop: "ClosedLoop") -> str | None:
         return "motor model, friction patches or pushes"
     if loop.odometer is not None or loop.measurement_delay is not None or loop.command_delay is not None:
         return "sensing or delay"
-    if loop.scenario.limits.profile_limited or loop._map_command is not None:
-        return "speed-profile limits or a robot command map"
+    if loop.scenario.limits.profile_limited:
+        return "speed-profile limits"
+    steering = robot.steering_coefficients()
+    if loop._map_command is not None and steering is None:
+        return "a robot command map without steering tables"
     if type(inner) not in (ComputedTorque, FrictionComputedTorque):
         return f"inner loop {type(inner).__name__}"
-    if inner._sparse is None or inner._sparse.servo >= 0 or inner._theta is not None or loop.model.nu != 2:
-        return "not the exact MJCF model with two torque inputs"
-    if sim._mapped_torques or type(robot).input_torques is not Robot.input_torques:
+    if inner._sparse is None or inner._theta is not None or loop.model.nu != 2:
+        return "not the exact MJCF model with two inputs"
+    servo = steering is not None and int(steering[2][_SERVO]) == 1
+    if inner._sparse.servo != (1 if servo else -1):
+        return "a position-servo input the kernel does not know"
+    if (sim._mapped_torques or type(robot).input_torques is not Robot.input_torques) and not servo:
         return "robot maps its recorded torques"
+    if steering is not None:
+        return None if _steering_matches(loop, steering) else "the steering tables disagree with the robot's methods"
     if robot.sparse_coefficients() is None:
         return f"robot {robot.name!r} has no coefficient table"
     if not _table_matches(loop):
@@ -106,6 +128,79 @@ def _table_matches(loop: "ClosedLoop") -> bool:
             return False
     rates = [_mean(qd, dofs) for dofs in rate_dofs]
     return rates == robot.rates(qd)
+
+
+def _steering_matches(loop: "ClosedLoop", steering: tuple) -> bool:
+    """Check what the steering branch takes as given against the robot's Python methods at a few
+    states: nu_target, measured_nu, angle_target, the servo's set point and the joint rates. (The
+    compiled command map, maps and servo torque are checked when the kernel is built:
+    :func:`_steering_mismatch`.)"""
+    robot, data = loop.robot, loop.data
+    F, P, I, rate_dofs = steering
+    if (F.shape != (10,) or P.shape[0] != 6 or I.shape != (19,) or len(rate_dofs) != 2
+            or sorted(I[:10].tolist()) != list(range(len(robot.map_dofs))) or max(I[_TERMS:_SERVO]) > P.shape[1]):
+        return False
+    steer_qpos, steer_dof, servo = int(I[_STEER_QPOS]), int(I[_STEER_DOF]), int(I[_SERVO]) == 1
+    rng = np.random.default_rng(0)
+    qd = rng.normal(size=loop.model.nv).tolist()
+    q = data.qpos.tolist()
+    saved = robot.command_state()
+    try:
+        for phi_c, rate, accel, n0, n1 in ((0.2, -1.1, 30.0, 0.7, -1.3), (-0.4, 3.2, -40.0, -0.2, 2.1)):
+            robot.set_command_state(phi_c, rate, accel)
+            q[steer_qpos] = phi_c - 0.05
+            if (robot.nu_target(n0, n1, 0.5, -0.5) != (n0, rate, 0.5, accel)
+                    or robot.measured_nu(data, qd, n0, n1) != (n0, qd[steer_dof])
+                    or robot.angle_target(data, q) != (1, phi_c, q[steer_qpos])):
+                return False
+            index, set_points = robot.servo_inputs()
+            if servo and (index.tolist() != [1] or set_points.tolist() != [phi_c]):
+                return False
+    finally:
+        robot.set_command_state(*saved)
+    return [_mean(qd, dofs) for dofs in rate_dofs] == robot.rates(qd)
+
+
+def _steering_mismatch(loop: "ClosedLoop", sf: np.ndarray, sp: np.ndarray, si: np.ndarray) -> str | None:
+    """The first of the compiled command map, maps and servo torque that differs from the robot's
+    own (``update_command``, ``sparse_maps``, ``input_torques``) at a few states, bit for bit; None."""
+    robot, data, dt = loop.robot, loop.data, loop.dt
+    steer_qpos, steer_dof = int(si[_STEER_QPOS]), int(si[_STEER_DOF])
+    maps, powers = np.zeros((3, len(robot.map_dofs))), np.zeros(sp.shape[1])
+    q = data.qpos.tolist()
+    for phi, theta, n0, n1 in ((0.0, 0.3, 0.7, 0.0), (0.31, -2.9, -1.2, 2.3), (-0.419, 1.7, 2.0, -3.1),
+                               (0.05, 3.0, -0.01, 0.4)):
+        q[steer_qpos] = phi
+        expected = [list(column) for column in robot.sparse_maps(data, q, theta, (n0, n1))]
+        _steer_maps_jit(sf, sp, si, phi, math.cos(theta), math.sin(theta), n0, n1, powers, maps)
+        if maps.tolist() != expected:
+            return "sparse_maps"
+    from wmrsim.kinematics import Twist
+
+    wanted = math.atan(robot.params.L * 0.3 / 1.0)
+    saved, state = robot.command_state(), np.zeros(3)
+    try:
+        for command in ((0.0, 0.0, 0.0, 1.0, 0.3), (0.1, 0.0, 0.0, 0.0005, 2.0), (0.0, 3.2, 0.0, -1.5, 9.0),
+                        (wanted - 2e-5, 0.0, 0.0, 1.0, 0.3), (0.3, -2.0, 10.0, 0.8, -2.5), (-0.41, -3.0, 0.0, 0.5, -3.0)):
+            robot.set_command_state(*command[:3])
+            expected = robot.update_command(Twist(*command[3:]), dt)
+            state[:] = command[:3]
+            if _steer_command_jit(sf, command[3], command[4], dt, state) != expected or \
+                    state.tolist() != list(robot.command_state()):
+                return "update_command"
+    finally:
+        robot.set_command_state(*saved)
+    if int(si[_SERVO]) == 1:
+        phi, phi_dot = float(data.qpos[steer_qpos]), float(data.qvel[steer_dof])
+        try:
+            for angle, rate, set_point in ((0.1, -0.5, 0.3), (-0.2, 2.0, 0.41), (0.3, 0.0, -0.419)):
+                data.qpos[steer_qpos], data.qvel[steer_dof] = angle, rate
+                expected = robot.input_torques(data, np.array([1.5, set_point])).tolist()[1]
+                if _servo_torque_jit(sf, set_point, angle, rate) != expected:
+                    return "input_torques"
+        finally:
+            data.qpos[steer_qpos], data.qvel[steer_dof] = phi, phi_dot
+    return None
 
 
 def _mean(qd: list[float], dofs: tuple[int, ...]) -> float:
@@ -143,11 +238,128 @@ def _build() -> Any:
     _step1 = types.ExternalFunction("mj_step1", types.void(types.uintp, types.uintp))
     _step2 = types.ExternalFunction("mj_step2", types.void(types.uintp, types.uintp))
     _mul_m = types.ExternalFunction("mj_mulM", types.void(types.uintp, types.uintp, types.uintp, types.uintp))
-    _sense_jit = numba.njit(cache=True)(_sense)
-    return _sense_jit, numba.njit(cache=True)(_period)
+    # libm's pow under its _Float64 name (the same function in glibc), which LLVM does not rewrite:
+    # pow(x, 2.0) becomes x * x when called as "pow", and CPython's float ** int calls pow itself
+    llvm.load_library_permanently(ctypes.util.find_library("m") or "libm.so.6")
+    if not llvm.address_of_symbol("powf64"):
+        raise ImportError("libm has no powf64 (glibc >= 2.27 provides it)")
+    global _powf64, _ipow_jit, _poly_at_jit, _front_jit, _steer_command_jit, _steer_maps_jit, _servo_torque_jit
+    _powf64 = types.ExternalFunction("powf64", types.float64(types.float64, types.float64))
+    jit = numba.njit(cache=True)
+    _ipow_jit, _poly_at_jit, _front_jit = jit(_ipow), jit(_poly_at), jit(_front)
+    _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
+    _sense_jit = jit(_sense)
+    return _sense_jit, jit(_period)
 
 
-_step1 = _step2 = _mul_m = _sense_jit = None  # MuJoCo's C functions and the compiled _sense, set by _build
+# MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
+_step1 = _step2 = _mul_m = _sense_jit = _powf64 = None
+_ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
+
+
+def _ipow(x, n):
+    """CPython's ``x ** n`` for a float x and an integer n >= 0 (``float_pow``: its special cases, then libm's pow)."""
+    if n == 0.0:
+        return 1.0
+    if x != x:
+        return x
+    odd = n % 2.0 == 1.0
+    if math.isinf(x):
+        return x if odd else abs(x)
+    if x == 0.0:
+        return x if odd else 0.0
+    negate = False
+    if x < 0.0:
+        x, negate = -x, odd
+    if x == 1.0:
+        return -1.0 if negate else 1.0
+    out = _powf64(x, n)
+    return -out if negate else out
+
+
+def _steer_command(sf, v, omega, dt, state):
+    """CarLike.update_command for the command (v, omega) [m/s, rad/s] over dt [s]: ``state`` (phi_c,
+    its rate, its acceleration) updated; whether the angle or the rate limit acted."""
+    L, limit, rate_limit, accel, hold = sf[0], sf[3], sf[4], sf[5], sf[6]
+    phi_c, rate_c = state[0], state[1]
+    wanted = phi_c if abs(v) < hold else math.atan(L * omega / v)  # kinematics.steering_for_twist
+    x = -limit if -limit > wanted else wanted  # min(max(wanted, -limit), limit), as Python's min/max pick
+    limited = limit if limit < x else x
+    error = limited - phi_c
+    step = accel * dt * dt
+    braking = accel * dt * 0.5 * (math.sqrt(1.0 + 8.0 * abs(error) / step) - 1.0)
+    if abs(error) <= step and abs(rate_c) <= accel * dt:
+        new = limited
+    else:
+        rate_wanted = math.copysign(braking if braking < rate_limit else rate_limit, error)
+        change, lo, hi = rate_wanted - rate_c, -accel * dt, accel * dt
+        change = lo if lo > change else change
+        change = hi if hi < change else change
+        rate = rate_c + change
+        x = phi_c + rate * dt
+        x = -limit if -limit > x else x
+        new = limit if limit < x else x
+    rate = (new - phi_c) / dt
+    state[2] = (rate - rate_c) / dt
+    state[1], state[0] = rate, new
+    return limited != wanted or rate_limit < braking
+
+
+def _poly_at(sp, si, j, powers):
+    """Ackermann polynomial ``j`` of CarLike._knuckle_polys: its terms summed by ascending power."""
+    total = 0.0
+    for e in range(si[_TERMS + j]):
+        total += sp[j, e] * powers[e]
+    return total
+
+
+def _front(sign, ratio, t, sec2, delta, ddelta):
+    """One front wheel of CarLike._front_factors_flat: (rolling rate per unit v times r, d/dphi of it)."""
+    along = 1.0 + sign * ratio * t
+    return (along * math.cos(delta) + t * math.sin(delta),
+            (sign * ratio * math.cos(delta) + math.sin(delta)) * sec2
+            + (-along * math.sin(delta) + t * math.cos(delta)) * ddelta)
+
+
+def _steer_maps(sf, sp, si, phi, c, s, n0, n1, powers, maps):
+    """CarLike.sparse_maps at steering angle phi [rad], heading cos/sin c, s and nu = (n0, n1):
+    S[:, 0], S[:, 1], S_dot nu on the map dofs into the rows of ``maps``."""
+    L, b, r = sf[0], sf[1], sf[2]
+    x, y, yaw, rear_left, rear_right, front_left, front_right, steer, knuckle_left, knuckle_right = (
+        si[0], si[1], si[2], si[3], si[4], si[5], si[6], si[7], si[8], si[9])
+    t = math.tan(phi)
+    sec2 = 1.0 + _ipow_jit(math.tan(phi), 2.0)
+    for k in range(powers.shape[0]):
+        powers[k] = _ipow_jit(phi, float(k))
+    left0, left1, left2 = _poly_at_jit(sp, si, 0, powers), _poly_at_jit(sp, si, 1, powers), _poly_at_jit(sp, si, 2, powers)
+    right0, right1, right2 = _poly_at_jit(sp, si, 3, powers), _poly_at_jit(sp, si, 4, powers), _poly_at_jit(sp, si, 5, powers)
+    ratio = b / L
+    front_l, dfront_l = _front_jit(-1.0, ratio, t, sec2, left0, left1)
+    front_r, dfront_r = _front_jit(1.0, ratio, t, sec2, right0, right1)
+    maps[:, :] = 0.0
+    maps[0, x], maps[0, y], maps[0, yaw] = c, s, t / L
+    maps[0, rear_left], maps[0, rear_right] = (1.0 - b * t / L) / r, (1.0 + b * t / L) / r
+    maps[0, front_left], maps[0, front_right] = front_l / r, front_r / r
+    maps[1, steer] = 1.0
+    maps[1, knuckle_left], maps[1, knuckle_right] = left1, right1
+    v, phi_dot = n0, n1
+    omega = v * t / L
+    maps[2, x], maps[2, y] = -v * omega * s, v * omega * c
+    maps[2, yaw] = v * sec2 * phi_dot / L
+    rear = b * sec2 * phi_dot * v / (L * r)
+    maps[2, rear_left], maps[2, rear_right] = -rear, rear
+    maps[2, front_left] = v * phi_dot * dfront_l / r
+    maps[2, front_right] = v * phi_dot * dfront_r / r
+    maps[2, knuckle_left] = left2 * _ipow_jit(phi_dot, 2.0)
+    maps[2, knuckle_right] = right2 * _ipow_jit(phi_dot, 2.0)
+
+
+def _servo_torque(sf, set_point, phi, phi_dot):
+    """CarLikeServo.input_torques: the position servo's torque [N m] for its set point [rad]."""
+    kp, kv, limit = sf[7], sf[8], sf[9]
+    torque = kp * (set_point - phi) - kv * phi_dot
+    torque = -limit if -limit > torque else torque
+    return limit if limit < torque else torque
 
 
 def _sense(m, d, ints, fl, qpos, qvel, xmat, out):
@@ -170,20 +382,23 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, out):
     return OK
 
 
-def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, shaper, qpos, qvel, ctrl, bias, passive,
-           xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, i, limited):
+def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si, steer, maps, powers, shaper, qpos,
+            qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, i, limited):
     """Physics steps from step ``i`` to the next control instant; (status, step reached).
 
-    ``ints``, ``fl``: the loop's constants (:class:`Kernel`); ``K``, ``dofs``, ``bgain``: the robot's
-    S and S_dot nu tables on its map dofs and B on them; ``rdofs``, ``rcount``: the joints whose mean
-    rate each input's is; ``contacts``: (J_i flattened, N_i) of the friction term; ``shaper``:
+    ``ints``, ``fl``: the loop's constants (:class:`Kernel`); ``K``: the affine robot's S and S_dot nu
+    table on its map dofs ``dofs``; ``bgain``: B on them; ``rdofs``, ``rcount``: the joints whose
+    mean rate each input's is; ``contacts``: (J_i flattened, N_i) of the friction term; ``sf``,
+    ``sp``, ``si``: the steered robot's tables (``Robot.steering_coefficients``), ``steer``: its
+    command state (phi_c, rate, acceleration), updated; ``maps``, ``powers``: scratch; ``shaper``:
     (v_c, omega_c, from, target, step), updated; qpos ... xmat, ``clock`` (mjData.time): views of
     MjData; ``cols``, ``saturated``, ``inputs``, ``rates``, ``qrows``: the trajectory, row i on.
     """
-    every, n_steps, friction = ints[2], ints[3], ints[4]
-    dt, k_v, k_omega = fl[0], fl[1], fl[2]
+    every, n_steps, friction, kind = ints[2], ints[3], ints[4], ints[6]
+    dt, k_v, k_omega, k_position = fl[0], fl[1], fl[2], fl[15]
     mu, eps2, k_f, at_command, dv_max, dw_max = fl[5], fl[6], fl[7], fl[8], fl[9], fl[10]
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
+    steer_qpos, steer_dof, servo = si[_STEER_QPOS], si[_STEER_DOF], si[_SERVO] == 1
     nmap = dofs.shape[0]
     t = i * dt
     for j in range(every):
@@ -206,37 +421,43 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, shaper, qpo
         v_c, omega_c = pv + dv / scale, pw + dw / scale
         shaper[0], shaper[1] = v_c, omega_c
         dv_c, domega_c = (v_c - pv) / dt, (omega_c - pw) / dt
-        # ---- ComputedTorque._sparse_terms (nu_c = v_c, nu = measured twist)
-        u0 = dv_c + k_v * (v_c - v)
-        u1 = domega_c + k_omega * (omega_c - omega)
-        vw, w2 = v * omega, omega * omega
+        # ---- ComputedTorque._sparse_terms: u = dnu_c/dt + K (nu_c - nu), S and S_dot nu on the map dofs
+        command_limited = limited
+        if kind == STEERED:
+            # CarLike.update_command, then nu_c = (v_c, phi_dot_c + k_position (phi_c - phi)), nu = (v, phi_dot)
+            command_limited = _steer_command_jit(sf, v_c, omega_c, dt, steer) or limited
+            phi = qpos[steer_qpos]
+            n0, n1 = v, qvel[steer_dof]
+            t1 = steer[1] + k_position * (steer[0] - phi)
+            u0 = dv_c + k_v * (v_c - n0)
+            u1 = steer[2] + k_omega * (t1 - n1)
+            _steer_maps_jit(sf, sp, si, phi, c, s, n0, n1, powers, maps)
+        else:  # nu = (v, omega), the command its target
+            u0 = dv_c + k_v * (v_c - v)
+            u1 = domega_c + k_omega * (omega_c - omega)
+            vw, w2 = v * omega, omega * omega
+            for k in range(nmap):
+                maps[0, k] = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
+                maps[1, k] = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
+                maps[2, k] = (K[k, 6] * vw * c + K[k, 7] * vw * s) + (K[k, 8] * w2 * c + K[k, 9] * w2 * s)
         for k in range(nmap):
-            col0 = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
-            col1 = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
-            rate = (K[k, 6] * vw * c + K[k, 7] * vw * s) + (K[k, 8] * w2 * c + K[k, 9] * w2 * s)
-            acc[dofs[k]] = col0 * u0 + col1 * u1 + rate
+            acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
         _mul_m(m, d, Ma.ctypes.data, acc.ctypes.data)
         f0 = f1 = 0.0
         b00 = b01 = b10 = b11 = 0.0
         for k in range(nmap):
-            col0 = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
-            col1 = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
             dof = dofs[k]
             g = Ma[dof] + bias[dof] - passive[dof]
-            f0 += col0 * g
-            f1 += col1 * g
+            f0 += maps[0, k] * g
+            f1 += maps[1, k] * g
         for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
-            col0 = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
-            col1 = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
             if bgain[0, k] != 0.0:
-                b00 += col0 * bgain[0, k]
-                b10 += col1 * bgain[0, k]
+                b00 += maps[0, k] * bgain[0, k]
+                b10 += maps[1, k] * bgain[0, k]
         for k in range(nmap):
-            col0 = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
-            col1 = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
             if bgain[1, k] != 0.0:
-                b01 += col0 * bgain[1, k]
-                b11 += col1 * bgain[1, k]
+                b01 += maps[0, k] * bgain[1, k]
+                b11 += maps[1, k] * bgain[1, k]
         # ---- FrictionComputedTorque: minus the smoothed Coulomb friction Q_f
         if friction:
             a0, a1 = (v_c, omega_c) if at_command != 0.0 else (v, omega)
@@ -249,9 +470,13 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, shaper, qpo
                 q0 += j00 * g0 + j10 * g1
                 q1 += j01 * g0 + j11 * g1
             f0, f1 = f0 - k_f * q0, f1 - k_f * q1
-        # ---- ComputedTorque._solve (Cramer's rule), MuJoCoPlant.actuate
-        det = b00 * b11 - b01 * b10
-        raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
+        # ---- ComputedTorque._solve (Cramer's rule; beside the steering servo, which gets its set
+        # point phi_c, the drive torque from its own row), MuJoCoPlant.actuate
+        if servo:
+            raw0, raw1 = f0 / b00, steer[0]
+        else:
+            det = b00 * b11 - b01 * b10
+            raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
         out[6], out[7] = raw0, raw1
         if not math.isfinite(raw0 + raw1):
             return BAD_INPUTS, i
@@ -260,11 +485,12 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, shaper, qpo
         tau1 = lo1 if lo1 > raw1 else raw1
         tau1 = hi1 if hi1 < tau1 else tau1
         ctrl[0], ctrl[1] = tau0, tau1
-        # ---- record the row
+        # ---- record the row (a servo's input as the torque it applies: CarLikeServo.input_torques)
         cols[0, i], cols[1, i], cols[2, i], cols[3, i], cols[4, i] = t, px, py, theta, v
         cols[5, i], cols[6, i], cols[7, i], cols[8, i] = omega, lateral, v_c, omega_c
-        saturated[i] = limited or tau0 != raw0 or tau1 != raw1
-        inputs[i, 0], inputs[i, 1] = tau0, tau1
+        saturated[i] = command_limited or tau0 != raw0 or tau1 != raw1
+        inputs[i, 0] = tau0
+        inputs[i, 1] = _servo_torque_jit(sf, tau1, qpos[steer_qpos], qvel[steer_dof]) if servo else tau1
         for r in range(2):
             total = qvel[rdofs[r, 0]]
             for e in range(1, rcount[r]):
@@ -283,8 +509,6 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, shaper, qpo
     return OK, i
 
 
-
-
 class Kernel:
     """The compiled period of one :class:`~wmrsim.runner.ClosedLoop` (tables and views resolved once).
 
@@ -298,7 +522,21 @@ class Kernel:
             _kernel = _build()
         self._sense, self.period = _kernel
         model, data, robot, sim, inner = loop.model, loop.data, loop.robot, loop.sim, loop.inner
-        K, rate_dofs = robot.sparse_coefficients()
+        steering = robot.steering_coefficients()
+        self.kind = AFFINE if steering is None else STEERED
+        nmap = len(robot.map_dofs)
+        if steering is None:
+            K, rate_dofs = robot.sparse_coefficients()
+            self.sf, self.sp, self.si = np.zeros(10), np.zeros((6, 1)), np.zeros(19, dtype=np.int64)
+        else:
+            F, P, I, rate_dofs = steering
+            K = np.zeros((nmap, 10))
+            self.sf, self.sp = np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(P, dtype=float)
+            self.si = np.ascontiguousarray(I, dtype=np.int64)
+            problem = _steering_mismatch(loop, self.sf, self.sp, self.si)
+            if problem is not None:
+                raise RuntimeError(f"the steering tables disagree with the robot's {problem}")
+        self.steer, self.maps, self.powers = np.zeros(3), np.zeros((3, nmap)), np.zeros(self.sp.shape[1])
         self.K = np.ascontiguousarray(K, dtype=float)
         self.dofs = np.array(robot.map_dofs, dtype=np.int64)
         self.bgain = np.zeros((2, len(self.dofs)))
@@ -314,14 +552,15 @@ class Kernel:
         p = inner.params
         limits = loop.scenario.limits
         self.ints = np.array([sim._free_qpos, sim._free_dof, loop.every, loop.n_steps, int(friction),
-                              robot.base_body_id], dtype=np.int64)
+                              robot.base_body_id, self.kind], dtype=np.int64)
         from wmrsim.dynamics.friction_torque import FrictionAt
 
         self.floats = np.array([
             loop.dt, p.k_v, p.k_omega, sim._runaway[0], sim._runaway[1],
             inner.mu if friction else 0.0, p.slip_velocity ** 2 if friction else 0.0,
             p.friction_scale if friction else 0.0, float(friction and p.friction_at is FrictionAt.command),
-            loop.shaper._dv_max, loop.shaper._dw_max, sim.low[0], sim.high[0], sim.low[1], sim.high[1]])
+            loop.shaper._dv_max, loop.shaper._dw_max, sim.low[0], sim.high[0], sim.low[1], sim.high[1],
+            p.k_position])
         self.m, self.d, self.sim, self.data = model._address, data._address, sim, data
         self.qpos, self.qvel, self.ctrl = data.qpos, data.qvel, data.ctrl
         self.bias, self.passive, self.xmat = data.qfrc_bias, data.qfrc_passive, data.xmat.reshape(-1)
@@ -356,12 +595,17 @@ class Kernel:
         state[0], state[1] = shaper.v, shaper.omega
         (state[2], state[3]), (state[4], state[5]) = shaper._from, shaper._target
         state[6] = shaper._step
+        steered, steer = self.kind == STEERED, self.steer
+        if steered:  # the car's command map state goes in and comes back (observe, the twin and env read it)
+            steer[0], steer[1], steer[2] = loop.robot.command_state()
         status, j = self.period(self.m, self.d, self.ints, self.floats, self.K, self.dofs, self.bgain, self.rdofs,
-                                self.rcount, self.contacts, state, self.qpos, self.qvel, self.ctrl, self.bias,
-                                self.passive, self.xmat, self.clock, self.acc, self.Ma, self.out, self.cols,
-                                traj.saturated, traj.inputs, traj.joint_rates, traj.qpos, i,
-                                shaper.curvature_saturated)
+                                self.rcount, self.contacts, self.sf, self.sp, self.si, steer, self.maps, self.powers,
+                                state, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
+                                self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
+                                traj.joint_rates, traj.qpos, i, shaper.curvature_saturated)
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
+        if steered:
+            loop.robot.set_command_state(*steer.tolist())
         out = self.out.tolist()
         sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = out[:6]
         if status == OK:

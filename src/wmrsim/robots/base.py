@@ -433,6 +433,12 @@ class Robot(ABC):
         """
         return None
 
+    def steering_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[tuple[int, ...], ...]] | None:
+        """A steered robot's command map, maps and servo as tables for the compiled kernel's
+        steering branch (``wmrsim.compiled``; the car: :meth:`wmrsim.robots.carlike.CarLike.steering_coefficients`),
+        or None. A robot gives this or :meth:`sparse_coefficients`, not both."""
+        return None
+
     # ----- identification: the reduced dynamics linear in their parameters ----------------------
     #: names of the parameters theta the reduced dynamics are linear in (``regressor``); empty: none
     regressor_names_units: ClassVar[tuple[tuple[str, str], ...]] = ()

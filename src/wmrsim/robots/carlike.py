@@ -382,6 +382,43 @@ class CarLike(Robot):
         rear_left, rear_right = self._rear_dof_ints
         return [0.5 * (qd[rear_left] + qd[rear_right]), qd[self.steer_dof]]
 
+    def steering_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[tuple[int, ...], ...]]:
+        """:meth:`update_command`, :meth:`sparse_maps`, :meth:`rates` (and a servo's
+        :meth:`input_torques`) as tables for the compiled kernel's steering branch (``wmrsim.compiled``).
+
+        (F, P, I, rate_dofs): F the floats L, b, r [m], steering_limit [rad], steering_rate_limit
+        [rad/s], steering_accel_limit [rad/s^2], hold_speed [m/s], servo_kp [N m/rad], servo_kv
+        [N m s/rad], servo_torque [N m] (zeros without a servo); P (6, n) the coefficients of the
+        Ackermann polynomials (left, left', left'', right, right', right'') by ascending power of phi,
+        the terms of :meth:`_knuckle_polys`; I the ints: the positions in :attr:`map_dofs` of x, y,
+        yaw, rear_left, rear_right, front_left, front_right, steer, knuckle_left, knuckle_right, then
+        steer_qpos, steer_dof, the number of terms of each polynomial (6), and 1 where input 1 is a
+        position servo's set point (else 0); rate_dofs as :meth:`Robot.sparse_coefficients`. The
+        kernel checks them against these methods before use.
+        """
+        p = self.params
+        F = np.array([p.L, p.b, p.r, self.steering_limit, self.steering_rate_limit, self.steering_accel_limit,
+                      self.hold_speed, 0.0, 0.0, 0.0])
+        P = np.zeros((6, self._poly_degree + 1))
+        counts = []
+        for j, terms in enumerate(self._poly_terms):
+            for e, (power, coefficient) in enumerate(terms):
+                if power != e:  # the kernel sums the terms by ascending power from phi^0
+                    raise ValueError(f"polynomial {j}: term {e} has power {power}")
+                P[j, e] = coefficient
+            counts.append(len(terms))
+        I = np.array([*self._positions, self.steer_qpos, self.steer_dof, *counts, 0], dtype=np.int64)
+        rear_left, rear_right = self._rear_dof_ints
+        return F, P, I, ((rear_left, rear_right), (int(self.steer_dof),))
+
+    def command_state(self) -> tuple[float, float, float]:
+        """The command map's state: phi_c [rad], its rate [rad/s] and acceleration [rad/s^2]."""
+        return self._phi_c, self._phi_rate_c, self._phi_accel_c
+
+    def set_command_state(self, phi_c: float, rate: float, accel: float) -> None:
+        """Set :meth:`command_state` (the compiled kernel hands it back after each control period)."""
+        self._phi_c, self._phi_rate_c, self._phi_accel_c = phi_c, rate, accel
+
     def reduced_model(self, data: mujoco.MjData, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Closed-form longitudinal/steering model (Mbar, Vbar nu + Fbar, Bbar) at steering angle phi.
 
@@ -568,6 +605,13 @@ class CarLikeServo(CarLike):
 
     def servo_inputs(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([1]), np.array([self._phi_c])
+
+    def steering_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[tuple[int, ...], ...]]:
+        """As :meth:`CarLike.steering_coefficients`, with the servo's kp, kv and torque limit and input 1 its set point."""
+        F, P, I, rate_dofs = super().steering_coefficients()
+        F[7:10] = self.servo_kp, self.servo_kv, self.servo_torque
+        I[-1] = 1
+        return F, P, I, rate_dofs
 
     def input_torques(self, data: mujoco.MjData, inputs: np.ndarray) -> np.ndarray:
         out = inputs.copy()
