@@ -217,6 +217,8 @@ def plan(loop: "ClosedLoop") -> "Kernel | None":
         return None
     try:
         return Kernel(loop)
+    except _Unsupported:
+        return None
     except (ImportError, OSError, RuntimeError) as exc:  # numba or libmujoco unusable: the Python path
         warnings.warn(f"wmrsim.compiled: the compiled kernel is off ({exc}); set {JIT_ENV}=0 to silence this",
                       RuntimeWarning, stacklevel=2)
@@ -240,11 +242,16 @@ def _build() -> Any:
     _mul_m = types.ExternalFunction("mj_mulM", types.void(types.uintp, types.uintp, types.uintp, types.uintp))
     # libm's pow under its _Float64 name (the same function in glibc), which LLVM does not rewrite:
     # pow(x, 2.0) becomes x * x when called as "pow", and CPython's float ** int calls pow itself
-    llvm.load_library_permanently(ctypes.util.find_library("m") or "libm.so.6")
-    if not llvm.address_of_symbol("powf64"):
-        raise ImportError("libm has no powf64 (glibc >= 2.27 provides it)")
+    # (glibc >= 2.27; elsewhere the steering branch is off, the affine one still runs)
+    try:
+        llvm.load_library_permanently(ctypes.util.find_library("m") or "libm.so.6")
+    except RuntimeError:
+        pass  # libm's symbols are usually in the process already
     global _powf64, _ipow_jit, _poly_at_jit, _front_jit, _steer_command_jit, _steer_maps_jit, _servo_torque_jit
-    _powf64 = types.ExternalFunction("powf64", types.float64(types.float64, types.float64))
+    global _steering_available
+    _steering_available = bool(llvm.address_of_symbol("powf64"))
+    _powf64 = types.ExternalFunction("powf64" if _steering_available else "pow",
+                                     types.float64(types.float64, types.float64))
     jit = numba.njit(cache=True)
     _ipow_jit, _poly_at_jit, _front_jit = jit(_ipow), jit(_poly_at), jit(_front)
     _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
@@ -255,6 +262,11 @@ def _build() -> Any:
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
 _step1 = _step2 = _mul_m = _sense_jit = _powf64 = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
+_steering_available = False  # libm's powf64 found (the steering branch's condition)
+
+
+class _Unsupported(RuntimeError):
+    """The kernel cannot run this loop on this platform (the Python path runs it, without a warning)."""
 
 
 def _ipow(x, n):
@@ -533,6 +545,8 @@ class Kernel:
             K = np.zeros((nmap, 10))
             self.sf, self.sp = np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(P, dtype=float)
             self.si = np.ascontiguousarray(I, dtype=np.int64)
+            if not _steering_available:
+                raise _Unsupported("libm has no powf64 (glibc >= 2.27): the steering branch is off")
             problem = _steering_mismatch(loop, self.sf, self.sp, self.si)
             if problem is not None:
                 raise RuntimeError(f"the steering tables disagree with the robot's {problem}")
