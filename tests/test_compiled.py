@@ -215,7 +215,8 @@ def test_every_bundled_scenario_records_the_same_with_or_without_the_kernel(monk
 
 @pytest.mark.parametrize("name, overrides", [
     ("parking", []), ("skid_parking", []), ("line_tracking", ["task.transient=0.5"]),
-    ("circle_tracking", ["task.transient=0.5"]),
+    ("circle_tracking", ["task.transient=0.5"]), ("car_line_tracking", ["task.transient=0.5"]),
+    ("car_parking", []), ("car_circle_tracking", ["task.transient=0.5", "robot=carlike_servo"]),
 ])
 def test_compiled_twin_records_what_the_python_twin_records(name: str, overrides: list[str],
                                                            monkeypatch: pytest.MonkeyPatch) -> None:
@@ -233,6 +234,7 @@ def test_compiled_twin_records_what_the_python_twin_records(name: str, overrides
         return loop.run()[0]
 
     compiled, python = run("1"), run("0")
+    # (the car's steering state is checked through the path: the twist it moves at is recorded)
     for column in ("t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd", "lateral_velocity", "saturated",
                    "inputs", "joint_rates"):
         np.testing.assert_array_equal(getattr(compiled, column), getattr(python, column), err_msg=column)

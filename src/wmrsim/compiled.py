@@ -657,17 +657,24 @@ _twin_kernel: Any = None  # the compiled twin period, built on first use
 def plan_twin(loop: "ClosedLoop") -> "TwinKernel | None":
     """The compiled period of the pose-only kinematic twin (``ClosedLoop._twin_period``) where it
     applies and :func:`available`: a robot that integrates as a unicycle or under the ICR model,
-    with no command map, and no speed-profile limits; None: the Python path."""
+    with no command map or the car's (``CarLike.update_command``, moving at v tan(phi_c) / L), and
+    no speed-profile limits; None: the Python path."""
     from wmrsim.robots.base import Robot
     from wmrsim.robots.skidsteer import SkidSteer
 
+    from wmrsim.robots.carlike import CarLike
+
     robot = loop.robot
     integrates = type(robot).integrate in (Robot.integrate, SkidSteer.integrate)
-    if (not available() or not integrates or loop._map_command is not None or loop.sim._maps_twist
-            or loop.scenario.limits.profile_limited):
+    car = isinstance(robot, CarLike) and type(robot).update_command is CarLike.update_command \
+        and type(robot).kinematic_twist is CarLike.kinematic_twist
+    mapped = loop._map_command is not None or loop.sim._maps_twist
+    if not available() or not integrates or (mapped and not car) or loop.scenario.limits.profile_limited:
         return None
     try:
-        return TwinKernel(loop)
+        return TwinKernel(loop, car=car)
+    except _Unsupported:
+        return None
     except (ImportError, OSError) as exc:
         warnings.warn(f"wmrsim.compiled: the compiled twin is off ({exc}); set {JIT_ENV}=0 to silence this",
                       RuntimeWarning, stacklevel=2)
@@ -705,10 +712,12 @@ def _unicycle(x: float, y: float, theta: float, v: float, omega: float, dt: floa
 
 
 def _twin(shaper, pose, i, every, n_steps, dt, x_icr, limited, t_col, x_col, y_col, theta_col, v_col, omega_col,
-          v_cmd, omega_cmd, saturated):  # pragma: no cover - compiled
+          v_cmd, omega_cmd, saturated, car, sf, steer):  # pragma: no cover - compiled
     """One period of ``ClosedLoop._twin_period``; shaper = (v, omega, from v, from omega, target v,
     target omega, step, steps per update, dv_max, dw_max), pose = (x, y, theta), both updated in
-    place. Returns (step reached, 1 if the case ended)."""
+    place. ``car``: the car's command map (:func:`_steer_command` with its table ``sf`` and state
+    ``steer``, updated) and its kinematic twist (v, v tan(phi_c) / L). Returns (step reached, 1 if
+    the case ended)."""
     v, omega, v0, w0, v1, w1 = shaper[0], shaper[1], shaper[2], shaper[3], shaper[4], shaper[5]
     step, per, dv_max, dw_max = int(shaper[6]), int(shaper[7]), shaper[8], shaper[9]
     x, y, theta = pose[0], pose[1], pose[2]
@@ -722,15 +731,20 @@ def _twin(shaper, pose, i, every, n_steps, dt, x_icr, limited, t_col, x_col, y_c
         dv, dw = tv - v, tw - omega
         scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
         v, omega = v + dv / scale, omega + dw / scale
+        moving, held = omega, limited
+        if car:  # CarLike.update_command, then CarLike.kinematic_twist
+            if _steer_command_jit(sf, v, omega, dt, steer):
+                held = True
+            moving = v * math.tan(steer[0]) / sf[0]
         t_col[i], x_col[i], y_col[i], theta_col[i] = i * dt, x, y, theta
-        v_col[i], omega_col[i], v_cmd[i], omega_cmd[i], saturated[i] = v, omega, v, omega, limited
+        v_col[i], omega_col[i], v_cmd[i], omega_cmd[i], saturated[i] = v, moving, v, omega, held
         if i == n_steps:
             done = 1
             break
         if x_icr == 0.0:
-            x, y, theta = _unicycle_jit(x, y, theta, v, omega, dt)
+            x, y, theta = _unicycle_jit(x, y, theta, v, moving, dt)
         else:  # kinematics.integrate_skid
-            qx, qy, qtheta = _unicycle_jit(x + x_icr * math.cos(theta), y + x_icr * math.sin(theta), theta, v, omega, dt)
+            qx, qy, qtheta = _unicycle_jit(x + x_icr * math.cos(theta), y + x_icr * math.sin(theta), theta, v, moving, dt)
             x, y, theta = qx - x_icr * math.cos(qtheta), qy - x_icr * math.sin(qtheta), qtheta
         i += 1
     shaper[0], shaper[1], shaper[6] = v, omega, step
@@ -754,12 +768,20 @@ class TwinKernel:
     """The compiled period of one pose-only kinematic twin (:func:`plan_twin`); it writes the
     trajectory's columns in place (inputs and joint rates stay zero, as on the kinematic plant)."""
 
-    def __init__(self, loop: "ClosedLoop") -> None:
-        global _twin_kernel
+    def __init__(self, loop: "ClosedLoop", *, car: bool = False) -> None:
+        global _kernel, _twin_kernel
+        if _kernel is None:
+            _kernel = _build()  # the car's command map (_steer_command) is the period kernel's
+        if car and not _steering_available:
+            raise _Unsupported("libm has no powf64: the steering branch is off")
         if _twin_kernel is None:
             _twin_kernel = _build_twin()
         self.period = _twin_kernel
         from wmrsim.robots.skidsteer import SkidSteer
+
+        self.car, self.robot = car, loop.robot
+        self.sf = np.ascontiguousarray(loop.robot.steering_coefficients()[0], dtype=float) if car else np.zeros(10)
+        self.steer = np.zeros(3)
 
         shaper = loop.shaper
         # the ICR model's offset for the skid-steer (kinematics.integrate_skid), else the unicycle
@@ -775,13 +797,18 @@ class TwinKernel:
         (state[2], state[3]), (state[4], state[5]) = shaper._from, shaper._target
         state[6] = shaper._step
         pose[0], pose[1], pose[2] = sim._pose
+        if self.car:
+            self.steer[:] = self.robot.command_state()
         i, done = self.period(state, pose, loop.step, loop.every, loop.n_steps, loop.dt, self.x_icr,
                               shaper.curvature_saturated, traj.t, traj.x, traj.y, traj.theta, traj.v, traj.omega,
-                              traj.v_cmd, traj.omega_cmd, traj.saturated)
+                              traj.v_cmd, traj.omega_cmd, traj.saturated, self.car, self.sf, self.steer)
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
         from wmrsim.kinematics import Pose, Twist
 
-        sim._pose, sim._twist = Pose(*pose.tolist()), Twist(shaper.v, shaper.omega)
+        if self.car:
+            self.robot.set_command_state(*self.steer.tolist())
+        last = i if done else i - 1  # the row of the period's last step, whose twist the robot moves at
+        sim._pose, sim._twist = Pose(*pose.tolist()), Twist(shaper.v, float(traj.omega[last]))
         sim.x, sim.y, sim.theta = sim._pose
         sim.v, sim.omega = sim._twist
         loop.step, loop.done = i, bool(done)
