@@ -403,16 +403,22 @@ class Robot(ABC):
 
     def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
         """The measured pseudo-velocities :meth:`pseudo_velocity` for the measured twist (v, omega)."""
+        if self.nu_is_twist:
+            return v, omega
         n0, n1 = self.pseudo_velocity(data, Twist(v, omega))
         return float(n0), float(n1)
 
     def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
         """(nu_c, dnu_c/dt) of :meth:`velocity_target` for the command (v, omega) and its rate, flat."""
+        if self.nu_is_twist:
+            return v, omega, dv, domega
         (t0, t1), (r0, r1) = self.velocity_target(Twist(v, omega), Twist(dv, domega))
         return float(t0), float(t1), float(r0), float(r1)
 
     def angle_target(self, data: mujoco.MjData, q: list[float]) -> tuple[int, float, float] | None:
         """(index into nu, target angle, measured angle) [rad] of :meth:`position_target`, or None."""
+        if self.nu_is_twist:
+            return None
         index, target = self.position_target()
         if not len(index):
             return None

@@ -196,15 +196,6 @@ class DiffDrive(Robot):
         vw = nu[0] * nu[1]
         return ([c, s, 0.0, 1.0 / r, 1.0 / r], [0.0, 0.0, 1.0, -b / r, b / r], [-vw * s, vw * c, 0.0, 0.0, 0.0])
 
-    def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
-        return v, omega
-
-    def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
-        return v, omega, dv, domega
-
-    def angle_target(self, data: mujoco.MjData, q: list[float]) -> None:
-        return None
-
     def rates(self, qd: list[float]) -> list[float]:
         left, right = self._wheel_dof_ints
         return [qd[left], qd[right]]

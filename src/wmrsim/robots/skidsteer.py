@@ -223,15 +223,6 @@ class SkidSteer(Robot):
         return ([c, s, 0.0, ir, ir, ir, ir], [x * s, -x * c, 1.0, -br, -br, br, br],
                 [-v * omega * s + x * omega**2 * c, v * omega * c + x * omega**2 * s, 0.0, 0.0, 0.0, 0.0, 0.0])
 
-    def measured_nu(self, data: mujoco.MjData, qd: list[float], v: float, omega: float) -> tuple[float, float]:
-        return v, omega
-
-    def nu_target(self, v: float, omega: float, dv: float, domega: float) -> tuple[float, float, float, float]:
-        return v, omega, dv, domega
-
-    def angle_target(self, data: mujoco.MjData, q: list[float]) -> None:
-        return None
-
     def rates(self, qd: list[float]) -> list[float]:
         l0, l1, r0, r1 = self._side_dof_ints
         return [(qd[l0] + qd[l1]) / 2.0, (qd[r0] + qd[r1]) / 2.0]
