@@ -24,3 +24,21 @@ def test_plot_parking_convergence_creates_its_output_folder(tmp_path):
     assert done.returncode == 0, done.stderr
     image = iio.imread(out)
     assert image.shape[:2] == (540, 960) and image[..., :3].std() > 10  # 8 x 4.5 in at 120 dpi, not blank
+
+
+def test_compare_baselines_counts_identical_and_names_what_moved(tmp_path):
+    import json
+
+    base = Path(__file__).parents[1] / "benchmarks" / "baseline.json"
+    data = json.loads(base.read_text())
+    first = next(iter(data["scenarios"].values()))["cases"][0]
+    metric = next(m for m, v in first["metrics"].items() if v)
+    first["metrics"][metric] *= 1.01
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(data))
+    same = subprocess.run([sys.executable, str(SCRIPTS / "compare_baselines.py"), str(base), str(base)],
+                          capture_output=True, text=True, timeout=60)
+    assert same.returncode == 0 and " 0 beyond" in same.stdout and "0 within" in same.stdout
+    diff = subprocess.run([sys.executable, str(SCRIPTS / "compare_baselines.py"), str(base), str(moved)],
+                          capture_output=True, text=True, timeout=60)
+    assert diff.returncode == 0 and "1 beyond" in diff.stdout and f"case 0 {metric}" in diff.stdout
