@@ -56,7 +56,8 @@ class CaseResult:
     sim_steps: int = 0
     wall_time_s: float = 0.0
     twin_wall_time_s: float = 0.0
-    #: [s] the closed loop alone (``simulate``), without the twin and the scoring
+    #: [s] the closed loop's steps alone (``ClosedLoop.run``): without building its world (and a
+    #: compiled kernel's one-time load), the twin and the scoring
     loop_wall_time_s: float = 0.0
     #: [physics steps/s] bare mj_step on this case's model, where ``wmrsim bench`` measured it
     raw_steps_per_second: float | None = None
@@ -426,8 +427,9 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
     """
     began = time.perf_counter()
     loop = ClosedLoop(scenario, start, case=case)
+    stepping = time.perf_counter()
     traj, diverged = loop.run()
-    loop_time = time.perf_counter() - began
+    loop_time = time.perf_counter() - stepping
     # the twin reuses the compiled world, unless friction patches changed it during the run
     compiled = None if scenario.surface.patches else loop.model
     result = score_case(scenario, start, traj, diverged, case=case, began=began, compiled=compiled)
