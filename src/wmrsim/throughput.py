@@ -53,14 +53,9 @@ class Throughput:
         return self.loop / self.raw
 
 
-def slow(rows: list[Throughput], bound: float = WARN_RATIO) -> list[Throughput]:
-    """The rows below ``bound``, slowest first."""
-    return sorted((r for r in rows if r.ratio < bound), key=lambda r: r.ratio)
-
-
 def warning(rows: list[Throughput], bound: float = WARN_RATIO) -> str | None:
     """A one-paragraph warning naming the scenarios whose loop ran below ``bound`` x raw, or None."""
-    below = slow(rows, bound)
+    below = sorted((r for r in rows if r.ratio < bound), key=lambda r: r.ratio)  # slowest first
     if not below:
         return None
     median = statistics.median(r.ratio for r in rows)
@@ -70,4 +65,4 @@ def warning(rows: list[Throughput], bound: float = WARN_RATIO) -> str | None:
             f"failure; `python scripts/throughput.py` measures it carefully.")
 
 
-__all__ = ["WARN_RATIO", "Throughput", "raw_steps_per_second", "slow", "warning"]
+__all__ = ["WARN_RATIO", "Throughput", "raw_steps_per_second", "warning"]
