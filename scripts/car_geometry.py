@@ -26,10 +26,10 @@ from test_carlike import _drive  # noqa: E402  (the tests' driving helper)
 
 class SoftCar(CarLike):
     def mjcf_model(self):
-        root = super().mjcf_model()
-        for eq in root.equality.all_children():
+        spec = super().mjcf_model()
+        for eq in spec.equalities:
             eq.solref = [0.02, 1.0]
-        return root
+        return spec
 
 
 def main(soft: bool) -> None:

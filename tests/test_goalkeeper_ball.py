@@ -9,7 +9,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from dm_control import mjcf
 
 import wmrsim
 from wmrsim import metrics
@@ -22,11 +21,11 @@ from wmrsim.tasks.goalkeeper import SHELL_K
 
 
 def _world(ball: BallSpec, at: tuple[float, float], *, goal: GoalSpec | None = None):
-    arena = mjcf.from_path(str(model_path("arena.xml")))
+    arena = mujoco.MjSpec.from_file(str(model_path("arena.xml")))
     if goal is not None:
         add_goal(arena, goal)
     add_ball(arena, ball, at)
-    model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+    model = arena.compile()
     return model, mujoco.MjData(model)
 
 

@@ -52,7 +52,7 @@ def test_the_package_api_resolves_on_first_use():
 @pytest.mark.parametrize("stage", ["load", "run"])
 def test_a_parking_run_imports_only_what_it_uses(stage):
     """Loading the parking scenario, and a short run of it through the CLI with --json, import
-    neither the heavy optional packages nor the unused subsystems; the other tasks' and
+    neither the heavy optional packages, dm_control, nor the unused subsystems; the other tasks' and
     controllers' modules stay unloaded (registries import a module when a scenario names it)."""
     code = {
         "load": "from wmrsim.scenario import load_scenario\nload_scenario('parking')",
@@ -62,8 +62,8 @@ def test_a_parking_run_imports_only_what_it_uses(stage):
                 "assert '\"scenario\": \"parking\"' in out.getvalue()"),
     }[stage]
     loaded = _modules_after(code)
-    assert {"mujoco", "dm_control", "pydantic", "wmrsim.tasks.pose", "wmrsim.controllers.pose"} <= loaded["all"]
-    assert not loaded["top"] & set(HEAVY)
+    assert {"mujoco", "pydantic", "wmrsim.tasks.pose", "wmrsim.controllers.pose"} <= loaded["all"]
+    assert not loaded["top"] & {*HEAVY, "dm_control", "absl", "lxml"}  # worlds are composed with mujoco.MjSpec
     assert not loaded["all"] & set(UNUSED)
 
 

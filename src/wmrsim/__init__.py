@@ -5,8 +5,8 @@ Public API: :func:`load_scenario`, :func:`run`, :class:`Result`, :class:`Scenari
 (``wmrsim.controllers``, ``wmrsim.tasks``, ``wmrsim.plots``, ...).
 
 Importing the package loads nothing heavy: the API names are resolved on first use (PEP 562), so
-``wmrsim --help`` does not pay for mujoco, dm_control or pydantic; dm_control itself is imported
-through ``wmrsim._mjcf`` (with its rendering switched off) when a world is first built.
+``wmrsim --help`` does not pay for mujoco or pydantic. Worlds are composed with ``mujoco.MjSpec``;
+dm_control is imported only by the dm_env environment (``wmrsim.env``).
 """
 
 import os as _os

@@ -80,12 +80,12 @@ PATCH_RGBA = (0.55, 0.75, 0.95, 0.6)
 
 
 def decorate_patches(arena, surface: Surface) -> None:
-    """Draw the patches on the floor of an mjcf arena (visual only: they collide with nothing)."""
+    """Draw the patches on the floor of an arena (a ``mujoco.MjSpec``) (visual only: they collide with nothing)."""
     for i, patch in enumerate(surface.patches):
         (cx, cy), (sx, sy) = patch.center, patch.size
-        arena.worldbody.add("geom", name=f"friction_patch_{i}", type="box", pos=[cx, cy, 0.0005],
-                            size=[sx / 2.0, sy / 2.0, 0.0005], rgba=list(PATCH_RGBA), contype=0,
-                            conaffinity=0, group=PATCH_GROUP)
+        arena.worldbody.add_geom(name=f"friction_patch_{i}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[cx, cy, 0.0005],
+                                 size=[sx / 2.0, sy / 2.0, 0.0005], rgba=list(PATCH_RGBA), contype=0,
+                                 conaffinity=0, group=PATCH_GROUP)
 
 
 class FrictionPatches:

@@ -1,11 +1,11 @@
-"""A field, a goal and a ball, composed into an arena with dm_control.mjcf (the goalkeeper's world).
+"""A field, a goal and a ball, added to an arena's ``mujoco.MjSpec`` (the goalkeeper's world).
 
 The goal's frame: its centre C on the goal line, and ``direction`` [rad], the unit normal n that
 points from the goal line into the field. The goal mouth runs along the line, from -width/2 to
 +width/2 on the lateral axis l = (-n_y, n_x). Posts and crossbar are collision geoms, so a ball
 bounces off them; the net (a back and two side panels behind the line) stops a ball that went in.
 Field lines are painted on the floor (visual only, shown in videos). The ball is a free body: a size-5 football, a thin shell
-(``shellinertia``, I = 2/3 m R^2), with condim 6 so that MuJoCo's rolling and spinning friction
+(shell inertia, I = 2/3 m R^2), with condim 6 so that MuJoCo's rolling and spinning friction
 act on it (with condim 3 a rolling ball never slows).
 """
 
@@ -14,11 +14,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
-from wmrsim._mjcf import mjcf
 from pydantic import BaseModel, ConfigDict, Field
 
-from wmrsim.world import MARKER_GROUP
+from wmrsim.world import BOX, CAPSULE, CYLINDER, MARKER_GROUP, SPHERE
 
 LINE_RGBA = [1.0, 1.0, 1.0, 0.9]
 POST_RGBA = [0.95, 0.95, 0.95, 1.0]
@@ -97,18 +97,18 @@ class GoalFrame:
         return rel @ self.normal, rel @ self.lateral
 
 
-def _line(body: mjcf.Element, name: str, a: np.ndarray, b: np.ndarray, *, width: float = 0.05) -> None:
+def _line(body: mujoco.MjsBody, name: str, a: np.ndarray, b: np.ndarray, *, width: float = 0.05) -> None:
     """A painted line: no collision, in geom group 0, so videos show it like the floor (not an overlay)."""
-    body.add("geom", name=name, type="box", pos=[(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0005],
-             size=[float(np.hypot(*(b - a))) / 2.0, width / 2.0, 0.0005],
-             quat=[math.cos(math.atan2(b[1] - a[1], b[0] - a[0]) / 2), 0, 0, math.sin(math.atan2(b[1] - a[1], b[0] - a[0]) / 2)],
-             rgba=LINE_RGBA, contype=0, conaffinity=0, group=0)
+    body.add_geom(name=name, type=BOX, pos=[(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0005],
+                  size=[float(np.hypot(*(b - a))) / 2.0, width / 2.0, 0.0005],
+                  quat=[math.cos(math.atan2(b[1] - a[1], b[0] - a[0]) / 2), 0, 0, math.sin(math.atan2(b[1] - a[1], b[0] - a[0]) / 2)],
+                  rgba=LINE_RGBA, contype=0, conaffinity=0, group=0)
 
 
-def add_field_lines(arena: mjcf.RootElement, goal: GoalSpec, spec: FieldSpec) -> None:
+def add_field_lines(arena: mujoco.MjSpec, goal: GoalSpec, spec: FieldSpec) -> None:
     """Goal line, side lines, the far line and the goal-area box, as flat markers."""
     frame = GoalFrame.of(goal)
-    body = arena.worldbody.add("body", name="field_lines")
+    body = arena.worldbody.add_body(name="field_lines")
     w = spec.width / 2.0
     corners = [frame.to_world(0.0, -w), frame.to_world(0.0, w), frame.to_world(spec.length, w), frame.to_world(spec.length, -w)]
     for i in range(4):
@@ -120,19 +120,19 @@ def add_field_lines(arena: mjcf.RootElement, goal: GoalSpec, spec: FieldSpec) ->
             _line(body, f"goal_area_{i}", box[i], box[i + 1])
 
 
-def add_goal(arena: mjcf.RootElement, goal: GoalSpec) -> None:
+def add_goal(arena: mujoco.MjSpec, goal: GoalSpec) -> None:
     """Two posts and a crossbar (collision geoms), and a net behind the line (collides, half see-through).
 
     With ``physical: false`` only the goal line between the posts is drawn.
     """
     frame = GoalFrame.of(goal)
     quat = [math.cos(goal.direction / 2.0), 0.0, 0.0, math.sin(goal.direction / 2.0)]
-    body = arena.worldbody.add("body", name="goal", pos=[*frame.center, 0.0], quat=quat)
+    body = arena.worldbody.add_body(name="goal", pos=[*frame.center, 0.0], quat=quat)
     # in the goal body's frame: x = n (into the field), y = l (along the line)
     half, pr, top = goal.width / 2.0, goal.post_radius, goal.height
     if not goal.physical:
-        body.add("geom", name="goal_mouth", type="capsule", fromto=[0, -half, 0.002, 0, half, 0.002], size=[0.03],
-                 rgba=POST_RGBA, contype=0, conaffinity=0, group=MARKER_GROUP)
+        body.add_geom(name="goal_mouth", type=CAPSULE, fromto=[0, -half, 0.002, 0, half, 0.002], size=[0.03],
+                      rgba=POST_RGBA, contype=0, conaffinity=0, group=MARKER_GROUP)
         return
     # aluminium posts: priority 2, so their contact parameters win over the ball's; an underdamped
     # contact (damping ratio 0.12) returns about 0.7 of the normal speed, a football off a post
@@ -140,25 +140,25 @@ def add_goal(arena: mjcf.RootElement, goal: GoalSpec) -> None:
                  solref=[0.01, POST_DAMPING_RATIO])
     # posts stand just behind the line so that their inner faces bound the mouth at +-width/2
     for side, name in ((-1.0, "goal_post_right"), (1.0, "goal_post_left")):
-        body.add("geom", name=name, type="cylinder", fromto=[-pr, side * (half + pr), 0.0, -pr, side * (half + pr), top + 2 * pr],
-                 size=[pr], **solid)
-    body.add("geom", name="goal_crossbar", type="cylinder", fromto=[-pr, -(half + pr), top + pr, -pr, half + pr, top + pr],
-             size=[pr], **solid)
-    net = dict(type="box", rgba=NET_RGBA, condim=3, friction=[0.5, 0.005, 0.0001], solref=[0.05, 1.0])
+        body.add_geom(name=name, type=CYLINDER, fromto=[-pr, side * (half + pr), 0.0, -pr, side * (half + pr), top + 2 * pr],
+                      size=[pr], **solid)
+    body.add_geom(name="goal_crossbar", type=CYLINDER, fromto=[-pr, -(half + pr), top + pr, -pr, half + pr, top + pr],
+                  size=[pr], **solid)
+    net = dict(type=BOX, rgba=NET_RGBA, condim=3, friction=[0.5, 0.005, 0.0001], solref=[0.05, 1.0])
     d, t = goal.depth, 0.01
-    body.add("geom", name="goal_net_back", size=[t, half + 2 * pr, top / 2.0], pos=[-d - t, 0.0, top / 2.0], **net)
+    body.add_geom(name="goal_net_back", size=[t, half + 2 * pr, top / 2.0], pos=[-d - t, 0.0, top / 2.0], **net)
     for side, name in ((-1.0, "goal_net_right"), (1.0, "goal_net_left")):
-        body.add("geom", name=name, size=[d / 2.0, t, top / 2.0], pos=[-d / 2.0, side * (half + 2 * pr + t), top / 2.0], **net)
+        body.add_geom(name=name, size=[d / 2.0, t, top / 2.0], pos=[-d / 2.0, side * (half + 2 * pr + t), top / 2.0], **net)
 
 
-def add_ball(arena: mjcf.RootElement, spec: BallSpec, position: tuple[float, float], *, name: str = "ball") -> None:
+def add_ball(arena: mujoco.MjSpec, spec: BallSpec, position: tuple[float, float], *, name: str = "ball") -> None:
     """A free ball resting on the floor at ``position`` [x, y] (m); its geom has condim 6 and priority 1.
 
     Priority 1 makes the ball's friction the contact's (not the max of the ball's and the floor's).
     """
-    body = arena.worldbody.add("body", name=name, pos=[position[0], position[1], spec.radius])
-    body.add("freejoint", name=name)
-    body.add("geom", name=name, type="sphere", size=[spec.radius], mass=spec.mass, shellinertia=True,
-             condim=6, priority=1,
-             friction=[spec.sliding_friction, spec.spinning_friction, spec.rolling_friction],
-             solref=[spec.contact_time_constant, 1.0], rgba=BALL_RGBA)
+    body = arena.worldbody.add_body(name=name, pos=[position[0], position[1], spec.radius])
+    body.add_freejoint(name=name)
+    body.add_geom(name=name, type=SPHERE, size=[spec.radius], mass=spec.mass,
+                  typeinertia=mujoco.mjtGeomInertia.mjINERTIA_SHELL, condim=6, priority=1,
+                  friction=[spec.sliding_friction, spec.spinning_friction, spec.rolling_friction],
+                  solref=[spec.contact_time_constant, 1.0], rgba=BALL_RGBA)

@@ -1,9 +1,10 @@
-"""Compose a simulation world with dm_control.mjcf: arena + robot + task markers.
+"""Compose a simulation world with ``mujoco.MjSpec``: arena + robot + task markers.
 
-Every world is the arena of ``models/arena.xml`` with the robot's MJCF attached at its start pose
-(the free joint goes on the attachment frame, so it moves P) and non-colliding markers for the
-task (a goal-pose arrow; later: walls, reference paths, a ball). Markers are visual only
-(contype = conaffinity = 0) unless a task asks for a physical object.
+Every world is the arena of ``models/arena.xml`` with the robot's MJCF attached under a base body
+that carries the free joint (so the joint moves P), named by the robot's prefix, and the task's
+markers and objects (a goal-pose arrow, walls, reference paths, a ball). Markers are visual only
+(contype = conaffinity = 0) unless a task asks for a physical object. MuJoCo's own model editor
+composes and compiles the world in one step: no XML is written and parsed again.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from wmrsim._mjcf import mjcf
 
 from wmrsim.kinematics import Pose
 from wmrsim.resources import model_path
@@ -31,7 +31,7 @@ class World:
     model: mujoco.MjModel
     data: mujoco.MjData
     robot: Robot
-    mjcf_root: mjcf.RootElement | None
+    spec: mujoco.MjSpec | None
 
 
 #: geom group of the task markers (goal arrow, reference path); videos hide it and draw the same
@@ -43,23 +43,27 @@ def _yaw_quat(theta: float) -> list[float]:
     return [math.cos(theta / 2.0), 0.0, 0.0, math.sin(theta / 2.0)]
 
 
-def add_goal_marker(arena: mjcf.RootElement, goal: Pose, *, name: str = "goal") -> None:
+BOX, CAPSULE, CYLINDER, SPHERE = (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CAPSULE,
+                                  mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_SPHERE)
+
+
+def add_goal_marker(arena: mujoco.MjSpec, goal: Pose, *, name: str = "goal") -> None:
     """A flat disc and an arrow along the goal heading, drawn on the floor (no collision)."""
-    body = arena.worldbody.add("body", name=name, pos=[goal.x, goal.y, 0.0], quat=_yaw_quat(goal.theta))
+    body = arena.worldbody.add_body(name=name, pos=[goal.x, goal.y, 0.0], quat=_yaw_quat(goal.theta))
     visual = dict(contype=0, conaffinity=0, group=MARKER_GROUP)
-    body.add("geom", name=f"{name}_disc", type="cylinder", size=[0.08, 0.001], pos=[0, 0, 0.001],
-             rgba=[0.1, 0.7, 0.2, 0.5], **visual)
-    body.add("geom", name=f"{name}_arrow", type="capsule", fromto=[0, 0, 0.004, 0.25, 0, 0.004],
-             size=[0.012], rgba=[0.1, 0.7, 0.2, 0.9], **visual)
+    body.add_geom(name=f"{name}_disc", type=CYLINDER, size=[0.08, 0.001], pos=[0, 0, 0.001],
+                  rgba=[0.1, 0.7, 0.2, 0.5], **visual)
+    body.add_geom(name=f"{name}_arrow", type=CAPSULE, fromto=[0, 0, 0.004, 0.25, 0, 0.004],
+                  size=[0.012], rgba=[0.1, 0.7, 0.2, 0.9], **visual)
 
 
-def add_path_marker(arena: mjcf.RootElement, points: np.ndarray, *, name: str = "reference") -> None:
+def add_path_marker(arena: mujoco.MjSpec, points: np.ndarray, *, name: str = "reference") -> None:
     """A thin line on the floor through ``points`` ((n, 2) [m]): one capsule per piece, no collision."""
-    body = arena.worldbody.add("body", name=name)
+    body = arena.worldbody.add_body(name=name)
     for i in range(len(points) - 1):
         (x0, y0), (x1, y1) = points[i], points[i + 1]
-        body.add("geom", name=f"{name}_{i}", type="capsule", fromto=[x0, y0, 0.002, x1, y1, 0.002],
-                 size=[0.006], rgba=[0.15, 0.35, 0.9, 0.8], contype=0, conaffinity=0, group=MARKER_GROUP)
+        body.add_geom(name=f"{name}_{i}", type=CAPSULE, fromto=[x0, y0, 0.002, x1, y1, 0.002],
+                      size=[0.006], rgba=[0.15, 0.35, 0.9, 0.8], contype=0, conaffinity=0, group=MARKER_GROUP)
 
 
 class BodyView:
@@ -118,30 +122,32 @@ def build_world(
     start: Pose,
     *,
     timestep: float,
-    decorate: Callable[[mjcf.RootElement], None] | None = None,
+    decorate: Callable[[mujoco.MjSpec], None] | None = None,
     initialize: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
     surface: Any = None,
     compiled: mujoco.MjModel | None = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
-    ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) before compiling;
+    ``decorate(arena)`` adds a task's markers and objects (e.g. ``Task.decorate``) to the arena's
+    ``mujoco.MjSpec`` before the robot is attached and the world compiled;
     ``initialize(model, data)`` sets their initial state (``Task.initialize``: a kicked ball's
     velocity) once the robot stands at ``start``. ``surface`` (a ``disturbances.Surface``, or None)
     sets the floor's friction for the robot's tyres: :func:`apply_surface`. ``compiled``: this very
     world compiled before (the kinematic twin reuses its run's): a copy of it is used and no MJCF
-    is assembled (``mjcf_root`` is then None).
+    is assembled (``spec`` is then None).
     """
     if compiled is not None:
         arena, model = None, copy.copy(compiled)
     else:
-        arena = mjcf.from_path(str(model_path("arena.xml")))
+        arena = mujoco.MjSpec.from_file(str(model_path("arena.xml")))
         arena.option.timestep = timestep
         if decorate is not None:
             decorate(arena)
-        frame = arena.attach(robot.mjcf_model())
-        frame.add("freejoint")
-        model = mujoco.MjModel.from_xml_string(arena.to_xml_string(), arena.get_assets())
+        base = arena.worldbody.add_body(name=robot.prefix)
+        base.add_freejoint(name=robot.prefix)
+        arena.attach(robot.mjcf_model(), prefix=robot.prefix, frame=base.add_frame())
+        model = arena.compile()
     if surface is not None and surface.friction is not None:
         apply_surface(model, robot, friction=surface.friction)
     data = mujoco.MjData(model)
@@ -150,4 +156,4 @@ def build_world(
     if initialize is not None:
         initialize(model, data)
     mujoco.mj_forward(model, data)
-    return World(model=model, data=data, robot=robot, mjcf_root=arena)
+    return World(model=model, data=data, robot=robot, spec=arena)

@@ -2,23 +2,35 @@
 
 The Physics wraps the very MjData the closed loop steps (no copy), so ``physics.render`` and
 ``dm_control.viewer`` show the current state; reading it or rendering does not change the run
-(rendering reads the state only). wmrsim imports dm_control with its rendering switched off (it
-uses dm_control only to compose MJCF and renders through ``mujoco.Renderer``);
-:func:`enable_rendering` switches dm_control's rendering on, from ``MUJOCO_GL``, the first time a
-Physics is made.
+(rendering reads the state only). This module is the only one in wmrsim that imports dm_control
+(worlds are composed with ``mujoco.MjSpec`` and videos rendered through ``mujoco.Renderer``). It
+imports dm_control with its rendering switched off: under ``MUJOCO_GL=egl`` dm_control opens an EGL
+display at import and fails where EGL is missing. :func:`enable_rendering` switches dm_control's
+rendering on, from ``MUJOCO_GL``, the first time a Physics is made.
 """
 
 from __future__ import annotations
 
 import os
 
-import mujoco
+import mujoco  # noqa: F401  (picks its own GL backend from MUJOCO_GL first)
 
-import wmrsim._mjcf  # noqa: F401,I001  (dm_control first imported with its rendering off)
-from dm_control import _render
-from dm_control import mujoco as dm_mujoco
-from dm_control._render import constants
-from dm_control.mujoco import wrapper
+
+def _import_dm_control_without_gl() -> None:
+    chosen = os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import dm_control.mujoco  # noqa: F401
+    finally:
+        os.environ["MUJOCO_GL"] = chosen
+
+
+_import_dm_control_without_gl()
+
+from dm_control import _render  # noqa: E402
+from dm_control import mujoco as dm_mujoco  # noqa: E402
+from dm_control._render import constants  # noqa: E402
+from dm_control.mujoco import wrapper  # noqa: E402
 
 
 def enable_rendering() -> None:

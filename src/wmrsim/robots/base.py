@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
-from wmrsim._mjcf import mjcf
 
 from wmrsim.kinematics import Pose, Twist, integrate_unicycle
 from wmrsim.limits import CommandLimits
@@ -90,9 +89,10 @@ class Robot(ABC):
         self._bound = False
 
     # ----- building ---------------------------------------------------------------------------
-    def mjcf_model(self) -> mjcf.RootElement:
-        """A fresh copy of the robot's MJCF (``models/<model_file>``)."""
-        return mjcf.from_path(str(model_path(self.model_file)))
+    def mjcf_model(self) -> mujoco.MjSpec:
+        """A fresh ``mujoco.MjSpec`` of the robot's MJCF (``models/<model_file>``), for ``world.build_world``
+        to attach under the prefix ``<name>/``; a subclass may edit it (a servo in place of a motor)."""
+        return mujoco.MjSpec.from_file(str(model_path(self.model_file)))
 
     @property
     @abstractmethod

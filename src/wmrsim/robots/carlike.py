@@ -17,7 +17,6 @@ import numpy as np
 
 from wmrsim.kinematics import Pose, Twist, steering_for_twist
 from wmrsim.limits import CommandLimits
-from wmrsim._mjcf import mjcf
 
 from wmrsim.robots.base import (
     FRONT_AXLE,
@@ -594,14 +593,14 @@ class CarLikeServo(CarLike):
     servo_kv: ClassVar[float] = 0.08  # [N m s/rad]: about critically damped
     servo_torque: ClassVar[float] = 0.5  # [N m]
 
-    def mjcf_model(self) -> mjcf.RootElement:
-        root = super().mjcf_model()
-        root.model = self.name
-        root.find("actuator", "steer").remove()
-        root.actuator.add("position", name="steer", joint="steering", kp=self.servo_kp, kv=self.servo_kv,
-                          ctrlrange=[-self.steering_limit, self.steering_limit],
-                          forcerange=[-self.servo_torque, self.servo_torque])
-        return root
+    def mjcf_model(self) -> mujoco.MjSpec:
+        spec = super().mjcf_model()
+        spec.delete(spec.actuator("steer"))
+        servo = spec.add_actuator(name="steer", target="steering", trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                                  ctrlrange=[-self.steering_limit, self.steering_limit],
+                                  forcerange=[-self.servo_torque, self.servo_torque])
+        servo.set_to_position(kp=self.servo_kp, kv=self.servo_kv)
+        return spec
 
     def servo_inputs(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([1]), np.array([self._phi_c])

@@ -279,10 +279,5 @@ class SkidSteerDiffDriveModel(SkidSteer):
     chi: ClassVar[float] = 1.0
     x_icr: ClassVar[float] = 0.0
 
-    def mjcf_model(self):  # the same MJCF; the root keeps its own model name for the prefix
-        root = super().mjcf_model()
-        root.model = self.name
-        return root
-
 
 __all__ = ["MEASURED_CHI", "SkidSteer", "SkidSteerDiffDriveModel", "SkidSteerParams"]

@@ -102,7 +102,8 @@ class Task(ABC):
         """
 
     def decorate(self, arena: Any) -> None:
-        """Add the task's markers and objects to the arena (a dm_control.mjcf root) before compiling."""
+        """Add the task's markers and objects to the arena (a ``mujoco.MjSpec``: ``worldbody.add_body`` /
+        ``add_geom``) before the world is compiled."""
 
     def overlays(self, t: float) -> list[Shape]:
         """Floor shapes to draw over the run at time t [s] (video and XY plot; ``wmrsim.overlays``).

@@ -66,11 +66,13 @@ class ParallelParkingTask(PoseTask):
     metrics = ("final_position_error", "final_heading_error", "min_clearance", *PoseTask.metrics[3:])
 
     def decorate(self, arena: Any) -> None:
+        from wmrsim.world import BOX
+
         super().decorate(arena)
         for i, box in enumerate(self.params.boxes):
-            arena.worldbody.add("geom", name=f"slot_{i}", type="box",
-                                size=[0.5 * box.size[0], 0.5 * box.size[1], 0.5 * box.height],
-                                pos=[box.center[0], box.center[1], 0.5 * box.height], rgba=list(SLOT_RGBA))
+            arena.worldbody.add_geom(name=f"slot_{i}", type=BOX,
+                                     size=[0.5 * box.size[0], 0.5 * box.size[1], 0.5 * box.height],
+                                     pos=[box.center[0], box.center[1], 0.5 * box.height], rgba=list(SLOT_RGBA))
 
     def overlays(self, t: float) -> list[Shape]:
         """The goal arrow and each slot box's outline (one legend entry; "_" labels stay out of legends)."""

@@ -108,10 +108,12 @@ class WallTask(Task):
         return dx * self._along[0] + dy * self._along[1]
 
     def decorate(self, arena: Any) -> None:
+        from wmrsim.world import BOX
+
         p = self.params
         centre = self._origin + 0.5 * p.length * self._along - 0.5 * p.thickness * self._normal
-        arena.worldbody.add(
-            "geom", name="wall", type="box", size=[0.5 * p.length, 0.5 * p.thickness, 0.5 * p.height],
+        arena.worldbody.add_geom(
+            name="wall", type=BOX, size=[0.5 * p.length, 0.5 * p.thickness, 0.5 * p.height],
             pos=[centre[0], centre[1], 0.5 * p.height],
             quat=[math.cos(p.direction / 2.0), 0.0, 0.0, math.sin(p.direction / 2.0)],
             rgba=[0.55, 0.5, 0.45, 1.0],
