@@ -36,6 +36,7 @@ import glob
 import importlib.util
 import math
 import os
+import sys
 import warnings
 from typing import TYPE_CHECKING, Any
 
@@ -73,8 +74,10 @@ def available() -> bool:
 def _why_not(loop: "ClosedLoop") -> str | None:
     """Why ``loop`` cannot use the kernel, or None when it can (cheap; imports nothing)."""
     from wmrsim.dynamics.computed_torque import ComputedTorque
-    from wmrsim.dynamics.friction_torque import FrictionComputedTorque
     from wmrsim.robots.base import Robot
+
+    friction = sys.modules.get("wmrsim.dynamics.friction_torque")  # loaded when a scenario names it
+    kernel_loops = (ComputedTorque, *([friction.FrictionComputedTorque] if friction else []))
 
     sim, inner, robot = loop.sim, loop.inner, loop.robot
     if type(sim) is not MuJoCoPlant:
@@ -88,7 +91,7 @@ def _why_not(loop: "ClosedLoop") -> str | None:
     steering = robot.steering_coefficients()
     if loop._map_command is not None and steering is None:
         return "a robot command map without steering tables"
-    if type(inner) not in (ComputedTorque, FrictionComputedTorque):
+    if type(inner) not in kernel_loops:
         return f"inner loop {type(inner).__name__}"
     if inner._sparse is None or inner._theta is not None or loop.model.nu != 2:
         return "not the exact MJCF model with two inputs"
@@ -659,17 +662,18 @@ def plan_twin(loop: "ClosedLoop") -> "TwinKernel | None":
     applies and :func:`available`: a robot that integrates as a unicycle or under the ICR model,
     with no command map or the car's (``CarLike.update_command``, moving at v tan(phi_c) / L), and
     no speed-profile limits; None: the Python path."""
+    if not available():
+        return None
     from wmrsim.robots.base import Robot
-    from wmrsim.robots.skidsteer import SkidSteer
-
     from wmrsim.robots.carlike import CarLike
+    from wmrsim.robots.skidsteer import SkidSteer
 
     robot = loop.robot
     integrates = type(robot).integrate in (Robot.integrate, SkidSteer.integrate)
     car = isinstance(robot, CarLike) and type(robot).update_command is CarLike.update_command \
         and type(robot).kinematic_twist is CarLike.kinematic_twist
     mapped = loop._map_command is not None or loop.sim._maps_twist
-    if not available() or not integrates or (mapped and not car) or loop.scenario.limits.profile_limited:
+    if not integrates or (mapped and not car) or loop.scenario.limits.profile_limited:
         return None
     try:
         return TwinKernel(loop, car=car)
