@@ -3,8 +3,8 @@
 Each figure is the median wall time [s] of ``--repeat`` fresh subprocesses (default 5):
 
 - ``import_mujoco``: ``python -c "import mujoco"``, the floor any MuJoCo tool pays;
-- ``import_deps``: that plus ``dm_control.mjcf``, pydantic and PyYAML, which building and
-  validating any scenario needs: the floor of a run's start-up;
+- ``import_deps``: that plus pydantic and PyYAML, which validating any scenario needs (worlds are
+  composed with mujoco's own ``MjSpec``): the floor of a run's start-up;
 - ``import_cli``: ``python -c "import wmrsim.cli"`` (what ``wmrsim --help`` pays before argparse);
 - ``help`` and ``list``: ``wmrsim --help`` and ``wmrsim list``;
 - ``run``: ``wmrsim run SCENARIO --json`` (default ``parking``), and ``sim``, the simulation's own
@@ -14,7 +14,10 @@ Each figure is the median wall time [s] of ``--repeat`` fresh subprocesses (defa
 simulation: interpreter, imports, loading and checking the scenario, printing. The goal of issue 13
 is ``overhead / import_mujoco <= 1.5``. Python must be able to read cached bytecode for the
 figures to mean what a user sees: under ``PYTHONDONTWRITEBYTECODE=1`` an editable install
-recompiles wmrsim's sources at every start (``--compile`` writes the cache once first).
+recompiles wmrsim's sources at every start (``--compile`` writes the cache once first). The
+commands run the installed ``wmrsim`` script beside the interpreter (``python -m wmrsim.cli``
+without one); the last line says whether wmrsim is an editable install (``pip install -e``) or a
+regular one (``pip install .``, the quickstart's). Both gave the same figures here.
 
 Usage: ``python scripts/startup.py [--repeat 5] [--scenario parking] [--set KEY=VALUE ...]
 [--compile] [--output PATH]``.
@@ -30,6 +33,7 @@ import platform
 import statistics
 import subprocess
 import sys
+import sysconfig
 import time
 from pathlib import Path
 
@@ -61,12 +65,12 @@ def main() -> None:
         import wmrsim
 
         compileall.compile_dir(str(Path(wmrsim.__file__).parent), quiet=1)
-    wmrsim_cmd = [py, "-m", "wmrsim.cli"]
+    script = Path(py).parent / "wmrsim"
+    wmrsim_cmd = [str(script)] if script.exists() else [py, "-m", "wmrsim.cli"]
     run_cmd = [*wmrsim_cmd, "run", args.scenario, "--json", *(x for kv in args.set for x in ("--set", kv))]
     commands = {
         "import_mujoco": [py, "-c", "import mujoco"],
-        "import_deps": [py, "-c", "import os, mujoco; os.environ['MUJOCO_GL'] = 'disable'; "
-                        "import dm_control.mjcf, pydantic, yaml; from pydantic import BaseModel, Field"],
+        "import_deps": [py, "-c", "import mujoco, pydantic, yaml; from pydantic import BaseModel, Field"],
         "import_cli": [py, "-c", "import wmrsim.cli"],
         "help": [*wmrsim_cmd, "--help"],
         "list": [*wmrsim_cmd, "list"],
@@ -86,7 +90,7 @@ def main() -> None:
     figures["ratio"] = figures["overhead"] / figures["import_mujoco"]
 
     for key, label in (("import_mujoco", 'python -c "import mujoco"'),
-                       ("import_deps", "  + dm_control.mjcf, pydantic, yaml (what a run cannot do without)"),
+                       ("import_deps", "  + pydantic, yaml (what a run cannot do without)"),
                        ("import_cli", 'python -c "import wmrsim.cli"'),
                        ("help", "wmrsim --help"), ("list", "wmrsim list"),
                        ("run", f"wmrsim {' '.join(run_cmd[len(wmrsim_cmd):])}"),
@@ -98,12 +102,16 @@ def main() -> None:
     load = os.getloadavg()
     package = Path(importlib.util.find_spec("wmrsim").origin).parent
     cached = any(package.glob("__pycache__/cli.*.pyc"))
+    editable = not str(package).startswith(sysconfig.get_paths()["purelib"])
     print(f"median of {args.repeat}; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; "
-          f"wmrsim bytecode cached: {'yes' if cached else 'no'}; {platform.python_implementation()} {platform.python_version()}")
+          f"wmrsim bytecode cached: {'yes' if cached else 'no'}; "
+          f"install: {'editable (from ' + str(package.parent) + ')' if editable else 'regular'}; "
+          f"{platform.python_implementation()} {platform.python_version()}")
     if args.output:
         args.output.write_text(json.dumps({**figures, "repeat": args.repeat, "scenario": args.scenario,
                                            "overrides": args.set, "load_average": load,
-                                           "bytecode_cached": cached}, indent=2) + "\n")
+                                           "bytecode_cached": cached, "editable_install": editable},
+                                          indent=2) + "\n")
 
 
 if __name__ == "__main__":

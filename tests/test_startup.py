@@ -101,3 +101,22 @@ def test_bundled_scenarios_read_the_same_with_the_fast_loader():
         assert repr(yaml.load(text, Loader=_BundledLoader)) == repr(load_yaml(text)), name  # noqa: S506
         assert repr(read_yaml(path)) == repr(load_yaml(text)), name
     assert yaml.load("a: 1e-3\nb: 2E6\nc: '1e6'", Loader=_BundledLoader) == {"a": 1e-3, "b": 2e6, "c": "1e6"}  # noqa: S506
+
+
+
+def test_the_console_script_loads_with_the_collector_paused_and_runs_with_it_on():
+    """``wmrsim run`` imports the simulation stack with the cyclic collector paused, then freezes it
+    and runs with the collector back on (a long sweep must not grow without bound); it exits with
+    main's code."""
+    code = ("import gc, sys\nfrom wmrsim import cli\nseen = []\n"
+            "class Probe:\n    def find_spec(self, name, path=None, target=None):\n"
+            "        if name == 'wmrsim.runner':\n            seen.append(gc.isenabled())\n"
+            "sys.meta_path.insert(0, Probe())\n"
+            "sys.argv = ['wmrsim', 'run', 'parking', '--json', '--set', 'duration=0.02', '--set', 'start=[[1.8, 0.0, 0.0]]']\n"
+            "try:\n    cli.console_main()\nexcept SystemExit as exc:\n"
+            "    print(f'LOADING {seen} RUN {gc.isenabled()} FROZEN {gc.get_freeze_count() > 20_000} EXIT {exc.code}',"
+            " file=sys.stderr)\n")
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "WMRSIM_JIT": "0"}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    # exit 1: a 0.02 s park fails its score
+    assert "LOADING [False] RUN True FROZEN True EXIT 1" in proc.stderr, proc.stderr

@@ -6,6 +6,7 @@ Exit codes (DESIGN.md): 0 ran and passed, 1 ran and failed its score, 2 bad inpu
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -572,9 +573,33 @@ def _plugin_warnings(show: Callable[..., None]) -> Callable[..., None]:
     return show_warning
 
 
+def _load_simulation_stack() -> None:
+    """Import what every simulating command needs (mujoco, numpy, pydantic, the scenario schema and
+    the runner) with CPython's cyclic garbage collector paused, then freeze what was loaded.
+
+    The imports leave some 57 000 long-lived container objects (modules, classes, validation
+    schemas) and little garbage, and the collector would walk them again and again as they are
+    made (about 40 ms here: ``scripts/startup.py``). Frozen (``gc.freeze``), they are also left out of the collections
+    during the run, for which the collector is back on.
+    """
+    gc.disable()
+    try:
+        import wmrsim.runner  # noqa: F401
+        import wmrsim.scenario  # noqa: F401
+    finally:
+        gc.freeze()
+        gc.enable()
+
+
+#: the commands that load scenarios and run simulations (``list``, ``describe`` and ``--help`` load less)
+_SIMULATING = (cmd_run, cmd_validate, cmd_bench, cmd_leaderboard, cmd_sweep, cmd_identify)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(_sweep_argv(list(sys.argv[1:] if argv is None else argv)))
     handler: Callable[[argparse.Namespace], int] = args.func
+    if handler in _SIMULATING and "wmrsim.runner" not in sys.modules:  # once per process
+        _load_simulation_stack()
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _plugin_warnings(warnings.showwarning)
@@ -599,5 +624,18 @@ def _input_errors() -> tuple[type[Exception], ...]:
     return (ScenarioError, BenchError, LeaderboardError, OutputError, SweepError)
 
 
+def console_main() -> None:
+    """The ``wmrsim`` console script: :func:`main`, then exit with its code.
+
+    Everything left is frozen first (``gc.freeze``): the interpreter's final collection at exit
+    would walk every object of the run only to free memory the process returns anyway (about 60 ms
+    after a run here). Files and pools are closed by then, by their ``with`` blocks and atexit hooks.
+    """
+    code = main()
+    sys.stdout.flush()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    console_main()
