@@ -25,7 +25,7 @@ import difflib
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -59,8 +59,7 @@ Point = tuple[float, float]
 # ----------------------------------------------------------------------------------------------
 # samples
 # ----------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PathPoint:
+class PathPoint(NamedTuple):
     """A point of a geometric path: arc length s [m], position (x, y) [m], heading [rad], curvature [1/m]."""
 
     s: float
@@ -70,13 +69,13 @@ class PathPoint:
     curvature: float
 
 
-@dataclass(frozen=True)
-class ReferenceSample:
+class ReferenceSample(NamedTuple):
     """The reference unicycle (Kanayama et al. 1990) at time t [s].
 
     Pose (x, y, theta) [m, m, rad], velocities v [m/s], omega [rad/s] and their time derivatives
     dv [m/s^2], domega [rad/s^2]. The position derivatives follow from x' = v cos(theta),
-    y' = v sin(theta) (see :meth:`velocity` and :meth:`acceleration`).
+    y' = v sin(theta) (see :meth:`velocity` and :meth:`acceleration`). Immutable, like
+    :class:`~wmrsim.kinematics.Pose` (a NamedTuple: one is made every control period).
     """
 
     t: float
@@ -173,10 +172,11 @@ class LinePath(Path):
         self.heading = wrap_angle(heading)
         self.direction = np.array([math.cos(heading), math.sin(heading)])
         self.normal = np.array([-self.direction[1], self.direction[0]])  # left
+        self._scalars = (*self.start.tolist(), *self.direction.tolist())  # (x0, y0, cos, sin), for at()
 
     def at(self, s: float) -> PathPoint:
-        x, y = self.start + s * self.direction
-        return PathPoint(s, float(x), float(y), self.heading, 0.0)
+        x0, y0, c, sn = self._scalars  # the same float64 products and sums as start + s * direction
+        return PathPoint(s, x0 + s * c, y0 + s * sn, self.heading, 0.0)
 
     def signed_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dx, dy = x - self.start[0], y - self.start[1]
