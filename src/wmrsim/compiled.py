@@ -399,7 +399,11 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, out):
 
 def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si, steer, maps, powers, shaper, qpos,
             qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, i, limited):
-    """Physics steps from step ``i`` to the next control instant; (status, step reached).
+    """Physics steps from step ``i`` to the next control instant; (status, step reached, sensed).
+
+    At the next control instant it also senses the state there (``MuJoCoPlant.sense``: mj_step1,
+    the readout into ``out``, the checks) for the ``observe()`` that comes next, and returns that
+    status as ``sensed``; -1 where the period ended otherwise (the case's end, a divergence).
 
     ``ints``, ``fl``: the loop's constants (:class:`Kernel`); ``K``: the affine robot's S and S_dot nu
     table on its map dofs ``dofs``; ``bgain``: B on them; ``rdofs``, ``rcount``: the joints whose
@@ -421,7 +425,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
         if j > 0:
             status = _sense_jit(m, d, ints, fl, qpos, qvel, xmat, out)
             if status != OK:
-                return status, i
+                return status, i, -1
         px, py, theta, v, omega, lateral = out[0], out[1], out[2], out[3], out[4], out[5]
         c, s = math.cos(theta), math.sin(theta)
         # ---- CommandShaper.advance (first-order hold, rate limit)
@@ -494,7 +498,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
         out[6], out[7] = raw0, raw1
         if not math.isfinite(raw0 + raw1):
-            return BAD_INPUTS, i
+            return BAD_INPUTS, i, -1
         tau0 = lo0 if lo0 > raw0 else raw0
         tau0 = hi0 if hi0 < tau0 else tau0
         tau1 = lo1 if lo1 > raw1 else raw1
@@ -513,15 +517,15 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             rates[i, r] = total / rcount[r] if rcount[r] > 1 else total
         qrows[i, :] = qpos
         if i == n_steps:
-            return DONE, i
+            return DONE, i, -1
         # ---- MuJoCoPlant.advance
         before = clock[0]
         _step2(m, d)
         if clock[0] < before:
-            return RESET, i
+            return RESET, i, -1
         i += 1
         t = i * dt
-    return OK, i
+    return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, out)
 
 
 class Kernel:
@@ -597,13 +601,16 @@ class Kernel:
         for k, name in enumerate(self.names):
             setattr(traj, name, self.cols[k])
         self.traj = traj
+        self.sensed = -1  # the status of the sensing the last period did at its end (-1: none)
         sim.sense = self.sense  # observe() senses through the kernel too
 
     def sense(self) -> str | None:
         """``MuJoCoPlant.sense`` compiled: step1, the plant's x, y, theta, v, omega, lateral; the divergence reason or None."""
-        status = self._sense(self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.out)
-        sim = self.sim
-        sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = self.out[:6].tolist()
+        status, self.sensed = self.sensed, -1
+        if status < 0:  # not sensed by the last period (at the first control instant); else apply() read ``out``
+            status = self._sense(self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.out)
+            sim = self.sim
+            sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = self.out[:6].tolist()
         return None if status == OK else self.reason(status, None)
 
     def apply(self, loop: "ClosedLoop") -> None:
@@ -615,7 +622,7 @@ class Kernel:
         steered, steer = self.kind == STEERED, self.steer
         if steered:  # the car's command map state goes in and comes back (observe, the twin and env read it)
             steer[0], steer[1], steer[2] = loop.robot.command_state()
-        status, j = self.period(self.m, self.d, self.ints, self.floats, self.K, self.dofs, self.bgain, self.rdofs,
+        status, j, self.sensed = self.period(self.m, self.d, self.ints, self.floats, self.K, self.dofs, self.bgain, self.rdofs,
                                 self.rcount, self.contacts, self.sf, self.sp, self.si, steer, self.maps, self.powers,
                                 state, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
                                 self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,

@@ -296,7 +296,10 @@ class ClosedLoop:
     def observe(self) -> Observation | None:
         """Sense the state at the current control instant; the controller's Observation (the
         estimate with ``sensing``, as of ``delay.measurement`` periods ago), or None when the state
-        diverged (``done`` is then set)."""
+        diverged (``done`` is then set). Under the compiled kernel (``wmrsim.compiled``) the period
+        that reached this instant already sensed it (the same ``mj_step1`` and readout), so a write
+        to ``data.qpos`` or ``data.qvel`` between :meth:`apply` and this call is not seen here
+        (applied forces are: they act in the next step)."""
         if self.done:
             raise RuntimeError("the case is over: observe() after done")
         if self.step % self.every:
