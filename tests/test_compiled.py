@@ -194,6 +194,24 @@ def test_numba_loads_only_for_a_loop_that_uses_it():
     assert out.stdout.strip() == "False"
 
 
+@pytest.mark.parametrize("name", ["parking", "car_line_tracking"])
+def test_the_kernels_are_compiled_before_the_loop_runs(name):
+    """Building the loop compiles (or loads from numba's cache) the period and the twin's period
+    for the very argument types the loop then passes: the loop's first call compiles nothing (a
+    compile inside the loop's time made the bench's throughput check read 0.06x on a fresh clone).
+    In a fresh process, where no kernel has run yet."""
+    code = ("import wmrsim\nfrom wmrsim.runner import ClosedLoop\nfrom wmrsim.scenario import Plant\n"
+            f"s = wmrsim.load_scenario({name!r}, overrides=['duration=0.5', 'task.transient=0.1'])\n"
+            "loop = ClosedLoop(s, s.starts[0])\n"
+            "twin = ClosedLoop(s, s.starts[0], plant=Plant.kinematic, pose_only=True, compiled=loop.model)\n"
+            "kernels = (loop._kernel.period, loop._kernel._sense, twin._twin_kernel.period)\n"
+            "before = [len(k.signatures) for k in kernels]\nloop.run(), twin.run()\n"
+            "print(before, [len(k.signatures) for k in kernels])\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                         env={**os.environ, compiled.JIT_ENV: "1"})
+    assert out.stdout.strip() == "[1, 1, 1] [1, 1, 1]", out.stderr
+
+
 BUNDLED = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml"))
 
 

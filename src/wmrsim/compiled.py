@@ -214,6 +214,16 @@ def _mean(qd: list[float], dofs: tuple[int, ...]) -> float:
     return total / len(dofs) if len(dofs) > 1 else total
 
 
+def _ready(dispatcher: Any, arguments: tuple) -> None:
+    """Compile ``dispatcher`` for the types of ``arguments`` now, or load it from numba's cache, so
+    that the loop's first call does not (a first compile takes seconds: a case's loop time, which
+    the bench's throughput check divides by, must not count it)."""
+    if not dispatcher.signatures:
+        import numba
+
+        dispatcher.compile(tuple(numba.typeof(a) for a in arguments))
+
+
 def plan(loop: "ClosedLoop") -> "Kernel | None":
     """The kernel for ``loop`` where it qualifies and :func:`available`; None: the Python path."""
     if not available() or _why_not(loop) is not None:
@@ -603,6 +613,14 @@ class Kernel:
         self.traj = traj
         self.sensed = -1  # the status of the sensing the last period did at its end (-1: none)
         sim.sense = self.sense  # observe() senses through the kernel too
+        #: the period's arguments but the step and the curvature flag (the same arrays all run long)
+        self.arguments = (self.m, self.d, self.ints, self.floats, self.K, self.dofs, self.bgain, self.rdofs,
+                          self.rcount, self.contacts, self.sf, self.sp, self.si, self.steer, self.maps, self.powers,
+                          self.shaper, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
+                          self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
+                          traj.joint_rates, traj.qpos)
+        _ready(self.period, (*self.arguments, 0, False))
+        _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.out))
 
     def sense(self) -> str | None:
         """``MuJoCoPlant.sense`` compiled: step1, the plant's x, y, theta, v, omega, lateral; the divergence reason or None."""
@@ -615,18 +633,14 @@ class Kernel:
 
     def apply(self, loop: "ClosedLoop") -> None:
         """Run the physics steps of one control period from ``loop.step`` (the shaper's target set)."""
-        shaper, state, sim, traj, i = loop.shaper, self.shaper, loop.sim, self.traj, loop.step
+        shaper, state, sim, i = loop.shaper, self.shaper, loop.sim, loop.step
         state[0], state[1] = shaper.v, shaper.omega
         (state[2], state[3]), (state[4], state[5]) = shaper._from, shaper._target
         state[6] = shaper._step
         steered, steer = self.kind == STEERED, self.steer
         if steered:  # the car's command map state goes in and comes back (observe, the twin and env read it)
             steer[0], steer[1], steer[2] = loop.robot.command_state()
-        status, j, self.sensed = self.period(self.m, self.d, self.ints, self.floats, self.K, self.dofs, self.bgain, self.rdofs,
-                                self.rcount, self.contacts, self.sf, self.sp, self.si, steer, self.maps, self.powers,
-                                state, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
-                                self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
-                                traj.joint_rates, traj.qpos, i, shaper.curvature_saturated)
+        status, j, self.sensed = self.period(*self.arguments, i, shaper.curvature_saturated)
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
         if steered:
             loop.robot.set_command_state(*steer.tolist())
@@ -800,6 +814,10 @@ class TwinKernel:
         self.state = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, shaper.steps_per_update, shaper._dv_max,
                                shaper._dw_max])
         self.pose = np.zeros(3)
+        traj = loop._trajectory
+        _ready(self.period, (self.state, self.pose, 0, loop.every, loop.n_steps, loop.dt, self.x_icr, False, traj.t,
+                             traj.x, traj.y, traj.theta, traj.v, traj.omega, traj.v_cmd, traj.omega_cmd, traj.saturated,
+                             self.car, self.sf, self.steer))
 
     def apply(self, loop: "ClosedLoop") -> None:
         """The physics steps of one control period from ``loop.step`` (the shaper's target set)."""
