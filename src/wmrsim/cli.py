@@ -579,8 +579,8 @@ def _load_simulation_stack() -> None:
 
     The imports leave some 57 000 long-lived container objects (modules, classes, validation
     schemas) and little garbage, and the collector would walk them again and again as they are
-    made (about 40 ms here: ``scripts/startup.py``). Frozen (``gc.freeze``), they are also left out of the collections
-    during the run, for which the collector is back on.
+    made (about 40 ms here: ``scripts/startup.py``). Frozen (``gc.freeze``), they are also left
+    out of the collections during the run, for which the collector is back on.
     """
     gc.disable()
     try:

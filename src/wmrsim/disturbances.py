@@ -80,7 +80,7 @@ PATCH_RGBA = (0.55, 0.75, 0.95, 0.6)
 
 
 def decorate_patches(arena, surface: Surface) -> None:
-    """Draw the patches on the floor of an arena (a ``mujoco.MjSpec``) (visual only: they collide with nothing)."""
+    """Draw the patches on the floor of an arena's ``mujoco.MjSpec``, visual only (they collide with nothing)."""
     for i, patch in enumerate(surface.patches):
         (cx, cy), (sx, sy) = patch.center, patch.size
         arena.worldbody.add_geom(name=f"friction_patch_{i}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[cx, cy, 0.0005],

@@ -43,6 +43,7 @@ def _yaw_quat(theta: float) -> list[float]:
     return [math.cos(theta / 2.0), 0.0, 0.0, math.sin(theta / 2.0)]
 
 
+#: the geom types the decorations use (``mujoco.mjtGeom`` members)
 BOX, CAPSULE, CYLINDER, SPHERE = (mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CAPSULE,
                                   mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_SPHERE)
 
