@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -114,15 +115,20 @@ def _push(force):
     return poke
 
 
-def _poison(loop):  # at 0.5 s a NaN generalized force: MuJoCo finds a bad qacc in step2 and resets the state
+def _poison(loop):  # at 0.5 s a NaN generalized force: MuJoCo finds an unstable state and resets it
     if loop.step == 500:
         loop.data.qfrc_applied[loop.robot.free_dof] = np.nan
+
+
+#: which of MuJoCo's checks catches the NaN force depends on the release (measured): 4.0 finds a bad
+#: qacc in that step's mj_step2; 4.1 integrates the NaN and finds a bad qpos in the next mj_step1
+BAD_STATE = "bad qacc" if tuple(int(p) for p in mujoco.__version__.split(".")[:2]) < (4, 1) else "bad qpos"
 
 
 @pytest.mark.parametrize("poke, reason", [
     (_push([400.0, 0, 0, 0, 0, 0]), "runaway state"),
     (_push([0, 0, 0, 60.0, 0, 0]), "tipped over"),
-    (_poison, "MuJoCo found an unstable state (bad qacc)"),
+    (_poison, f"MuJoCo found an unstable state ({BAD_STATE}) and reset it"),
 ])
 def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
     scenario = _scenario("parking", duration=3.0)
@@ -130,6 +136,8 @@ def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
     assert loop._kernel is not None
     _, slow, reference, _ = _run(monkeypatch, scenario, False, poke)
     assert reference is not None and reason in reference.reason
+    if poke is _poison:  # either release: the state after step 500 (t = 0.5 s) is the unstable one
+        assert (reference.t, reference.steps) == (pytest.approx(0.501), 501)
     assert (diverged.reason, diverged.t, diverged.steps) == (reference.reason, reference.t, reference.steps)
     assert reference.steps % scenario.steps_per_control != 0 or reason.startswith("MuJoCo")  # the kernel found it
     _assert_same(slow, fast)

@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from wmrsim.plants import _BAD_STATE_WARNINGS, RUNAWAY_FACTOR, MuJoCoPlant
+from wmrsim.plants import RUNAWAY_FACTOR, MuJoCoPlant, unstable_state
 
 if TYPE_CHECKING:
     from wmrsim.runner import ClosedLoop
@@ -52,7 +52,7 @@ if TYPE_CHECKING:
 JIT_ENV = "WMRSIM_JIT"
 
 # kernel status codes
-OK, DONE, NOT_FINITE, TIPPED, RUNAWAY, BAD_INPUTS, RESET = range(7)
+OK, DONE, NOT_FINITE, TIPPED, RUNAWAY, BAD_INPUTS, RESET, RESET_IN_SENSE = range(8)
 # robot kinds: maps affine in cos/sin of the heading (a coefficient table), the steered car
 AFFINE, STEERED = range(2)
 # indices into the steering ints (``Robot.steering_coefficients``)
@@ -387,10 +387,13 @@ def _servo_torque(sf, set_point, phi, phi_dot):
     return limit if limit < torque else torque
 
 
-def _sense(m, d, ints, fl, qpos, qvel, xmat, out):
+def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out):
     """MuJoCoPlant.sense: mj_step1, the readout into ``out`` and the divergence checks; a status."""
     a, dd, base = ints[0], ints[1], ints[5]
+    before = clock[0]
     _step1(m, d)
+    if clock[0] < before:
+        return RESET_IN_SENSE
     w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
     theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     c, s = math.cos(theta), math.sin(theta)
@@ -433,7 +436,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     for j in range(every):
         # ---- MuJoCoPlant.sense (the first step's state is the one observe() sensed into ``out``)
         if j > 0:
-            status = _sense_jit(m, d, ints, fl, qpos, qvel, xmat, out)
+            status = _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out)
             if status != OK:
                 return status, i, -1
         px, py, theta, v, omega, lateral = out[0], out[1], out[2], out[3], out[4], out[5]
@@ -535,7 +538,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             return RESET, i, -1
         i += 1
         t = i * dt
-    return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, out)
+    return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out)
 
 
 class Kernel:
@@ -620,13 +623,14 @@ class Kernel:
                           self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
                           traj.joint_rates, traj.qpos)
         _ready(self.period, (*self.arguments, 0, False))
-        _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.out))
+        _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock, self.out))
 
     def sense(self) -> str | None:
         """``MuJoCoPlant.sense`` compiled: step1, the plant's x, y, theta, v, omega, lateral; the divergence reason or None."""
         status, self.sensed = self.sensed, -1
         if status < 0:  # not sensed by the last period (at the first control instant); else apply() read ``out``
-            status = self._sense(self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.out)
+            status = self._sense(self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock,
+                                 self.out)
             sim = self.sim
             sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = self.out[:6].tolist()
         return None if status == OK else self.reason(status, None)
@@ -667,8 +671,7 @@ class Kernel:
                     f"{RUNAWAY_FACTOR:g}x the limits)")
         if status == BAD_INPUTS:
             return f"inner loop returned non-finite inputs {[raw0, raw1]}"
-        bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if self.data.warning[w].number > 0)
-        return f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it"
+        return unstable_state(self.data)  # RESET (in step2), RESET_IN_SENSE (in step1)
 
 
 # ---------------------------------------------------------------------------------------------

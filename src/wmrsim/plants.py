@@ -36,6 +36,15 @@ _BAD_STATE_WARNINGS = [
 ]
 
 
+def unstable_state(data: mujoco.MjData) -> str:
+    """The divergence reason after MuJoCo reset an unstable state, naming the check that fired.
+
+    Which check fires first depends on the MuJoCo release: a NaN generalized force is a bad qacc in
+    ``mj_step2`` on 4.0, and a bad qpos in the next ``mj_step1`` on 4.1."""
+    bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0)
+    return f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it"
+
+
 class PlantDiverged(Exception):
     """The plant's state is unusable (``reason``); ``steps_done`` steps were recorded."""
 
@@ -106,7 +115,11 @@ class MuJoCoPlant(SimPlant):
     def sense(self) -> str | None:
         if self.friction is not None:  # the wheels' friction where they stand, before the contacts
             self.friction.update_from(self.data)
-        mujoco.mj_step1(self.model, self.data)
+        data = self.data
+        t = data.time
+        mujoco.mj_step1(self.model, data)
+        if data.time < t:  # MuJoCo checks qpos and qvel in step1 too (4.1 finds a NaN force there)
+            return unstable_state(data)
         q = self.q = self._qpos.tolist()
         qd = self.qd = self._qvel.tolist()
         a, d = self._free_qpos, self._free_dof
@@ -154,8 +167,7 @@ class MuJoCoPlant(SimPlant):
             self.pushes.apply(data, t)
         mujoco.mj_step2(self.model, data)
         if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
-            bad = ", ".join(name for name, w in _BAD_STATE_WARNINGS if data.warning[w].number > 0)
-            raise PlantDiverged(f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it", advanced=True)
+            raise PlantDiverged(unstable_state(data), advanced=True)
 
 
 class KinematicPlant(SimPlant):
