@@ -92,3 +92,42 @@ scenarios:
   skid_parking_slippery:
     rms_omega_tracking_error: {abs: 1.0e-9, basis: resolution}
     max_lateral_slip: {abs: 1.0e-9, basis: resolution}
+
+# Across environments (the baseline made with another MuJoCo, numpy or platform; benchmarks/NOISE.md,
+# "Across MuJoCo releases"), unless `wmrsim bench --strict`: every metric may also move by
+# cross_version.rel relative, and by its unit's physical resolution below (a change smaller than the
+# resolution means nothing physically: a turn in place's path length of 5e-9 m is zero); a chaotic
+# metric by the band of its measured spread, or not at all (compared on pass/fail only).
+floors:
+  m: 1.0e-6          # a micrometre, far below wheel odometry or motion capture
+  rad: 1.0e-6        # a microradian, below any heading sensor
+  m/s: 1.0e-6        # a micrometre per second
+  rad/s: 1.0e-6      # a microradian per second, below any gyro's bias stability
+  N m: 1.0e-6        # a micronewton-metre, below any motor driver's torque resolution
+  J: 1.0e-6          # a microjoule
+  N^2 m^2 s: 1.0e-9  # effort: the torque floor squared over 1000 s
+  s: 1.0e-3          # one physics step at the default 1 ms
+  "-": 1.0e-4        # one step of a 10 s run at 1 ms (a fraction)
+cross_version:
+  # every metric: 1e-3 relative, as within one environment. Measured (benchmarks/cross_version.json,
+  # NOISE.md): MuJoCo 4.0.1 -> 4.1.0 moved every value above its floor outside the goalkeeper by 1.2e-9
+  # relative at most (goalkeeper_shots by 2.5e-7), so the band is far above the measured change and a
+  # 1.5x worse value still fails
+  rel: 1.0e-3
+  # Chaotic metrics (benchmarks/chaos.json, `python scripts/bench_chaos.py`): a 1e-9 m or 1e-9 rad
+  # change of the start moves them by more than 1e-6 relative, through the ball's contacts. Each is
+  # compared across environments within 4x its measured relative spread (rounded up), or, where that
+  # band would reach 0.5 (a 1.5x change could not be told from chaos), on pass/fail only.
+  chaotic:
+    goalkeeper_noisy_bearings:
+      alpha_error_rms: {rel: 5.0e-3}            # spread 1.1e-3
+      effort: {rel: 1.0e-3}                     # spread 3.7e-5 (the default band covers it)
+      energy: {rel: 2.0e-2}                     # spread 2.6e-3
+      kinematic_deviation: {compare: outcome}   # spread 0.5
+      max_lateral_slip: {rel: 8.0e-3}           # spread 2.0e-3
+      path_length: {rel: 1.0e-3}                # spread 1.6e-4
+      radial_error_rms: {rel: 3.0e-3}           # spread 7.5e-4
+      rms_omega_tracking_error: {rel: 4.0e-2}   # spread 9.7e-3
+      rms_v_tracking_error: {rel: 7.0e-3}       # spread 1.6e-3
+    goalkeeper_shots:
+      kinematic_deviation: {compare: outcome}   # spread 0.87

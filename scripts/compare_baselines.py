@@ -3,8 +3,8 @@ how many differ only at rounding level, and which differ more (with their old an
 
 For telling a numerical change (a new summation order, another MuJoCo build) from a behavioural
 one, beyond the bench's pass/fail tolerances. Usage:
-``python scripts/compare_baselines.py OLD.json NEW.json [--rel 1e-9] [--abs 1e-12]``; exits 1 when a
-case's status, pass/fail or failed list changed.
+``python scripts/compare_baselines.py OLD.json NEW.json [--rel 1e-9] [--abs 1e-12] [--json FILE]``; exits 1
+when a case's status, pass/fail or failed list changed.
 """
 
 from __future__ import annotations
@@ -50,6 +50,9 @@ def main() -> int:
     parser.add_argument("new", type=Path)
     parser.add_argument("--rel", type=float, default=1e-9, help="relative difference counted as rounding")
     parser.add_argument("--abs", type=float, default=1e-12, help="absolute difference counted as rounding")
+    parser.add_argument("--json", type=Path, metavar="FILE",
+                        help="also write the comparison as JSON (benchmarks/cross_version.json is one: the "
+                             "measured MuJoCo 4.0.1 -> 4.1.0 differences the cross-version band must cover)")
     args = parser.parse_args()
     old, new = (json.loads(p.read_text()) for p in (args.old, args.new))
     n, same, small, beyond, status = compare(old, new, rel=args.rel, abs_=args.abs)
@@ -61,6 +64,17 @@ def main() -> int:
         print(f"  {name} case {i}: {sa}, passed {pa} -> {sb}, passed {pb}")
     if old.get("environment") != new.get("environment"):
         print(f"environment: {old.get('environment')} -> {new.get('environment')}")
+    if args.json is not None:
+        data = {
+            "old_environment": old.get("environment"), "new_environment": new.get("environment"),
+            "values": n, "bit_identical": same, "within": small, "rel": args.rel, "abs": args.abs,
+            "beyond": [{"scenario": name, "case": i, "metric": metric, "old": va, "new": vb,
+                        "rel": None if r == math.inf else r, "abs": None if d == math.inf else d}
+                       for r, d, name, i, metric, va, vb in beyond],
+            "status_changes": [{"scenario": name, "case": i, "old": [sa, pa], "new": [sb, pb]}
+                               for name, i, sa, pa, sb, pb in status],
+        }
+        args.json.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
     return 1 if status else 0
 
 

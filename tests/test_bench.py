@@ -132,7 +132,7 @@ def test_missing_baseline_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[
 
 def test_environment_difference_warns(tree: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     data = json.loads((tree / "baseline.json").read_text())
-    assert set(data["environment"]) == {"wmrsim", "mujoco", "python", "platform"}
+    assert set(data["environment"]) == {"wmrsim", "mujoco", "numpy", "python", "platform"}
     data["environment"]["mujoco"] = "0.0.1"
     other = tmp_path / "baseline.json"
     other.write_text(json.dumps(data))
@@ -315,9 +315,11 @@ def test_computed_torque_gains_25_to_5_regress_line_tracking(monkeypatch: pytest
                                                              capsys: pytest.CaptureFixture[str]) -> None:
     """Issue 8's reproduction: a five times weaker inner loop on line_tracking (K_c 25 -> 5 1/s).
     The RMS speed error grows ~7x (4.4e-10 -> 3.3e-9 m/s) and the omega error ~6x; bench must exit 1
-    naming both, from a folder outside the clone (the installed baseline)."""
+    naming both, from a folder outside the clone (the installed baseline). ``--strict``: the
+    same-environment comparison on any MuJoCo (these sub-nanometre-per-second errors lie under the
+    cross-version floors, which another release's run would use)."""
     monkeypatch.chdir(tmp_path)
-    assert main(["bench", "line_tracking", "--workers", "1",
+    assert main(["bench", "line_tracking", "--workers", "1", "--strict",
                  "--set", "inner_loop.k_v=5", "--set", "inner_loop.k_omega=5"]) == 1
     out = capsys.readouterr().out
     base = INSTALLED_BASELINE["scenarios"]["line_tracking"]["cases"][0]["metrics"]
@@ -469,3 +471,158 @@ def test_throughput_warning_names_only_the_slow_scenarios() -> None:
     text = warning(rows)
     assert text is not None and "slow 0.20x" in text and "fast" not in text and "1 of 2" in text
     assert warning([Throughput("fast", loop=80.0, raw=100.0)]) is None
+
+
+# ---------------------------------------------------------------------------------------------
+# across MuJoCo releases (issue 22): the pinned set, the cross-version band, the floors, chaos
+
+CROSS = json.loads((REPO / "benchmarks" / "cross_version.json").read_text())
+CHAOS = json.loads((REPO / "benchmarks" / "chaos.json").read_text())
+
+
+def test_ci_installs_the_pinned_set_the_baseline_was_made_with() -> None:
+    pins = dict(line.split("==") for line in (REPO / "constraints.txt").read_text().splitlines()
+                if line and not line.startswith("#"))
+    assert pins["mujoco"] == INSTALLED_BASELINE["environment"]["mujoco"]
+    assert pins["numpy"] == INSTALLED_BASELINE["environment"]["numpy"]
+    ci = (REPO / ".ci" / "run").read_text()
+    assert 'export PIP_CONSTRAINT="$ROOT/constraints.txt"' in ci  # the quickstart's plain install too
+    # users are not pinned: the package keeps a range, open below the next major release
+    import tomllib
+
+    deps = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]
+    assert "mujoco>=4.0.1,<5" in deps and not any("==" in d for d in deps)
+
+
+def _across_baseline(tmp_path: Path, mujoco: str = "4.0.1") -> Path:
+    """The installed baseline, as if it had been made with another MuJoCo."""
+    data = json.loads(json.dumps(INSTALLED_BASELINE))
+    data["environment"]["mujoco"] = mujoco
+    path = tmp_path / "baseline.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _replay(monkeypatch: pytest.MonkeyPatch, change) -> None:  # noqa: ANN001
+    """bench's runs replaced by the installed baseline's cases, each metric passed through
+    ``change(scenario, case, metric, value)`` (no simulation)."""
+    from wmrsim.runner import CaseResult
+
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset()):  # noqa: ANN001, ANN202
+        out = {}
+        for s, i in jobs:
+            base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
+            metrics = {m: change(s.name, i, m, v) for m, v in base["metrics"].items()}
+            out[(s.name, i)] = CaseResult(tuple(base["start"]), base["status"], base["passed"], base["failed"],
+                                          metrics, sim_steps=1)
+        return out
+
+    monkeypatch.setattr(bench, "run_cases", fake_run_cases)
+
+
+def _measured_other_release():  # noqa: ANN202
+    """The values the other MuJoCo release of benchmarks/cross_version.json gave, where they differ."""
+    other = "old" if CROSS["new_environment"]["mujoco"] == INSTALLED_BASELINE["environment"]["mujoco"] else "new"
+    moved = {(e["scenario"], e["case"], e["metric"]): e[other] for e in CROSS["beyond"]}
+    return other, moved
+
+
+def test_the_measured_release_change_passes_and_is_reported_apart(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """The real MuJoCo 4.0.1 <-> 4.1.0 differences, replayed against the baseline: no regression, and
+    the moved values are listed under "changed with mujoco ..."."""
+    other, moved = _measured_other_release()
+    version = CROSS[f"{other}_environment"]["mujoco"]
+    assert len(moved) > 20 and version != INSTALLED_BASELINE["environment"]["mujoco"]
+    _replay(monkeypatch, lambda s, i, m, v: moved.get((s, i, m), v))
+    baseline = _across_baseline(tmp_path, version)
+    assert main(["bench", "--baseline", str(baseline), "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    change = f"mujoco {version} -> {INSTALLED_BASELINE['environment']['mujoco']}"
+    assert f"changed with {change}" in out and "REGRESSION" not in out and "IMPROVEMENT" not in out
+    assert f"cross-version comparison: {change}" in out
+    # a chaotic metric is named as such; a sub-micron one as within the band
+    assert "CHANGED: goalkeeper_shots case 0: kinematic_deviation" in out and "chaotic" in out
+    # --strict keeps the exact comparison: the same replay regresses
+    assert main(["bench", "--baseline", str(baseline), "--workers", "1", "--strict"]) == 1
+    assert "REGRESSION: goalkeeper_shots case 0: kinematic_deviation" in capsys.readouterr().out
+
+
+def _across_worsened(scenario: str, case: int, metric: str, value, side: int = 1):  # noqa: ANN001, ANN202
+    """1.5x worse, or twice the metric's cross-version floor worse where that is more (a change
+    smaller than the physical resolution is no change)."""
+    if value is None:
+        return None
+    tol = INSTALLED_TOLERANCES.across(scenario, metric) or INSTALLED_TOLERANCES.get(scenario, metric)
+    step = max(0.5 * abs(value), 2.0 * tol.abs)
+    direction = bench.metric_direction(metric)
+    if direction == "none":
+        return value + side * step
+    return value + step if direction == "lower" else value - step
+
+
+def test_a_1_5x_regression_still_fails_across_releases(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """Across releases every metric but the chaotic ones compared on pass/fail only, made 1.5x worse
+    on top of the measured release change, is a regression naming the metric."""
+    _, moved = _measured_other_release()
+    _replay(monkeypatch, lambda s, i, m, v: _across_worsened(s, i, m, moved.get((s, i, m), v)))
+    assert main(["bench", "--baseline", str(_across_baseline(tmp_path)), "--workers", "1", "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["comparison"] == "cross-version" and report["numerics_change"].startswith("mujoco 4.0.1 -> ")
+    flagged = {(s["name"], r["case"], r["metric"]) for s in report["scenarios"] for r in s["regressions"]}
+    expected = {(s, c, m) for s, c, m, v in _entries()
+                if v is not None and INSTALLED_TOLERANCES.across(s, m) is not None}
+    outcome_only = {(s, c, m) for s, c, m, v in _entries() if INSTALLED_TOLERANCES.across(s, m) is None}
+    assert expected <= flagged and len(outcome_only) < 40
+    assert not flagged & outcome_only
+
+
+def test_physical_floors_across_releases() -> None:
+    tol = INSTALLED_TOLERANCES
+    # a path length of 1e-9 m moving by 100 % is zero both times: reported as changed, never a regression
+    assert bench.compare_across("skid_turn_in_place", 0, "path_length", 1e-9, 2e-9, tol).kind == "changed"
+    assert bench.compare_across("skid_turn_in_place", 0, "path_length", 1e-9, 0.0, tol).kind == "changed"
+    # (a heading error of 1e-9 rad lies under even the same-environment resolution, 1e-7 rad)
+    assert bench.compare_across("parking", 0, "final_heading_error", 1e-9, 2e-9, tol) is None
+    # one at 1 mm moving by 1 % regresses: the band is 0.1 %
+    finding = bench.compare_across("line_tracking", 0, "rms_cross_track_error", 1e-3, 1.01e-3, tol)
+    assert finding.kind == "regression" and "beyond the cross-version band" in finding.detail
+    assert bench.compare_across("line_tracking", 0, "rms_cross_track_error", 1e-3, 1.0005e-3, tol) is None
+    # and within one environment the same 100 % move of 1e-9 m is a regression (round-off floors)
+    assert bench.compare_metric("skid_turn_in_place", 0, "path_length", 1e-9, 2e-9,
+                                tol.get("skid_turn_in_place", "path_length")).kind == "regression"
+
+
+def test_the_cross_version_band_covers_the_measured_release_change_tenfold() -> None:
+    assert not CROSS["status_changes"]
+    checked = 0
+    for e in CROSS["beyond"]:
+        wide = INSTALLED_TOLERANCES.across(e["scenario"], e["metric"])
+        if wide is None:  # compared on pass/fail only: it must be one the chaos measurement found
+            assert any(c["chaotic"] and (c["scenario"], c["metric"]) == (e["scenario"], e["metric"])
+                       for c in CHAOS["entries"]), e
+            continue
+        assert 10 * e["abs"] <= wide.allowed(e["old"]) or (
+            (e["scenario"], e["metric"]) in {(c["scenario"], c["metric"]) for c in CHAOS["entries"] if c["chaotic"]}
+            and e["abs"] <= wide.allowed(e["old"])), e  # a chaotic band is 4x its spread, not 10x
+        checked += 1
+    assert checked > 30
+
+
+def test_every_measured_chaotic_metric_has_its_band() -> None:
+    """What scripts/bench_chaos.py found chaotic is declared in tolerances.yaml with a band of at least
+    3x its spread, or compared on pass/fail only; what it found regular moved less than a tenth of
+    the cross-version band."""
+    assert CHAOS["delta"] == 1e-9 and CHAOS["mujoco"] == INSTALLED_BASELINE["environment"]["mujoco"]
+    chaotic = [e for e in CHAOS["entries"] if e["chaotic"]]
+    assert {e["scenario"] for e in chaotic} == {"goalkeeper_noisy_bearings", "goalkeeper_shots"}
+    for e in chaotic:
+        spec = INSTALLED_TOLERANCES.chaotic.get(e["scenario"], {}).get(e["metric"])
+        assert spec is not None, e
+        assert spec.compare == "outcome" or spec.rel >= 3 * e["max_rel"], (e, spec)
+        assert spec.compare == "band" or 4 * e["max_rel"] >= 0.5, (e, spec)  # outcome only where it must be
+        assert not e["outcome_changed"], e
+    for e in CHAOS["entries"]:
+        if not e["chaotic"] and e["value"] is not None:
+            assert 10 * e["max_abs"] <= INSTALLED_TOLERANCES.across(e["scenario"], e["metric"]).allowed(e["value"]), e

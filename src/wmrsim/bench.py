@@ -16,6 +16,7 @@ start pose). The baseline stores every case, so the quick suite compares against
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import platform
@@ -75,11 +76,28 @@ class _ToleranceSpec(BaseModel):
                           "metric's quantum (one control period, one physics step)")
 
 
+class _ChaoticSpec(BaseModel):
+    """How a chaotic metric is compared across environments: within ``rel`` (from the measured spread
+    under a 1e-9 perturbation of the start), or ``outcome``: on pass/fail only."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    rel: float | None = Field(None, gt=0, description="relative band [-] (None: compared on pass/fail only)")
+    compare: Literal["band", "outcome"] = Field("band", description="band: within rel; outcome: pass/fail only")
+
+
+class _CrossVersionSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    rel: float = Field(DEFAULT_REL, ge=0, description="relative band of every metric across environments [-]")
+    chaotic: dict[str, dict[str, _ChaoticSpec]] = {}
+
+
 class _TolerancesFile(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     default: _ToleranceSpec = _ToleranceSpec()
     metrics: dict[str, _ToleranceSpec] = {}
     scenarios: dict[str, dict[str, _ToleranceSpec]] = {}
+    floors: dict[str, float] = {}
+    cross_version: _CrossVersionSpec = _CrossVersionSpec()
 
 
 @dataclass(frozen=True)
@@ -92,6 +110,28 @@ class Tolerances:
     default: Tolerance = Tolerance(DEFAULT_REL, DEFAULT_ABS)
     metrics: dict[str, _ToleranceSpec] = field(default_factory=dict)
     scenarios: dict[str, dict[str, _ToleranceSpec]] = field(default_factory=dict)
+    #: per unit, the physical resolution [unit]: across environments no change below it regresses
+    floors: dict[str, float] = field(default_factory=dict)
+    #: across environments: the relative band of every metric, and the chaotic metrics' bands
+    cross_version_rel: float = DEFAULT_REL
+    chaotic: dict[str, dict[str, _ChaoticSpec]] = field(default_factory=dict)
+
+    def floor(self, unit: str) -> float:
+        """The physical resolution of ``unit`` [unit] (0 where the file states none)."""
+        return self.floors.get(unit, 0.0)
+
+    def across(self, scenario: str, metric: str) -> Tolerance | None:
+        """The tolerance across environments (another MuJoCo, numpy or platform): the same-environment
+        one widened to the cross-version band, its floor raised to the unit's physical resolution and,
+        for a chaotic metric, to the band of its measured spread; None where the metric is compared on
+        pass/fail only."""
+        tol = self.get(scenario, metric)
+        chaos = self.chaotic.get(scenario, {}).get(metric)
+        if chaos is not None and chaos.compare == "outcome":
+            return None
+        rel = max(tol.rel, self.cross_version_rel, chaos.rel if chaos is not None and chaos.rel else 0.0)
+        unit = METRICS.get(metric).unit if metric in METRICS else ""
+        return Tolerance(rel, max(tol.abs, self.floor(unit)))
 
     def get(self, scenario: str, metric: str) -> Tolerance:
         tol = self.default
@@ -123,14 +163,27 @@ class Tolerances:
         if spec is None:
             raise BenchError(f"{path}: expected a mapping with keys default, metrics, scenarios; got {raw!r}")
         names = [*spec.metrics, *(m for per in spec.scenarios.values() for m in per)]
+        names += [m for per in spec.cross_version.chaotic.values() for m in per]
         unknown = [m for m in names if m not in METRICS]
         if unknown:
             raise BenchError(f"{path}: unknown metric {unknown[0]!r}; known: {', '.join(METRICS.names())}")
+        units = sorted({METRICS.get(m).unit for m in METRICS.names()})
+        for unit, value in spec.floors.items():
+            if unit not in units:
+                raise BenchError(f"{path}: floors: unknown unit {unit!r}; the metrics' units are: {', '.join(units)}")
+            if not value >= 0:
+                raise BenchError(f"{path}: floors.{unit}: expected a resolution >= 0, got {value!r}")
+        for scenario, per in spec.cross_version.chaotic.items():
+            for metric, chaos in per.items():
+                if (chaos.compare == "band") != (chaos.rel is not None):
+                    raise BenchError(f"{path}: cross_version.chaotic.{scenario}.{metric}: expected either "
+                                     "{rel: X} (a band) or {compare: outcome} (pass/fail only)")
         base = Tolerance(
             DEFAULT_REL if spec.default.rel is None else spec.default.rel,
             DEFAULT_ABS if spec.default.abs is None else spec.default.abs,
         )
-        return cls(base, dict(spec.metrics), {s: dict(m) for s, m in spec.scenarios.items()})
+        return cls(base, dict(spec.metrics), {s: dict(m) for s, m in spec.scenarios.items()}, dict(spec.floors),
+                   spec.cross_version.rel, {s: dict(m) for s, m in spec.cross_version.chaotic.items()})
 
 
 def installed_file(name: str) -> Path:
@@ -223,18 +276,33 @@ def throughput(reports: list["ScenarioReport"]) -> list[Throughput]:
     return rows
 
 
+#: the environment keys whose difference moves the numbers themselves (floating-point operations in
+#: another order, another contact solver): across them metrics are compared with the cross-version band
+NUMERICS_KEYS = ("mujoco", "numpy", "platform")
+
+
 def environment() -> dict[str, str]:
-    """What a baseline's numbers depend on: wmrsim, mujoco and Python versions, OS and CPU type."""
+    """What a baseline's numbers depend on: wmrsim, mujoco, numpy and Python versions, OS and CPU type."""
     import mujoco
+    import numpy
 
     from wmrsim import __version__
 
     return {
         "wmrsim": __version__,
         "mujoco": mujoco.__version__,
+        "numpy": numpy.__version__,
         "python": platform.python_version(),
         "platform": f"{platform.system()}-{platform.machine()}",
     }
+
+
+def numerics_change(baseline_env: dict[str, str], env: dict[str, str]) -> str:
+    """``"mujoco 4.0.1 -> 4.1.0"`` (each of :data:`NUMERICS_KEYS` that differs), or "" when none does.
+
+    A baseline that does not record a key (older baselines have no numpy) is taken to agree on it."""
+    return ", ".join(f"{k} {baseline_env[k]} -> {env.get(k, '?')}" for k in NUMERICS_KEYS
+                     if k in baseline_env and baseline_env[k] != env.get(k))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -243,7 +311,9 @@ def environment() -> dict[str, str]:
 
 @dataclass(frozen=True)
 class Finding:
-    """One difference from the baseline. ``kind``: regression or improvement."""
+    """One difference from the baseline. ``kind``: regression, improvement, or changed (a move beyond
+    the same-environment tolerance but inside the cross-version band: the simulator changed, not the
+    code; never a failure)."""
 
     kind: str
     scenario: str
@@ -310,8 +380,34 @@ def compare_metric(scenario: str, case: int, metric: str, baseline: Any, now: An
                    f"{direction} is better; {bound}")
 
 
-def compare_case(scenario: str, index: int, baseline: dict[str, Any], now: dict[str, Any], tolerances: Tolerances) -> list[Finding]:
-    """Status, pass/fail and every baseline metric of one case."""
+def compare_across(scenario: str, case: int, metric: str, baseline: Any, now: Any,
+                   tolerances: Tolerances) -> Finding | None:
+    """:func:`compare_metric` for a baseline made on another environment.
+
+    A move beyond the same-environment tolerance, either way, is then compared with the cross-version
+    band (:meth:`Tolerances.across`); inside it, it becomes a ``changed`` finding. A chaotic metric
+    compared on pass/fail only is always ``changed`` when it moves (its case's pass/fail is compared
+    apart, in :func:`compare_case`).
+    """
+    finding = compare_metric(scenario, case, metric, baseline, now, tolerances.get(scenario, metric))
+    if finding is None:
+        return None
+    wide = tolerances.across(scenario, metric)
+    if wide is None:
+        return dataclasses.replace(finding, kind="changed", detail="chaotic: compared on pass/fail only")
+    beyond = compare_metric(scenario, case, metric, baseline, now, wide)
+    if beyond is not None:
+        return dataclasses.replace(beyond, detail=f"beyond the cross-version band; {beyond.detail}")
+    chaos = tolerances.chaotic.get(scenario, {}).get(metric)
+    what = "chaotic, within the band of its measured spread" if chaos is not None else "within the cross-version band"
+    return dataclasses.replace(finding, kind="changed",
+                               detail=f"{what} (rel {wide.rel:g}, abs {wide.abs:g})")
+
+
+def compare_case(scenario: str, index: int, baseline: dict[str, Any], now: dict[str, Any], tolerances: Tolerances,
+                 *, across: bool = False) -> list[Finding]:
+    """Status, pass/fail and every baseline metric of one case; ``across``: the baseline was made on
+    another environment (:func:`compare_across`)."""
     findings: list[Finding] = []
     if [round(v, 9) for v in baseline["start"]] != [round(v, 9) for v in now["start"]]:
         return [Finding("regression", scenario, index, "start", baseline["start"], now["start"],
@@ -327,7 +423,11 @@ def compare_case(scenario: str, index: int, baseline: dict[str, Any], now: dict[
         if metric not in now["metrics"]:
             findings.append(Finding("regression", scenario, index, metric, value, None, "metric no longer reported"))
             continue
-        finding = compare_metric(scenario, index, metric, value, now["metrics"][metric], tolerances.get(scenario, metric))
+        if across:
+            finding = compare_across(scenario, index, metric, value, now["metrics"][metric], tolerances)
+        else:
+            finding = compare_metric(scenario, index, metric, value, now["metrics"][metric],
+                                     tolerances.get(scenario, metric))
         if finding is not None:
             findings.append(finding)
     return findings
@@ -351,6 +451,10 @@ class ScenarioReport:
     def improvements(self) -> list[Finding]:
         return [f for f in self.findings if f.kind == "improvement"]
 
+    @property
+    def changes(self) -> list[Finding]:
+        return [f for f in self.findings if f.kind == "changed"]
+
 
 @dataclass
 class BenchReport:
@@ -365,6 +469,13 @@ class BenchReport:
     overrides: tuple[str, ...] = ()
     #: per scenario, the closed loop against raw mj_step (the first case run); never fails the bench
     throughput: list[Throughput] = field(default_factory=list)
+    #: how the metrics were compared: "same environment", "cross-version" or "strict"
+    comparison: str = "same environment"
+
+    @property
+    def numerics_change(self) -> str:
+        """``"mujoco 4.0.1 -> 4.1.0"``: what moved the numbers, or "" (see :func:`numerics_change`)."""
+        return numerics_change(self.baseline_environment, self.environment)
 
     @property
     def ok(self) -> bool:
@@ -386,13 +497,16 @@ class BenchReport:
             "environment": self.environment,
             "baseline_environment": self.baseline_environment,
             "environment_differences": self.environment_differences,
+            "comparison": self.comparison,
+            "numerics_change": self.numerics_change,
             "throughput": [{"scenario": t.scenario, "loop_steps_per_s": t.loop, "raw_steps_per_s": t.raw,
                             "ratio": t.ratio} for t in self.throughput],
             "throughput_warning": throughput_warning(self.throughput),
             "scenarios": [
                 {"name": s.name, "cases": s.cases, "n_cases": s.n_cases, "score_passed": s.passed,
                  "regressions": [asdict(f) for f in s.regressions],
-                 "improvements": [asdict(f) for f in s.improvements]}
+                 "improvements": [asdict(f) for f in s.improvements],
+                 "changes": [asdict(f) for f in s.changes]}
                 for s in self.scenarios
             ],
         }
@@ -448,16 +562,21 @@ def bench(
     quick: bool = False,
     workers: int = 1,
     keep_trajectories: bool = False,
+    strict: bool = False,
 ) -> BenchReport:
     """Run the suite (all cases, or the quick ones) and compare it with the baseline.
 
     ``baseline_path`` defaults to the installed baseline; ``tolerances`` to the installed
     tolerances.yaml. ``overrides`` (``key.path=value``) change every scenario of the suite, e.g. to
     see what a change of gains does to the scores. ``keep_trajectories`` keeps each case's recorded
-    arrays (for plots and the HTML report).
+    arrays (for plots and the HTML report). A baseline made with another MuJoCo, numpy or platform
+    (:data:`NUMERICS_KEYS`) is compared with the cross-version band, and what moved inside it is
+    reported as ``changed``; ``strict`` compares with the same-environment tolerances all the same.
     """
     baseline = read_baseline(baseline_path or default_baseline())
     tolerances = tolerances or load_tolerances()
+    here = environment()
+    across = bool(numerics_change(baseline.get("environment", {}), here)) and not strict
     scenarios = suite(names, overrides=overrides)
     picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
     began = time.perf_counter()
@@ -479,12 +598,13 @@ def bench(
                                     "the number of cases changed; version the scenario or run --update-baseline"))
         else:
             for i, case in zip(picks[s.name], cases):
-                findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances))
+                findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances, across=across))
         reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), all(c.passed for c in cases), findings,
                                       scenario=s, results=cases))
     return BenchReport(
-        reports, environment(), baseline.get("environment", {}), quick, wall,
+        reports, here, baseline.get("environment", {}), quick, wall,
         sum(c.sim_steps for c in done.values()), tuple(overrides), throughput=throughput(reports),
+        comparison="cross-version" if across else ("strict" if strict else "same environment"),
     )
 
 
@@ -540,8 +660,18 @@ def format_report(report: BenchReport) -> str:
     out = [line(header), line(["-" * w for w in widths]), *map(line, rows), ""]
     out += [f.describe() for s in report.scenarios for f in s.regressions]
     out += [f.describe() for s in report.scenarios for f in s.improvements]
+    changes = [f for s in report.scenarios for f in s.changes]
+    if changes:
+        out += ["", f"changed with {report.numerics_change} ({len(changes)} values moved within the cross-version "
+                    "band; not regressions):"]
+        out += [f"  {f.describe()}" for f in changes]
+        out.append("")
     verdict = "PASSED: no regressions" if report.ok else "FAILED: regressions against the baseline"
     mode = "quick suite" if report.quick else "full suite"
+    if report.comparison == "cross-version":
+        mode += f", cross-version comparison: {report.numerics_change}"
+    elif report.comparison == "strict" and report.numerics_change:
+        mode += f", strict comparison across {report.numerics_change}"
     if report.overrides:
         mode += ", with --set " + " ".join(report.overrides)
     out.append(f"{verdict} ({mode}, {report.sim_steps} physics steps in {report.wall_time_s:.1f} s)")
@@ -569,15 +699,24 @@ def format_markdown(report: BenchReport) -> str:
     out = [f"## wmrsim bench: {'passed' if report.ok else 'REGRESSED'} ({mode})", ""]
     if report.environment_differences:
         out += ["> **Warning:** the baseline was made on a different environment:", ">"]
-        out += [f"> - {d}" for d in report.environment_differences] + [""]
+        out += [f"> - {d}" for d in report.environment_differences]
+        if report.comparison == "cross-version":
+            out += [">", f"> Compared with the cross-version band ({report.numerics_change}); `--strict` compares "
+                         "exactly."]
+        out += [""]
     out += ["| scenario | cases | score | regressions | improvements |", "|---|---|---|---|---|"]
     out += [f"| {s.name} | {len(s.cases)}/{s.n_cases} | {'pass' if s.passed else 'FAIL'} | "
             f"{len(s.regressions)} | {len(s.improvements)} |" for s in report.scenarios]
+    table = ["| kind | scenario | case | metric | baseline | now | note |", "|---|---|---|---|---|---|---|"]
+    row = lambda f: (f"| {f.kind} | {f.scenario} | {'' if f.case is None else f.case} | {f.metric} | "  # noqa: E731
+                     f"{_fmt(f.baseline)} | {_fmt(f.now)} | {f.detail} |")
     findings = [f for s in report.scenarios for f in (*s.regressions, *s.improvements)]
     if findings:
-        out += ["", "| kind | scenario | case | metric | baseline | now | note |", "|---|---|---|---|---|---|---|"]
-        out += [f"| {f.kind} | {f.scenario} | {'' if f.case is None else f.case} | {f.metric} | "
-                f"{_fmt(f.baseline)} | {_fmt(f.now)} | {f.detail} |" for f in findings]
+        out += ["", *table, *map(row, findings)]
+    changes = [f for s in report.scenarios for f in s.changes]
+    if changes:
+        out += ["", f"### Changed with {report.numerics_change} (within the cross-version band; not regressions)",
+                "", *table, *map(row, changes)]
     out += ["", f"{report.sim_steps} physics steps in {report.wall_time_s:.1f} s."]
     throughput_note = _throughput_lines(report, warn=True)
     if throughput_note:
@@ -588,7 +727,8 @@ def format_markdown(report: BenchReport) -> str:
 __all__ = [
     "BenchError", "BenchReport", "Finding", "Tolerance", "Tolerances", "bench", "update_baseline", "load_tolerances",
     "quick_cases", "suite", "environment", "format_report", "format_markdown", "installed_baseline",
-    "installed_tolerances", "metric_direction", "compare_metric", "read_baseline",
+    "installed_tolerances", "metric_direction", "compare_metric", "compare_across", "read_baseline",
+    "numerics_change", "NUMERICS_KEYS",
 ]
 
 

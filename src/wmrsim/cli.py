@@ -271,9 +271,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         bench.check_output_dir(Path(args.report), "--report")
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
     report = bench.bench(args.scenarios, baseline_path=baseline, tolerances=tolerances, overrides=args.set,
-                         quick=args.quick, workers=workers, keep_trajectories=bool(args.report))
+                         quick=args.quick, workers=workers, keep_trajectories=bool(args.report),
+                         strict=args.strict)
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
+    if report.comparison == "cross-version":
+        print(f"wmrsim: compared across {report.numerics_change} with the cross-version band (tolerances.yaml: "
+              "cross_version, floors); --strict compares with the same-environment tolerances", file=sys.stderr)
     slow = bench.throughput_warning(report.throughput)
     if slow:  # a warning, never a failure: timings on a shared machine are noisy
         print(f"wmrsim: {slow}", file=sys.stderr)
@@ -472,6 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
                        help="override a field of every scenario in the suite, as `run --set` (repeatable)")
     bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
+    bench.add_argument("--strict", action="store_true",
+                       help="compare with the same-environment tolerances even when the baseline was made with "
+                            "another MuJoCo, numpy or platform (default there: the cross-version band)")
     bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the comparison as JSON")
     bench.add_argument("--markdown", metavar="FILE", help="also write a Markdown summary (for CI logs)")
