@@ -10,7 +10,10 @@ Writes benchmarks/chaos.json: per (scenario, metric), the largest spread over th
 perturbations (absolute, in the metric's unit, and relative to the nominal value) and whether an outcome
 (status, passed) flipped. Usage (from the clone's root, about four suite runs of CPU)::
 
-    python scripts/bench_chaos.py [--workers 2] [--delta 1e-9] [--out benchmarks/chaos.json]
+    python scripts/bench_chaos.py [SCENARIO...] [--set KEY.PATH=VALUE] [--workers 2] [--delta 1e-9]
+        [--out benchmarks/chaos.json]
+
+(no scenario: the whole benchmark suite, as ``wmrsim bench``).
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ def _run_one(scenario, index: int, offset: tuple[float, float, float]):  # noqa:
     return case.status, case.passed, case.metrics
 
 
-def measure(*, workers: int, delta: float) -> dict:
+def measure(names: list[str] = (), *, overrides: list[str] = (), workers: int, delta: float) -> dict:
     from concurrent.futures import ProcessPoolExecutor
 
     from wmrsim import bench
@@ -48,7 +51,7 @@ def measure(*, workers: int, delta: float) -> dict:
 
     tolerances = bench.load_tolerances(ROOT / "benchmarks" / "tolerances.yaml")
 
-    scenarios = bench.suite()
+    scenarios = bench.suite(names, overrides=overrides)
     offsets = [(0.0, 0.0, 0.0), *_perturbations(delta)]
     jobs = [(s, i, o) for s in scenarios for i in range(len(s.starts)) for o in offsets]
     with ProcessPoolExecutor(workers) as pool:
@@ -89,6 +92,9 @@ def measure(*, workers: int, delta: float) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenarios", nargs="*", help="scenario names or files (default: the benchmark suite)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                        help="override a field of every scenario, as `wmrsim run --set`")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--delta", type=float, default=1e-9, help="the perturbation of x [m], y [m], theta [rad]")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "chaos.json")
@@ -96,7 +102,7 @@ def main() -> int:
     import mujoco
 
     began = time.perf_counter()
-    data = measure(workers=args.workers, delta=args.delta)
+    data = measure(args.scenarios, overrides=args.set, workers=args.workers, delta=args.delta)
     data["mujoco"] = mujoco.__version__
     data["wall_time_s"] = round(time.perf_counter() - began, 1)
     args.out.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")

@@ -264,6 +264,8 @@ def test_whole_baseline_worsened_exits_1_naming_each_entry(side: int, monkeypatc
         return out
 
     monkeypatch.setattr(bench, "run_cases", fake_run_cases)
+    # the baseline's own environment, whichever MuJoCo runs the tests: the same-environment comparison
+    monkeypatch.setattr(bench, "environment", lambda: dict(INSTALLED_BASELINE["environment"]))
     assert main(["bench", "--json", "--workers", "1"]) == 1
     report = json.loads(capsys.readouterr().out)
     flagged = {(s["name"], r["case"], r["metric"]): r for s in report["scenarios"] for r in s["regressions"]}
@@ -494,10 +496,12 @@ def test_ci_installs_the_pinned_set_the_baseline_was_made_with() -> None:
     assert "mujoco>=4.0.1,<5" in deps and not any("==" in d for d in deps)
 
 
-def _across_baseline(tmp_path: Path, mujoco: str = "4.0.1") -> Path:
-    """The installed baseline, as if it had been made with another MuJoCo."""
+def _across_baseline(tmp_path: Path, mujoco: str | None = None) -> Path:
+    """The installed baseline, as if it had been made with another MuJoCo (by default the other
+    release of benchmarks/cross_version.json)."""
     data = json.loads(json.dumps(INSTALLED_BASELINE))
-    data["environment"]["mujoco"] = mujoco
+    other = "old" if CROSS["new_environment"]["mujoco"] == INSTALLED_BASELINE["environment"]["mujoco"] else "new"
+    data["environment"]["mujoco"] = mujoco or CROSS[f"{other}_environment"]["mujoco"]
     path = tmp_path / "baseline.json"
     path.write_text(json.dumps(data))
     return path
@@ -505,7 +509,9 @@ def _across_baseline(tmp_path: Path, mujoco: str = "4.0.1") -> Path:
 
 def _replay(monkeypatch: pytest.MonkeyPatch, change) -> None:  # noqa: ANN001
     """bench's runs replaced by the installed baseline's cases, each metric passed through
-    ``change(scenario, case, metric, value)`` (no simulation)."""
+    ``change(scenario, case, metric, value)`` (no simulation), on the installed baseline's environment
+    (whichever MuJoCo runs the tests)."""
+    monkeypatch.setattr(bench, "environment", lambda: dict(INSTALLED_BASELINE["environment"]))
     from wmrsim.runner import CaseResult
 
     def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset()):  # noqa: ANN001, ANN202
@@ -569,7 +575,7 @@ def test_a_1_5x_regression_still_fails_across_releases(monkeypatch: pytest.Monke
     _replay(monkeypatch, lambda s, i, m, v: _across_worsened(s, i, m, moved.get((s, i, m), v)))
     assert main(["bench", "--baseline", str(_across_baseline(tmp_path)), "--workers", "1", "--json"]) == 1
     report = json.loads(capsys.readouterr().out)
-    assert report["comparison"] == "cross-version" and report["numerics_change"].startswith("mujoco 4.0.1 -> ")
+    assert report["comparison"] == "cross-version" and report["numerics_change"].startswith("mujoco ")
     flagged = {(s["name"], r["case"], r["metric"]) for s in report["scenarios"] for r in s["regressions"]}
     expected = {(s, c, m) for s, c, m, v in _entries()
                 if v is not None and INSTALLED_TOLERANCES.across(s, m) is not None}

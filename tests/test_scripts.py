@@ -42,3 +42,42 @@ def test_compare_baselines_counts_identical_and_names_what_moved(tmp_path):
     diff = subprocess.run([sys.executable, str(SCRIPTS / "compare_baselines.py"), str(base), str(moved)],
                           capture_output=True, text=True, timeout=60)
     assert diff.returncode == 0 and "1 beyond" in diff.stdout and f"case 0 {metric}" in diff.stdout
+
+
+def test_compare_baselines_writes_what_moved_as_json(tmp_path):
+    import json
+
+    base = Path(__file__).parents[1] / "benchmarks" / "baseline.json"
+    data = json.loads(base.read_text())
+    data["scenarios"]["parking"]["cases"][1]["metrics"]["path_length"] *= 1.5
+    data["scenarios"]["parking"]["cases"][2]["passed"] = False
+    moved, out = tmp_path / "moved.json", tmp_path / "diff.json"
+    moved.write_text(json.dumps(data))
+    done = subprocess.run([sys.executable, str(SCRIPTS / "compare_baselines.py"), str(base), str(moved),
+                           "--json", str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1  # a pass/fail change
+    diff = json.loads(out.read_text())
+    (entry,) = diff["beyond"]
+    assert (entry["scenario"], entry["case"], entry["metric"]) == ("parking", 1, "path_length")
+    assert entry["rel"] == pytest.approx(0.5) and entry["new"] == pytest.approx(1.5 * entry["old"])
+    assert [(c["scenario"], c["case"]) for c in diff["status_changes"]] == [("parking", 2)]
+
+
+def test_bench_chaos_finds_a_regular_scenario_regular(tmp_path):
+    """Line tracking has no contacts to amplify a 1e-9 change of the start: nothing is chaotic, and every
+    spread is far below the cross-version band."""
+    import json
+
+    out = tmp_path / "chaos.json"
+    done = subprocess.run([sys.executable, str(SCRIPTS / "bench_chaos.py"), "line_tracking", "--set", "duration=12",
+                           "--workers", "1", "--out", str(out)],
+                          env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")},
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(out.read_text())
+    assert data["delta"] == 1e-9 and len(data["perturbations"]) == 3
+    entries = {e["metric"]: e for e in data["entries"]}
+    assert {"rms_cross_track_error", "kinematic_deviation", "effort"} <= set(entries)
+    assert not any(e["chaotic"] for e in entries.values())
+    # a 1e-9 m change of the start moves the cross-track error by about 1e-9 m, no more
+    assert 0 < entries["rms_cross_track_error"]["max_abs"] < 1e-8
