@@ -49,3 +49,42 @@ def test_a_reachable_shot_is_saved_and_an_unreachable_one_is_a_goal():
     assert np.max(np.diff(traj.extra["ball_x"])[2000:]) > 0
     saved, reachable, intercept, _ = outcome["hard-left"]
     assert (saved, reachable, intercept) == (0.0, 0.0, None)
+
+
+def test_the_run_table_calls_each_real_shot_what_it_did_and_prints_the_rate_apart(tmp_path, capsys):
+    """Seven real shots (3 s each): five reachable saves, a reachable goal (wide-angle) and an
+    unreachable one (hard-left). The scenario passes on its rate (5 of 6), and no goal is a pass."""
+    import json
+    import re
+
+    from wmrsim.cli import main
+    from wmrsim.recorded import read_run
+    from wmrsim.render import case_caption
+
+    picked = ["centre-slow", "centre-fast", "cross-left", "wide-angle", "mid-left", "hard-left", "rocket"]  # in order
+    shots = [s.model_dump(by_alias=True, exclude_none=True)
+             for s in wmrsim.load_scenario("goalkeeper_shots").task.params.shots if s.label in picked]
+    out = tmp_path / "run"
+    code = main(["run", "goalkeeper_shots", "--set", "duration=3.0", "--set", f"task.shots={json.dumps(shots)}",
+                 "--output", str(out)])
+    table = capsys.readouterr().out
+    assert code == 0
+    lines = table.splitlines()
+    header = re.split(r"\s{2,}", lines[0].strip())
+    rows = {r[1]: dict(zip(header, r)) for r in (re.split(r"\s{2,}", line.strip()) for line in lines[2:9])}
+    assert list(rows) == picked
+    run = read_run(out)
+    for label, case in zip(picked, run.result["cases"]):
+        saved, reachable = case["metrics"]["saved"], case["metrics"]["reachable"]
+        assert rows[label]["saved"] == ("yes" if saved else "no")
+        assert rows[label]["reachable"] == ("yes" if reachable else "no")
+        assert rows[label]["verdict"] == ("SAVED" if saved else "GOAL")
+    assert (rows["wide-angle"]["verdict"], rows["wide-angle"]["reachable"]) == ("GOAL", "yes")
+    assert (rows["hard-left"]["verdict"], rows["hard-left"]["reachable"]) == ("GOAL", "no")
+    assert not any("pass" in " ".join(row.values()).lower() for row in rows.values())
+    assert "  reachable_save_rate = 0.8333 (5 of 6 cases), bound >= 0.8: PASS" in lines
+    assert lines[-2:] == ["PASSED", f"wrote {out / 'result.json'}"]
+    caption = case_caption(run.scenario, run.result["cases"][3], index=3, result=run.result)
+    assert caption.splitlines() == ["shot wide-angle: GOAL",
+                                    "scenario: reachable_save_rate = 0.8333 (5 of 6 cases), bound >= 0.8: PASS"]
+    assert case_caption(run.scenario, run.result["cases"][5], index=5) == "shot hard-left: GOAL (unreachable)"

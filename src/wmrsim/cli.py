@@ -59,6 +59,10 @@ def _unit(name: str) -> str:
     return "" if unit == "-" else unit
 
 
+#: per-case 0/1 metrics shown as yes/no columns after the verdict, when the result has them
+CASE_FLAGS = ("reachable", "saved")
+
+
 def _bound(threshold: Any) -> str:
     """A score bound as text: ``<= 0.01``, ``>= 0.38`` or ``in [a, b]``."""
     if threshold.min is not None and threshold.max is not None:
@@ -66,26 +70,60 @@ def _bound(threshold: Any) -> str:
     return f"<= {_fmt(threshold.max)}" if threshold.max is not None else f">= {_fmt(threshold.min)}"
 
 
-def format_table(result: dict, score: dict[str, Any] | None = None) -> str:
-    """A readable table: one row per case; columns the scored metrics (marked ``*``), then the main
-    ones the result has, each with its unit."""
+def _flag(value: float | None) -> str:
+    return "-" if value is None else ("yes" if value else "no")
+
+
+def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario: Any = None) -> str:
+    """A readable table: one row per case, then the worst case, then the scenario's aggregates.
+
+    Columns: the case (and its label, the goalkeeper's shot), start, status, the case's verdict
+    (``wmrsim.verdicts``: DIVERGED, FAIL, the task's outcome such as SAVED or GOAL, pass, or ``-``
+    when no bound applies to one case), the per-case flags (``reachable``, ``saved``: yes/no), the
+    metrics scored per case (marked ``*``) and the main ones the result has, each with its unit.
+    A bound on an aggregate over the cases (``reachable_save_rate``) is the scenario's, never a
+    case's: it is printed below the table, one line each, with its value and PASS/FAIL.
+    ``scenario`` (optional) gives the case labels and outcomes; ``score`` defaults to its score.
+    """
+    from wmrsim import verdicts
+
+    if score is None and scenario is not None:
+        score = scenario.score
     score = score or {}
-    names = [m for m in score if m in result["metrics"]]
-    names += [m for m in TABLE_METRICS if m in result["metrics"] and m not in names]
+    per_case = [m for m in score if verdicts.scored_per_case(m)]
+    flags = [m for m in CASE_FLAGS if m in result["metrics"]]
+    names = [m for m in per_case if m in result["metrics"] and m not in flags]
+    names += [m for m in TABLE_METRICS if m in result["metrics"] and m not in names and m not in flags]
     titles = [f"{m}{'*' if m in score else ''} [{_unit(m) or '-'}]" for m in names]
-    header = ["case", "start (x, y, theta)", "status", "pass", *titles]
+    labels = verdicts.case_labels(scenario) if scenario is not None else None
+    outcomes = ([None] * len(result["cases"]) if scenario is None
+                else verdicts.case_outcomes(scenario, result["cases"]))
+    head = ["case", *([labels[0]] if labels else []), "start (x, y, theta)", "status", "verdict"]
+    left = len(head)  # left-aligned columns
+    header = [*head, *[f"{m}{'*' if m in score else ''}" for m in flags], *titles]
     rows = []
     for i, case in enumerate(result["cases"]):
         start = "(" + ", ".join(f"{v:.2f}" for v in case["start"]) + ")"
         status = case["status"] if case["status"] == "ok" else f"{case['status']} @ {case['time']:.3f}s"
-        rows.append([str(i), start, status, "yes" if case["passed"] else "NO",
+        rows.append([str(i), *([labels[1][i] if i < len(labels[1]) else ""] if labels else []), start, status,
+                     verdicts.case_verdict(case, score, outcomes[i]),
+                     *[_flag(case["metrics"].get(m)) for m in flags],
                      *[_fmt(case["metrics"].get(m)) for m in names]])
-    rows.append(["worst", "", "", "yes" if result["passed"] else "NO", *[_fmt(result["metrics"].get(m)) for m in names]])
+    # the worst row's verdict: whether every case meets the per-case bounds (the aggregates come below)
+    worst_verdict = (verdicts.PASS if all(c["passed"] for c in result["cases"]) else verdicts.FAIL) if per_case else ""
+    rows.append(["worst", *([""] if labels else []), "", "", worst_verdict,
+                 *["" if verdicts.has_own_aggregate(m) else _flag(result["metrics"].get(m)) for m in flags],
+                 *[_fmt(result["metrics"].get(m)) for m in names]])
     widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
-    line = lambda cells: "  ".join(c.rjust(w) if j >= 3 else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+    line = lambda cells: "  ".join(  # noqa: E731
+        c.rjust(w) if j >= left else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths))).rstrip()
     out = [line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
-    if score:
-        out.append("* scored: " + ", ".join(f"{m} {_bound(b)} {_unit(m)}".rstrip() for m, b in score.items()))
+    if per_case:
+        out.append("* scored per case: " + ", ".join(f"{m} {_bound(score[m])} {_unit(m)}".rstrip() for m in per_case))
+    aggregates = verdicts.aggregate_lines(result, score)
+    if aggregates:
+        out.append(verdicts.aggregate_heading(result, aggregates))
+        out += [f"  {a.text()}" for a in aggregates]
     return "\n".join(out)
 
 
@@ -98,7 +136,10 @@ def _failure(name: str, value: float | None, threshold: Any | None) -> str:
 
 
 def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
-    """The run's one-line summary, each failed case with its failed metrics (value and bound), PASSED/FAILED."""
+    """The run's one-line summary, each failed case with its failed metrics (value and bound), each
+    failed aggregate bound (the scenario's, not a case's), then PASSED/FAILED."""
+    from wmrsim import verdicts
+
     score = score or {}
     steps = "integration steps (kinematic plant)" if result["plant"] == "kinematic" else "physics steps"
     twin = result.get("twin_wall_time_s") or 0.0
@@ -115,6 +156,12 @@ def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
                 lines.append(f"case {i}: failed {failures}")
         elif case["failed"]:
             lines.append(f"case {i}: failed {failures}")
+    for aggregate in verdicts.aggregate_lines(result, score):
+        if aggregate.passed is False:
+            unit = _unit(aggregate.name)
+            shown = "none" if aggregate.value is None else f"{_fmt(aggregate.value)} {unit}".rstrip()
+            lines.append(f"scenario: failed {aggregate.name} = {shown} ({aggregate.counted}; "
+                         f"bound {_bound(score[aggregate.name])} {unit})".replace(" )", ")"))
     lines.append("PASSED" if result["passed"] else "FAILED")
     return "\n".join(lines)
 
@@ -159,7 +206,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
-        print(format_table(data, scenario.score))
+        print(format_table(data, scenario=scenario))
         print(_summary(data, scenario.score))
         if args.output:
             print(f"wrote {Path(args.output) / 'result.json'}")

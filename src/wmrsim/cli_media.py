@@ -121,9 +121,10 @@ def _check_video_path(path: Path) -> None:
 
 
 # ----- doing it ----------------------------------------------------------------------------------
-def _render(args: argparse.Namespace, scenario: Any, traj: Any, case: dict, video: Path,
+def _render(args: argparse.Namespace, scenario: Any, traj: Any, result: dict, video: Path,
             replay_dir: Callable[[], Path]) -> None:
-    """Render case ``args.case`` to ``video``; on a GL failure, redo it from ``replay_dir()`` elsewhere."""
+    """Render case ``args.case`` of ``result`` (the result JSON) to ``video``; on a GL failure, redo it
+    from ``replay_dir()`` elsewhere."""
     from wmrsim import render
 
     options = _video_options(args)
@@ -134,7 +135,8 @@ def _render(args: argparse.Namespace, scenario: Any, traj: Any, case: dict, vide
             lambda: render.render_case(scenario, traj, video, start=scenario.starts[args.case], options=options,
                                        case=args.case,
                                        title=f"{scenario.name}  case {args.case}",
-                                       caption=render.case_caption(scenario, case)),
+                                       caption=render.case_caption(scenario, result["cases"][args.case],
+                                                                   index=args.case, result=result)),
             lambda: _video_argv(args, replay_dir(), video))
     except render.RenderError as exc:
         raise MediaError(str(exc)) from None
@@ -194,8 +196,7 @@ def after_run(args: argparse.Namespace, scenario: Any, result: Any) -> None:
             return Path(scratch[-1])
 
         try:
-            _render(args, scenario, result.cases[args.case].trajectory, data["cases"][args.case],
-                    Path(args.video), replay_dir)
+            _render(args, scenario, result.cases[args.case].trajectory, data, Path(args.video), replay_dir)
         finally:
             for path in scratch:
                 shutil.rmtree(path, ignore_errors=True)
@@ -221,8 +222,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     video = Path(args.video) if args.video else Path(args.result_dir) / case_file(args.case, ".mp4")
     _check_writable("--video", video, folder=False)
     _check_video_path(video)
-    _render(args, run.scenario, run.trajectories[args.case], run.result["cases"][args.case], video,
-            lambda: Path(args.result_dir))
+    _render(args, run.scenario, run.trajectories[args.case], run.result, video, lambda: Path(args.result_dir))
     return 0
 
 

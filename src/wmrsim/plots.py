@@ -1,6 +1,8 @@
 """PNG plots of a scenario's recorded cases (matplotlib, the ``plots`` extra; imported lazily).
 
-Four figures, all cases of one scenario on each (case i has the i-th colour everywhere):
+Four figures, all cases of one scenario on each (case i has the i-th colour everywhere; its legend
+entry names it with its own verdict, ``wmrsim.verdicts``: the goalkeeper's SAVED or GOAL, never a
+pass for a goal; a score on an aggregate over the cases goes into the XY plot's title, apart):
 
 - ``xy.png``: the path of P against the task's shapes (goal arrow, reference, arc) from
   ``Task.overlays(0)``. Layers, bottom to top: the reference (wide, faint), the kinematic plant's
@@ -69,11 +71,46 @@ def _lighten(color: Any, amount: float) -> tuple[float, float, float, float]:
     return (r + (1 - r) * amount, g + (1 - g) * amount, b + (1 - b) * amount, 1.0)
 
 
-def _case_label(i: int, case: dict[str, Any] | None) -> str:
-    verdict = ""
-    if case is not None:
-        verdict = " pass" if case["passed"] else (" diverged" if case["status"] != "ok" else " FAIL")
-    return f"case {i}{verdict}"
+def case_legend_labels(scenario: Scenario,
+                       cases: Sequence[tuple[int, Pose, Trajectory | None, dict | None]]) -> dict[int, str]:
+    """Each plotted case's legend label: ``case 6 wide-angle GOAL``, ``case 0 pass``, ``case 2 FAIL``.
+
+    The word is the case's own verdict (``wmrsim.verdicts``): a case of a scenario scored only on an
+    aggregate (the goalkeeper's save rate) shows its outcome (SAVED or GOAL), never ``pass``; with
+    no per-case bound and no outcome it shows none.
+    """
+    from wmrsim import verdicts
+
+    labels = verdicts.case_labels(scenario)
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    out = {}
+    for i, _, _, case in cases:
+        text = f"case {i}"
+        if labels and i < len(labels[1]):
+            text += f" {labels[1][i]}"
+        if case is not None:
+            verdict = verdicts.case_verdict(case, scenario.score, task.for_case(i).outcome(case.get("metrics", {})))
+            if verdict != verdicts.NOT_SCORED:
+                text += f" {verdict}"
+        out[i] = text
+    return out
+
+
+def aggregate_title(scenario: Scenario, cases: Sequence[dict | None] | None) -> str:
+    """The scored aggregates over all the scenario's cases, one per line (``scenario:
+    reachable_save_rate = 0.9231 (12 of 13 cases), bound >= 0.8: PASS``); empty unless every case
+    is there and the score bounds an aggregate."""
+    from wmrsim import verdicts
+    from wmrsim.metrics import combine
+
+    if not cases or len(cases) != len(scenario.starts) or any(c is None for c in cases):
+        return ""
+    scored = [n for n in scenario.score if not verdicts.scored_per_case(n)]
+    if not scored:
+        return ""
+    metrics = {n: combine(n, [c["metrics"].get(n) for c in cases]) for n in scored}
+    result = {"metrics": metrics, "cases": list(cases)}
+    return "\n".join(f"scenario: {a.text()}" for a in verdicts.aggregate_lines(result, scenario.score) if a.scored)
 
 
 def _legend(ax: Any) -> None:
@@ -89,9 +126,15 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
-def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path) -> Path:
-    """Paths of P (solid), kinematic plant (dashed), starts (circle + heading), ends, task shapes."""
+def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path, *,
+            aggregate: str = "") -> Path:
+    """Paths of P (solid), kinematic plant (dashed), starts (circle + heading), ends, task shapes.
+
+    ``aggregate``: lines for the title under its first, the scenario's aggregates (:func:`aggregate_title`),
+    apart from the cases' legend.
+    """
     fig, (ax,) = _figure()
+    names = case_legend_labels(scenario, cases)
     task = TASKS.get(scenario.task.type)(scenario.task.params)
     for shape in task.overlays(0.0):
         if isinstance(shape, Arrow):
@@ -111,7 +154,7 @@ def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dic
         ax.plot(traj.x, traj.y, ls="none", marker=marker, ms=5, mfc=color, mec="white", mew=0.6, zorder=4,
                 markevery=(step * (0.15 + 0.85 * k / max(len(cases), 1)), step))
         ax.plot([], [], "-", lw=PATH_WIDTH, color=color, marker=marker, ms=5, mec="white", mew=0.6,
-                label=_case_label(i, case))
+                label=names[i])
         for shape in task.for_case(i).run_overlays(traj, None):  # e.g. the ball's path, dotted
             xy = shape.xy()
             ax.plot(xy[:, 0], xy[:, 1], ":", lw=1.4, color=color, zorder=2)
@@ -132,7 +175,11 @@ def plot_xy(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dic
     ax.grid(True, alpha=0.4)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{scenario.name}: path of P ({len(cases)} case(s); o start, square end)")
+    title = f"{scenario.name}: path of P ({len(cases)} case(s); o start, square end)"
+    if aggregate:
+        ax.set_title(f"{title}\n{aggregate}", fontsize="medium")
+    else:
+        ax.set_title(title)
     _legend(ax)
     return _save(fig, path)
 
@@ -144,9 +191,10 @@ def plot_errors(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory,
     if not signals or not signals[0]:
         return None
     fig, axes = _figure(len(signals[0]))
+    names = case_legend_labels(scenario, cases)
     for (i, start, traj, case), case_signals in zip(cases, signals):
         for ax, signal in zip(axes, case_signals):
-            ax.plot(traj.t, signal.values, lw=1.3, color=_color(i), label=_case_label(i, case))
+            ax.plot(traj.t, signal.values, lw=1.3, color=_color(i), label=names[i])
     for ax, signal in zip(axes, signals[0]):
         bound = scenario.score.get(signal.metric)
         for value in (bound.max, bound.min) if bound is not None else ():
@@ -174,10 +222,11 @@ def plot_velocities(scenario: Scenario, cases: Sequence[tuple[int, Pose, Traject
     fig.clear()
     axes = fig.subplots(2, 2, sharex=True)
     (ax_v, ax_ev), (ax_w, ax_ew) = axes
+    names = case_legend_labels(scenario, cases)
     for i, start, traj, case in cases:
         color = _color(i)
         ax_v.plot(traj.t, traj.v_cmd, "--", lw=1.0, color=color)
-        ax_v.plot(traj.t, traj.v, "-", lw=1.3, color=color, label=_case_label(i, case))
+        ax_v.plot(traj.t, traj.v, "-", lw=1.3, color=color, label=names[i])
         ax_w.plot(traj.t, traj.omega_cmd, "--", lw=1.0, color=color)
         ax_w.plot(traj.t, traj.omega, "-", lw=1.3, color=color)
         ax_ev.plot(traj.t, traj.v_cmd - traj.v, "-", lw=1.0, color=color)
@@ -204,9 +253,10 @@ def plot_torques(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory
     names = cases[0][2].input_names
     limits = cases[0][2].input_limits
     fig, axes = _figure(len(names))
+    labels = case_legend_labels(scenario, cases)
     for i, start, traj, case in cases:
         for j, ax in enumerate(axes):
-            ax.plot(traj.t, traj.inputs[:, j], lw=0.8, color=_color(i), label=_case_label(i, case))
+            ax.plot(traj.t, traj.inputs[:, j], lw=0.8, color=_color(i), label=labels[i])
     for j, (ax, name) in enumerate(zip(axes, names)):
         low, high = limits[j]
         ax.axhline(high, color="black", ls="--", lw=1.0, label="limit" if j == 0 else None)
@@ -233,7 +283,8 @@ def write_plots(
     """Write the plots of ``PLOT_FILES`` into ``directory``; returns the paths written.
 
     ``trajectories[i]`` is case i (None: not recorded, left out); ``cases`` are the result JSON's
-    case entries, for the pass/fail labels.
+    case entries, for the legend's verdicts (:func:`case_legend_labels`) and, when all are there,
+    the scored aggregates in the XY plot's title (:func:`aggregate_title`).
     """
     directory = Path(directory)
     recorded = [
@@ -243,7 +294,7 @@ def write_plots(
     if not recorded:
         raise PlotError("nothing to plot: no case has a recorded trajectory")
     directory.mkdir(parents=True, exist_ok=True)
-    written = [plot_xy(scenario, recorded, directory / "xy.png")]
+    written = [plot_xy(scenario, recorded, directory / "xy.png", aggregate=aggregate_title(scenario, cases))]
     errors = plot_errors(scenario, recorded, directory / "errors.png")
     if errors is not None:
         written.append(errors)

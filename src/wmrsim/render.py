@@ -8,7 +8,8 @@ at or before t0 + k/fps, for k = 0 .. floor(duration * fps), so the final state 
 Overlays are user geoms added to the ``mjvScene`` after ``update_scene``: the robot's trail, and
 the task's floor shapes from ``Task.overlays(t)`` (goal arrow, reference, goalkeeper arc; see
 ``wmrsim.overlays``). A text block (scenario, case, time, the main error signal and metric) is
-drawn into the frame with Pillow, which imageio already depends on.
+drawn into the frame with Pillow, which imageio already depends on; the verdict it shows is the
+case's own (``wmrsim.verdicts``), and a scenario's aggregate comes on a line of its own.
 
 GL backend: ``import wmrsim`` sets MUJOCO_GL=egl unless it is set. mujoco fixes its backend when it
 is imported, so when the backend fails :func:`render_or_fallback` probes the others (EGL, OSMesa) in
@@ -306,15 +307,46 @@ def draw_text(frame: np.ndarray, lines: Sequence[str]) -> np.ndarray:
     return np.asarray(image)
 
 
-def case_caption(scenario: Scenario, case: dict[str, Any]) -> str:
-    """The case's main metric and verdict: the first scored metric, else the task's first metric."""
-    names = list(scenario.score) or list(make_task(scenario).metrics)
-    name = names[0]
-    value = case["metrics"].get(name)
-    shown = "never" if value is None else f"{value:.4g} {METRICS.get(name).unit}"
-    verdict = "PASS" if case["passed"] else ("DIVERGED" if case["status"] != "ok" else "FAIL")
-    outcome = make_task(scenario).outcome(case["metrics"])
-    return f"{name} {shown}  {verdict}" + (f"  {outcome}" if outcome else "")
+def case_caption(scenario: Scenario, case: dict[str, Any], *, index: int = 0,
+                 result: dict[str, Any] | None = None) -> str:
+    """The caption of case ``index`` (its result JSON entry ``case``): what that case did, and only that.
+
+    Its label (the goalkeeper's shot), its first metric scored per case (the first it failed, if
+    any) with its value and bound,
+    and its verdict from ``wmrsim.verdicts`` (FAIL, DIVERGED, pass, or the task's outcome such as
+    ``GOAL (unreachable)``, which is never called a pass). A scenario scored on an aggregate over
+    its cases (``reachable_save_rate``) has no per-case bound: with the run's ``result`` JSON the
+    aggregate comes on a line of its own, marked ``scenario``, with its own PASS or FAIL.
+    """
+    from wmrsim import verdicts
+
+    task = make_task(scenario, index)
+    metrics = case["metrics"]
+    outcome = task.outcome(metrics)
+    verdict = verdicts.case_verdict(case, scenario.score, outcome)
+    said = outcome if outcome and verdict == verdicts.outcome_word(outcome) else (
+        f"{verdict}, {outcome}" if outcome else verdict)
+    labels = verdicts.case_labels(scenario)
+    prefix = f"{labels[0]} {labels[1][index]}: " if labels and index < len(labels[1]) else ""
+    per_case = verdicts.per_case_bounds(scenario.score)
+
+    def shown(name: str) -> str:
+        value = metrics.get(name)
+        unit = METRICS.get(name).unit
+        return "never" if value is None else f"{value:.4g} {'' if unit == '-' else unit}".rstrip()
+
+    if per_case:  # the first bound the case failed, else the first one
+        name = next((m for m in case.get("failed", []) if m in per_case), per_case[0])
+        line = f"{prefix}{name} {shown(name)} ({verdicts.bound_text(scenario.score[name])}): {said}"
+    elif outcome or verdict == verdicts.DIVERGED:
+        line = f"{prefix}{said}"
+    else:
+        name = next((m for m in task.metrics if verdicts.scored_per_case(m)), task.metrics[0])
+        line = f"{prefix}{name} {shown(name)} (not scored per case)"
+    lines = [line]
+    if result is not None:
+        lines += [f"scenario: {a.text()}" for a in verdicts.aggregate_lines(result, scenario.score) if a.scored]
+    return "\n".join(lines)
 
 
 # ----- GL --------------------------------------------------------------------------------------
@@ -397,8 +429,8 @@ def render_frames(
 ) -> Iterator[np.ndarray]:
     """Frames (height, width, 3) uint8 of one case, one per :func:`frame_samples` index.
 
-    ``title`` and ``caption`` are the first and last lines of the text block (with the time and
-    the main error signal between them).
+    ``title`` and ``caption`` are the first and the last line(s) of the text block (with the time
+    and the main error signal between them); a caption may hold several lines (:func:`case_caption`).
     """
     replay = Replay(scenario, traj, start, case)
     samples = frame_samples(traj.t, options.fps)

@@ -217,6 +217,13 @@ class GoalkeeperShotsTask(GoalkeeperTask):
     def shot(self) -> Shot:
         return self.params.shots[self.case_index]
 
+    case_noun = "shot"
+
+    @property
+    def case_label(self) -> str:
+        """This case's shot label (``shot <i>`` for a shot without one)."""
+        return self.shot.label or f"shot {self.case_index}"
+
     def shot_velocity(self) -> np.ndarray:
         """Initial ball velocity [vx, vy] (m/s) of this case's shot."""
         shot = self.shot
