@@ -44,11 +44,15 @@ families:
       pure_pursuit: {v_L: 0.3}
       rear_wheel_feedback: {v_L: 0.3}
   figure8:
-    description: The lemniscate of half-width 1.5 m (tracking; a path variant needs a projection that stays on its branch at the crossing).
-    scenarios: [figure8_tracking, figure8_tracking_lyapunov]
+    description: The lemniscate of half-width 1.5 m, as a tracking task (one loop in 30 s) and as a path task (v_L = 0.35 m/s, progress tracked through the crossing).
+    scenarios: [figure8_tracking, figure8_path_following, figure8_tracking_lyapunov]
+    main_metric: rms_cross_track_error
     params:
       kanayama: scenario
       lyapunov_tracking: scenario
+      path_following: scenario
+      pure_pursuit: {v_L: 0.35}
+      rear_wheel_feedback: {v_L: 0.35}
   parking:
     description: Park at the origin from a 1.8 m circle of starts.
     scenarios: [parking]

@@ -35,9 +35,11 @@ limits:
   omega_max: 3.0
   a_max: 2.0
   alpha_max: 6.0
-# Defaults: RMS after 3 s 63 mm, max 127 mm: the reference's curvature steps from 0 to 1/m
-# where an arc begins, and the car's steering (rate-limited to 3.2 rad/s) cannot step; the path
-# laws, which look at the geometry, do far better (README "The car-like robot").
+# Defaults: RMS after 3 s 64 mm, max 128 mm from the path; 76 mm RMS and 133 mm at most from the
+# reference at the same time: the reference's curvature steps from 0 to 1/m where an arc begins, and
+# the car's steering (rate-limited to 3.2 rad/s) cannot step (README "The car-like robot").
 score:
+  rms_position_error: {max: 0.1}
+  max_position_error: {max: 0.17}
   rms_cross_track_error: {max: 0.08}
   max_cross_track_error: {max: 0.15}

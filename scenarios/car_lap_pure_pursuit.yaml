@@ -32,7 +32,12 @@ limits:
   omega_max: 3.0
   a_max: 2.0
   alpha_max: 6.0
-# Defaults (L_d = 0.45 m): RMS after 3 s 0.3 mm, max 1.8 mm (MuJoCo plant).
+# Defaults (L_d = 0.45 m, MuJoCo plant): RMS after 3 s 8.9 mm, max 19.7 mm (pure pursuit cuts each
+# corner where the curvature steps); one lap in 12.7 s, 1.025 laps within the 13 s.
+# (Before the lap was closed, the path went on straight beyond its last waypoint and the car left it
+# after one lap: 0.3 mm RMS, unscored progress.)
 score:
-  rms_cross_track_error: {max: 0.01}
-  max_cross_track_error: {max: 0.02}
+  path_completion: {min: 0.98}
+  lap_time: {max: 13.0}
+  rms_cross_track_error: {max: 0.012}
+  max_cross_track_error: {max: 0.025}

@@ -22,6 +22,9 @@ task:
 controller:
   type: stanley
   v_L: 1.5
+  # the feed-forward atan(L mu) steers the front axle round each arc, so the rear axle P (which is
+  # scored) cuts the corner by up to 23 cm; without it, P stays within 5 cm
+  curvature_feedforward: false
 inner_loop:
   type: computed_torque
   k_v: 20.0
@@ -32,7 +35,12 @@ limits:
   omega_max: 3.0
   a_max: 2.0
   alpha_max: 6.0
-# Defaults: RMS after 3 s 0.4 mm, max 2.7 mm (MuJoCo plant).
+# Defaults (MuJoCo plant): RMS after 3 s 24.6 mm, max 49.7 mm: Stanley steers the front axle onto the
+# path, and on a 1 m arc the rear axle P runs sqrt(R^2 - L^2) - R = 5.6 cm inside it; one lap in
+# 12.4 s, 1.05 laps within the 13 s. (Before the lap was closed, the path went on straight beyond its
+# last waypoint and the car drove off along it after one lap: 0.4 mm RMS, unscored progress.)
 score:
-  rms_cross_track_error: {max: 0.01}
-  max_cross_track_error: {max: 0.02}
+  path_completion: {min: 0.98}
+  lap_time: {max: 13.0}
+  rms_cross_track_error: {max: 0.03}
+  max_cross_track_error: {max: 0.06}

@@ -4,11 +4,12 @@ description: >
   origin (counter-clockwise) from (0, -1.5, 0), 0.5 m outside it, and run along it at v_L = 0.3 m/s
   (the reference speed of circle_tracking), with the path-following law of Samson 1995
   (Canudas de Wit et al. 1993) through computed torque. The path counterpart of circle_tracking in
-  the leaderboard's circle family (docs/leaderboard.md).
+  the leaderboard's circle family (docs/leaderboard.md). It runs 24 s, long enough for one full lap
+  (22.5 s), and is scored on completing it.
 tags: [benchmark, path_following]
 robot: diffdrive
 plant: mujoco
-duration: 18.0
+duration: 24.0
 timestep: 0.001
 control_period: 0.01
 start: [0.0, -1.5, 0.0]
@@ -37,7 +38,10 @@ limits:
 # Defaults (MuJoCo plant): after 6 s, RMS 3.9 mm, max 15.7 mm (still converging: the law's
 # exponential rate is slower than Kanayama's on circle_tracking); time_to_track 5.66 s;
 # mean_path_speed 0.2994 m/s, scored at 95% of v_L, so a robot that stops on the circle fails.
+# path_completion 1.07 laps, lap_time 22.5 s: one lap is required.
 score:
+  path_completion: {min: 1.0}
+  lap_time: {max: 23.5}
   mean_path_speed: {min: 0.285}
   rms_cross_track_error: {max: 0.006}
   max_cross_track_error: {max: 0.02}

@@ -32,8 +32,10 @@ limits:
   alpha_max: 2.0
 # Defaults: RMS after 10 s 0.24 mm; time_to_track 7.8 s; the issue's bound is 2 mm after 10 s.
 # mean_path_speed after 10 s is 0.400 m/s (v_L): a robot that stops on the path fails its bound,
-# 95% of v_L.
+# 95% of v_L. path_progress over the whole run is 6.24 m (the line is unbounded, so it has no
+# completion or lap time): scored at 95% of it.
 score:
+  path_progress: {min: 5.9}
   mean_path_speed: {min: 0.38}
   rms_cross_track_error: {max: 0.002}
   max_cross_track_error: {max: 0.005}

@@ -206,3 +206,22 @@ def test_every_robot_has_a_tracking_camera_and_its_capabilities(name):
     assert caps.can_turn_in_place == ("turn_in_place" in robot.abilities)
     assert (caps.min_turning_radius == 0.0) == caps.can_turn_in_place
     assert len(robot.input_kinds) == world.model.nu
+
+
+@pytest.mark.parametrize("name", ["car_lap_stanley", "car_lap_pure_pursuit", "car_lap_kanayama"])
+def test_the_car_laps_go_round(name):
+    """On MuJoCo each lap scenario's car reaches all four sides of the rounded rectangle (x = +-3 m,
+    y = +-2 m) and comes back to the bottom side; none leaves the lap along a straight line."""
+    scenario = wmrsim.load_scenario(name)
+    traj, diverged = simulate(scenario, scenario.starts[0])
+    assert diverged is None
+    x, y = np.asarray(traj.x), np.asarray(traj.y)
+    near = 0.25  # [m] within this of a side's line, between its corners
+    sides = {"bottom": (np.abs(y + 2) < near) & (np.abs(x) < 2), "right": (np.abs(x - 3) < near) & (np.abs(y) < 1),
+             "top": (np.abs(y - 2) < near) & (np.abs(x) < 2), "left": (np.abs(x + 3) < near) & (np.abs(y) < 1)}
+    first = {side: int(np.argmax(hit)) for side, hit in sides.items() if hit.any()}
+    assert set(first) == set(sides), f"{name}: sides reached {sorted(first)}"
+    assert first["bottom"] < first["right"] < first["top"] < first["left"]  # counter-clockwise, in order
+    back = np.flatnonzero(sides["bottom"])
+    assert back[-1] > first["left"]  # back on the bottom side after the left one: a lap
+    assert np.hypot(x, y).max() < 4.0  # never beyond the lap's corners

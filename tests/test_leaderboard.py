@@ -242,3 +242,17 @@ def test_markdown_refuses_run_options_and_a_readme_without_markers(tmp_path: Pat
                  "--baseline", str(ROOT / "benchmarks" / "baseline.json"), "--readme", str(readme)]) == 2
     assert f"{readme}: no leaderboard block" in capsys.readouterr().err
     assert readme.read_text() == "# no markers here\n"
+
+
+def test_entries_within_the_resolution_are_marked_as_ties() -> None:
+    def entry(value, status="ok"):  # noqa: ANN001, ANN202
+        return {"mujoco": {"main": value, "status": status}}
+
+    row = {"unit": "m", "entries": [entry(1.00e-3), entry(1.05e-3), entry(2.0e-3), entry(2.5e-5), entry(9e-6),
+                                    entry(None, "diverged")]}
+    ranked = [4, 3, 0, 1, 2, 5]  # ascending, the diverged entry last
+    # 9e-6 and 2.5e-5 m both lie below the 0.1 mm resolution: a tie; 1.00 and 1.05 mm differ by less than it
+    assert lb.ranks(row, ranked) == ["1", "=1", "3", "=3", "5", "6"]
+    row["unit"] = "s"  # 0.01 s resolution: 1 ms apart is a tie, 1 s apart is not
+    row["entries"] = [entry(4.0), entry(4.001), entry(5.0)]
+    assert lb.ranks(row, [0, 1, 2]) == ["1", "=1", "3"]

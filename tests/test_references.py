@@ -171,3 +171,74 @@ def test_scenario_error_names_file_key_and_value(tmp_path) -> None:
     raw["task"]["reference"]["radius"] = 0
     with pytest.raises(wmrsim.ScenarioError, match=r"task.reference: .*circle: radius: Input should be greater than 0"):
         wmrsim.load_scenario(raw)
+
+
+# ---------------------------------------------------------------------------------------------
+# topology and tracked progress
+
+
+LAP = [(0.0, -2.0), (3.0, -2.0), (3.0, 2.0), (-3.0, 2.0), (-3.0, -2.0), (0.0, -2.0)]
+
+
+def test_a_polyline_whose_ends_meet_is_a_loop_without_extensions() -> None:
+    lap = PolylinePath(LAP, radius=1.0)
+    assert lap.closed and lap.length == pytest.approx(2 * (6 + 4) - 8 * 1.0 + 2 * math.pi * 1.0)
+    # the same loop said with closed: true and the last waypoint left out
+    same = PolylinePath(LAP[:-1], radius=1.0, closed=True)
+    assert same.closed and same.length == pytest.approx(lap.length)
+    # s wraps: one lap on is the same point
+    a, b = lap.at(1.0), lap.at(1.0 + lap.length)
+    assert (b.x, b.y, b.s) == pytest.approx((a.x, a.y, 1.0))
+    # the point straight ahead of the lap's end, on the first leg's line far beyond its corner, is as far
+    # from the loop as from the corner arc about (2, -1); an open last leg's extension would put it on the path
+    b_far, _ = lap.signed_distances(np.array([19.0]), np.array([-2.0]))
+    assert b_far[0] == pytest.approx(-(math.hypot(17.0, 1.0) - 1.0))
+    last_leg = PolylinePath(LAP[-2:])
+    assert not last_leg.closed and last_leg.signed_distances(np.array([19.0]), np.array([-2.0]))[0][0] == 0.0
+
+
+def test_a_closed_polyline_rounds_its_first_corner_too() -> None:
+    square = PolylinePath([(0, 0), (2, 0), (2, 2), (0, 2)], radius=0.5, closed=True)
+    assert square.closed and square.length == pytest.approx(4 * (2 - 2 * 0.5) + 2 * math.pi * 0.5)
+    curvatures = [seg.curvature for seg in square.segments]
+    assert curvatures.count(2.0) == 4  # four corner arcs, the one at the first waypoint last
+    # the heading is continuous across s = 0 (the corner at the first waypoint ends the lap)
+    before, after = square.at(square.length - 1e-9), square.at(1e-9)
+    assert math.remainder(before.heading - after.heading, 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_window_projection_keeps_the_branch_at_the_figure_eight_crossing() -> None:
+    eight = FigureEightPath((0.0, 0.0), 1.5)
+    # a point just right of the crossing, coming along the branch through s = 0 (heading 45 degrees):
+    # globally it is as near the other branch; within 0.5 m of s = 0.1 it stays on the first one
+    point, b = eight.project_near(0.02, 0.0, 0.1, 0.5)
+    assert abs(point.s) < 0.1 or abs(point.s - eight.length) < 0.1
+    other, _ = eight.project_near(0.02, 0.0, 0.5 * eight.length, 0.5)
+    assert abs(other.s - 0.5 * eight.length) < 0.1  # the other branch, from the other side
+
+
+def test_tracked_progress_counts_laps_and_never_jumps_branches() -> None:
+    eight = FigureEightPath((0.0, 0.0), 1.5)
+    phi = np.linspace(0.0, 4.0 * math.pi, 8001)  # two loops, 1 cm outside the path at the crossings
+    x, y = eight.p(phi)
+    b, s = eight.track(x + 0.01 * np.cos(phi), y, 0.5, stride=20)
+    assert s[-1] - s[0] == pytest.approx(2.0 * eight.length, rel=1e-6)
+    assert np.all(np.diff(s) > 0) and np.abs(b).max() < 0.011
+    # the global projection loses the branch at the crossing and counts jumps
+    _, s_global = eight.signed_distances(x + 0.01 * np.cos(phi), y)
+    assert np.abs(np.diff(np.unwrap(s_global, period=eight.length))).max() > 1.0
+    # a loop polyline: two laps of the lap
+    lap = PolylinePath(LAP, radius=1.0)
+    u = np.linspace(0.0, 2.0 * lap.length, 6001)
+    xs, ys, _ = lap.poses_at(np.mod(u, lap.length))
+    _, s_lap = lap.track(xs, ys, 0.5, stride=10)
+    assert s_lap[-1] - s_lap[0] == pytest.approx(2.0 * lap.length, rel=1e-9)
+
+
+def test_an_open_path_projects_onto_its_extensions() -> None:
+    path = PolylinePath([(0, 0), (2, 0), (2, 2)], radius=0.5)
+    b, s = path.signed_distances(np.array([-1.0, 2.0]), np.array([0.1, 3.0]))
+    assert s[0] == pytest.approx(-1.0) and b[0] == pytest.approx(0.1)  # behind the start
+    assert s[1] == pytest.approx(path.length + 1.0)  # beyond the end
+    b_near, s_near = path.signed_distances_near(np.array([2.0]), np.array([3.0]), np.array([path.length]), 2.0)
+    assert s_near[0] == pytest.approx(path.length + 1.0)

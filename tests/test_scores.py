@@ -24,7 +24,8 @@ from wmrsim.trajectory import Trajectory
 #: the metrics that measure whether the task was done (not how: effort, slip, saturation, ...)
 JOB_METRICS = {
     "final_position_error", "final_heading_error", "settling_time", "rms_position_error", "max_position_error",
-    "rms_along_track_error", "rms_heading_error", "mean_path_speed", "rms_cross_track_error",
+    "rms_along_track_error", "rms_heading_error", "mean_path_speed", "path_progress", "path_completion", "lap_time",
+    "rms_cross_track_error",
     "max_cross_track_error", "time_to_track",
     "radial_error_rms", "final_radial_error", "alpha_error_rms", "time_to_arc",
     "saved", "save_rate", "reachable_save_rate", "intercept_error",
@@ -226,3 +227,46 @@ def test_the_kinematic_twin_is_timed_apart_from_the_mujoco_run() -> None:
     kinematic = wmrsim.run(wmrsim.load_scenario("line_tracking", overrides=["duration=0.5", "task.transient=0.1",
                                                                           "plant=kinematic"]))
     assert kinematic.twin_wall_time_s == 0.0
+
+
+def _path_task(path: dict, **params):
+    return _task("path_following", path=path, **params)
+
+
+def test_progress_on_a_loop_counts_laps_and_the_lap_time() -> None:
+    task = _path_task({"type": "polyline", "waypoints": [[0, -2], [3, -2], [3, 2], [-3, 2], [-3, -2], [0, -2]],
+                       "radius": 1.0})
+    L = task.path.length
+    t = np.arange(0.0, 30.0, 0.001)
+    s = 1.5 * t  # 1.5 m/s along the lap, 2.46 laps
+    x, y, theta = task.path.poses_at(np.mod(s, L))
+    m = compute_metrics(["path_progress", "path_completion", "lap_time", "mean_path_speed"],
+                        _recorded(t, x, y, theta), task)
+    assert m["path_progress"] == pytest.approx(s[-1], rel=1e-6)
+    assert m["path_completion"] == pytest.approx(s[-1] / L, rel=1e-6)
+    assert m["lap_time"] == pytest.approx(L / 1.5, abs=2e-3)
+    # a car that drives straight off the lap along its first leg's line: the lap is not done
+    straight = compute_metrics(["path_progress", "path_completion", "lap_time", "rms_cross_track_error"],
+                               _recorded(t, 1.5 * t, np.full_like(t, -2.0), np.zeros_like(t)), task)
+    assert straight["path_completion"] < 0.4 and straight["lap_time"] is None
+    assert straight["rms_cross_track_error"] > 5.0
+
+
+def test_progress_on_an_open_path_stops_at_its_ends() -> None:
+    task = _path_task({"type": "polyline", "waypoints": [[0, 0], [4, 0]]})
+    t = np.arange(0.0, 10.0, 0.01)
+    x = -1.0 + 0.8 * t  # from 1 m behind the start to 3 m beyond the end, on the line
+    m = compute_metrics(["path_progress", "path_completion", "lap_time"],
+                        _recorded(t, x, np.zeros_like(t), np.zeros_like(t)), task)
+    assert m["path_progress"] == pytest.approx(4.0) and m["path_completion"] == pytest.approx(1.0)
+    assert m["lap_time"] == pytest.approx(5.0 / 0.8, abs=0.011)  # when it reached x = 4
+    back = compute_metrics(["path_progress"], _recorded(t, 4.0 - 0.3 * t, np.zeros_like(t), np.zeros_like(t)), task)
+    assert back["path_progress"] == pytest.approx(-3.0, abs=0.01)
+
+
+def test_an_unbounded_line_has_progress_but_no_completion() -> None:
+    task = _path_task({"type": "line", "start": [0.0, 0.0], "heading": 0.0})
+    t = np.arange(0.0, 10.0, 0.01)
+    m = compute_metrics(["path_progress", "path_completion", "lap_time"],
+                        _recorded(t, 0.4 * t, np.zeros_like(t), np.zeros_like(t)), task)
+    assert m["path_progress"] == pytest.approx(0.4 * t[-1]) and m["path_completion"] is None and m["lap_time"] is None

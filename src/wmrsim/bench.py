@@ -33,7 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from wmrsim.io import atomic_write_text
 from wmrsim.metrics import METRICS
-from wmrsim.runner import CaseResult, run_case
+from wmrsim.runner import CaseResult, aggregate, run_case
 from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario, load_yaml
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
 from wmrsim.throughput import Throughput, raw_steps_per_second
@@ -599,13 +599,22 @@ def bench(
         else:
             for i, case in zip(picks[s.name], cases):
                 findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances, across=across))
-        reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), all(c.passed for c in cases), findings,
+        reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), _score_passed(s, cases, quick), findings,
                                       scenario=s, results=cases))
     return BenchReport(
         reports, here, baseline.get("environment", {}), quick, wall,
         sum(c.sim_steps for c in done.values()), tuple(overrides), throughput=throughput(reports),
         comparison="cross-version" if across else ("strict" if strict else "same environment"),
     )
+
+
+def _score_passed(scenario: Scenario, cases: list[CaseResult], quick: bool) -> bool:
+    """Whether the cases run pass the scenario's score: each case's bounds, and, where every case ran, the
+    bounds on aggregates over the cases (``reachable_save_rate``; the quick suite runs too few cases to
+    judge them, so there only the cases count)."""
+    if quick and len(cases) < len(scenario.starts):
+        return all(c.passed for c in cases)
+    return aggregate(scenario, cases, wall_time_s=0.0).passed
 
 
 def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: int = 1) -> dict[str, Any]:
@@ -749,7 +758,7 @@ def write_html(report: BenchReport, directory: Path) -> Path:
         notes = "; ".join(f.describe() for f in s.findings) or "no change against the baseline"
         score = {name: {k: v for k, v in (("max", b.max), ("min", b.min)) if v is not None}
                  for name, b in s.scenario.score.items()}
-        entries.append(ReportEntry(result=result, score=score, plots=plots,
+        entries.append(ReportEntry(result=result, score=score, plots=plots, scenario=s.scenario,
                                    description=f"{s.scenario.description.strip()} Benchmark: {notes}."))
     title = "wmrsim bench" + (" (quick suite)" if report.quick else "")
     return write_report(entries, directory, title=title)

@@ -530,6 +530,22 @@ def _best(row: dict[str, Any], plant: str) -> dict[str, Any] | None:
     return row["entries"][i] if r[i] < RATIO_CAP else None
 
 
+def ranks(row: dict[str, Any], ranked: list[int], plant: str = "mujoco") -> list[str]:
+    """Competition ranks of the entries in the order ``ranked`` ("1", "2", ...), a tie marked "=": an entry
+    whose main value lies within the unit's resolution (``RESOLUTION``: 0.1 mm for a length) of the
+    entry ranked before it shares that entry's rank; an entry with no value (diverged, never) ranks last."""
+    resolution = RESOLUTION.get(row.get("unit", ""), FLOOR)
+    out: list[str] = []
+    previous: float | None = None
+    for n, i in enumerate(ranked):
+        value = row["entries"][i][plant]["main"]
+        value = None if value is None or row["entries"][i][plant]["status"] != "ok" else _floor(row, value)
+        tied = value is not None and previous is not None and abs(value - previous) < resolution
+        out.append("=" + out[-1].lstrip("=") if tied else str(n + 1))
+        previous = value
+    return out
+
+
 def _floor(row: dict[str, Any], value: float) -> float:
     return max(value, RESOLUTION.get(row.get("unit", ""), FLOOR))
 
@@ -663,14 +679,14 @@ def markdown(data: dict[str, Any]) -> str:
         better = {"lower": "lower is better", "higher": "higher is better"}.get(row["direction"], "")
         out.append(f"**{row['name']}** ({', '.join(f'`{s}`' for s in row['scenarios'])}): `{row['main_metric']}` "
                    f"[{row['unit']}], {better}." + (f" {row['description']}" if row.get("declared") and row.get("description") else ""))
-        out += ["", "| controller | scenario | tuning | kinematic | MuJoCo | pass kin / MJ | effort [N^2 m^2 s] | "
-                "saturation | wall / sim s |", "|---|---|---|---|---|---|---|---|---|"]
+        out += ["", "| rank | controller | scenario | tuning | kinematic | MuJoCo | pass kin / MJ | effort [N^2 m^2 s] | "
+                "saturation | wall / sim s |", "|---|---|---|---|---|---|---|---|---|---|"]
         order = ratios(row, "mujoco") or {}
         ranked = sorted(range(len(row["entries"])), key=lambda i: _rank_key(row, order, i) if order else (0, 0, i))
-        for i in ranked:
+        for i, rank in zip(ranked, ranks(row, ranked)):
             e = row["entries"][i]
             k, m = e["kinematic"], e["mujoco"]
-            out.append(f"| `{e['controller']}` | {e['scenario']} | {e['tuning']} | {_cell(k, row['unit'])} | "
+            out.append(f"| {rank} | `{e['controller']}` | {e['scenario']} | {e['tuning']} | {_cell(k, row['unit'])} | "
                        f"{_cell(m, row['unit'])} | {_verdict(k)} / {_verdict(m)} | {_num(m['effort'])} | "
                        f"{_num(m['saturation_fraction'])} | {_num(m['wall_per_sim_s'])} |")
         if row.get("not_run"):
@@ -694,17 +710,22 @@ def baseline_markdown(baseline: dict[str, Any], families: Families | None = None
     out = ["Every `benchmark` scenario as written (its own controller and gains, every start pose, MuJoCo), from "
            "`benchmarks/baseline.json` (`wmrsim bench --baseline benchmarks/baseline.json --update-baseline`); "
            "the main metric is the worst case.", "",
-           "| scenario | controller | cases passed | main metric | worst | effort [N^2 m^2 s] | saturation | kinematic_deviation [m] |",
+           "| scenario | controller | cases | main metric | worst | effort [N^2 m^2 s] | saturation | kinematic_deviation [m] |",
            "|---|---|---|---|---|---|---|---|"]
+    from wmrsim import verdicts
     from wmrsim.metrics import combine
 
     for name, entry in sorted(baseline.get("scenarios", {}).items()):
+        cases = entry["cases"]
         try:
             s = load_scenario(name)
             controller, task = s.controller.type, s.task.type
+            # each case's own verdict (verdicts.py): a conceded shot is a GOAL, not a pass
+            counted = verdicts.tally([verdicts.case_verdict(c, s.score, o)
+                                      for c, o in zip(cases, verdicts.case_outcomes(s, cases))])
         except ScenarioError:
             controller, task = "?", None
-        cases = entry["cases"]
+            counted = f"{sum(c['passed'] for c in cases)}/{len(cases)} passed"
         main = families.main_metric.get(task) if task else None
         if main is None:
             main = next((m for m in ("rms_position_error", "final_position_error", "rms_cross_track_error")
@@ -712,7 +733,7 @@ def baseline_markdown(baseline: dict[str, Any], families: Families | None = None
         worst = {m: combine(m, [c["metrics"].get(m) for c in cases]) for m in
                  (main, "effort", "saturation_fraction", "kinematic_deviation") if m in cases[0]["metrics"]}
         unit = METRICS.get(main).unit if main in METRICS else ""
-        out.append(f"| {name} | `{controller}` | {sum(c['passed'] for c in cases)}/{len(cases)} | {main} | "
+        out.append(f"| {name} | `{controller}` | {counted} | {main} | "
                    f"{_num(worst.get(main), unit)} | {_num(worst.get('effort'))} | {_num(worst.get('saturation_fraction'))} | "
                    f"{_num(worst.get('kinematic_deviation'))} |")
     return "\n".join(out) + "\n"
@@ -834,6 +855,6 @@ def write_html(data: dict[str, Any], directory: Path, *, families: Families | No
 
 
 __all__ = [
-    "Entry", "Families", "LeaderboardError", "Row", "composite", "findings", "load_families", "markdown", "plan",
+    "Entry", "Families", "LeaderboardError", "Row", "composite", "findings", "load_families", "markdown", "plan", "ranks",
     "read_json", "readme_block", "replace_block", "run", "write_html", "write_json",
 ]

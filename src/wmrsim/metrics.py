@@ -176,6 +176,42 @@ def mean_path_speed(traj: Trajectory, task: Task) -> float:
     return float((s[-1] - s[0]) / (t[-1] - t[0])) if len(t) > 1 and t[-1] > t[0] else 0.0
 
 
+def _path_length(task: Task) -> float:
+    length = getattr(getattr(task, "path", None), "length", None)
+    if length is None:
+        raise ValueError(f"task {type(task).__name__} has no path with a length")
+    return float(length)
+
+
+@metric("path_progress", "m", direction="higher")
+def path_progress(traj: Trajectory, task: Task) -> float:
+    """Arc length gained along the path over the whole run, from the tracked closest point of P
+    (laps included on a loop; on an open path, none beyond its ends): a robot that stands still
+    scores 0, one that drives backwards a negative value."""
+    s = task.path_arc_lengths(traj)
+    return float(s[-1] - s[0]) if len(s) else 0.0
+
+
+@metric("path_completion", "-", direction="higher")
+def path_completion(traj: Trajectory, task: Task) -> float | None:
+    """path_progress over the path's length: laps on a loop (1.0 = one lap), the fraction covered of an
+    open path. None on an unbounded line (it has no length: score path_progress)."""
+    length = _path_length(task)
+    return path_progress(traj, task) / length if math.isfinite(length) else None
+
+
+@metric("lap_time", "s")
+def lap_time(traj: Trajectory, task: Task) -> float | None:
+    """First time [s] at which path_progress reaches the path's length: one lap of a loop, the whole of
+    an open path. None when it never does (always on an unbounded line)."""
+    length = _path_length(task)
+    s = task.path_arc_lengths(traj)
+    if not math.isfinite(length) or not len(s):
+        return None
+    done = np.flatnonzero(s - s[0] >= length * (1.0 - 1e-12))
+    return float(traj.t[done[0]] - traj.t[0]) if len(done) else None
+
+
 @metric("rms_v_tracking_error", "m/s")
 def rms_v_tracking_error(traj: Trajectory, task: Task) -> float:
     """RMS of v_cmd - v after the task's transient: how well the inner loop tracks speed."""

@@ -22,6 +22,7 @@ e_theta = theta - path heading.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -149,6 +150,52 @@ class Path(ABC):
         b, s = self.signed_distances(np.array([x], dtype=float), np.array([y], dtype=float))
         return self.at(float(s[0])), float(b[0])
 
+    def signed_distances_near(self, x: np.ndarray, y: np.ndarray, s_near: np.ndarray,
+                              window: float) -> tuple[np.ndarray, np.ndarray]:
+        """(b, s) of the closest point whose arc length lies within ``window`` [m] of ``s_near`` (per point;
+        modulo the length on a closed path). The default is the global closest point: right for paths
+        that never come back near themselves (a line, a circle); paths that do (a polyline, the figure
+        eight) restrict the search."""
+        return self.signed_distances(x, y)
+
+    def project_near(self, x: float, y: float, s_near: float, window: float) -> tuple[PathPoint, float]:
+        """:meth:`project` within ``window`` [m] of arc length ``s_near``: the point D that a robot which
+        was at ``s_near`` one control period ago can have reached, never one on another leg or branch."""
+        b, s = self.signed_distances_near(np.array([x], dtype=float), np.array([y], dtype=float),
+                                          np.array([s_near], dtype=float), window)
+        return self.at(float(s[0])), float(b[0])
+
+    def track(self, x: np.ndarray, y: np.ndarray, window: float, *, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """(b, s) along a recorded run: s is kept continuous, each sample projected within ``window`` [m]
+        of the arc length reached before it, and unwrapped on a closed path (one lap adds ``length``).
+
+        The first sample is projected globally. Every ``stride``-th sample is tracked in turn (the window
+        is the rule for how far s may move between two of them); the samples between are projected
+        within ``window`` of the arc length interpolated between their neighbours.
+        """
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        if len(x) == 0:
+            return np.zeros(0), np.zeros(0)
+        length = self.length if self.closed else math.inf
+        if type(self).signed_distances_near is Path.signed_distances_near:  # the global projection: all at once
+            b, s = self.signed_distances(x, y)
+            return b, np.unwrap(s, period=length) if math.isfinite(length) else s
+        keys = np.arange(0, len(x), max(int(stride), 1))
+        if keys[-1] != len(x) - 1:
+            keys = np.append(keys, len(x) - 1)
+        tracked = np.empty(len(keys))
+        s_prev = float(self.signed_distances(x[:1], y[:1])[1][0])
+        for n, k in enumerate(keys):
+            s = float(self.signed_distances_near(x[k:k + 1], y[k:k + 1], np.array([s_prev]), window)[1][0])
+            if math.isfinite(length):  # the unwrapped value nearest the previous one
+                s += length * round((s_prev - s) / length)
+            tracked[n] = s_prev = s
+        s_near = np.interp(np.arange(len(x)), keys, tracked)
+        b, s = self.signed_distances_near(x, y, s_near, window)
+        if math.isfinite(length):
+            s = s + length * np.round((s_near - s) / length)
+        return b, s
+
     def polyline(self, *, spacing: float = 0.05, s_range: tuple[float, float] | None = None) -> np.ndarray:
         """(n, 2) points along the path, at most ``spacing`` [m] apart, for drawing.
 
@@ -253,18 +300,22 @@ class _Segment:
         y = self.start[1] - (math.cos(h + k * u) - math.cos(h)) / k
         return x, y, h + k * u
 
-    def arc_distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(distance to the closest point of this arc, signed b, local u) for point arrays."""
+    def arc_distances(self, x: np.ndarray, y: np.ndarray, lo: Any = None,
+                      hi: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distance to the closest point of this arc, signed b, local u) for point arrays; ``lo``, ``hi``
+        [m] (scalars or per point, default the whole arc) bound the local arc length searched."""
         h, k = self.heading, self.curvature
         radius, sign = 1.0 / abs(k), math.copysign(1.0, k)
         # the centre lies to the left (k > 0) or right (k < 0) of the start tangent
         cx = self.start[0] - sign * radius * math.sin(h)
         cy = self.start[1] + sign * radius * math.cos(h)
         phi0 = math.atan2(self.start[1] - cy, self.start[0] - cx)
-        sweep = self.length / radius
-        # angle travelled from the start, wrapped to within pi of the arc's middle, then clamped
-        rel = np.mod(sign * (np.arctan2(y - cy, x - cx) - phi0) - 0.5 * sweep + math.pi, 2.0 * math.pi)
-        rel = np.clip(rel - math.pi + 0.5 * sweep, 0.0, sweep)
+        a = 0.0 if lo is None else np.asarray(lo) / radius
+        e = self.length / radius if hi is None else np.asarray(hi) / radius
+        middle = 0.5 * (a + e)
+        # angle travelled from the start, wrapped to within pi of the searched part's middle, then clamped
+        rel = np.mod(sign * (np.arctan2(y - cy, x - cx) - phi0) - middle + math.pi, 2.0 * math.pi)
+        rel = np.clip(rel - math.pi + middle, a, e)
         ex = x - (cx + radius * np.cos(phi0 + sign * rel))
         ey = y - (cy + radius * np.sin(phi0 + sign * rel))
         tangent = h + sign * rel
@@ -272,30 +323,47 @@ class _Segment:
 
 
 class PolylinePath(Path):
-    """Waypoints joined by straight lines, each interior corner rounded by a tangent arc of ``radius`` [m].
+    """Waypoints joined by straight lines, each corner rounded by a tangent arc of ``radius`` [m].
 
-    ``radius = 0`` keeps sharp corners (the heading jumps there). The path continues straight
-    beyond its first and last waypoints, so every point has a perpendicular foot and a sign.
-    The curvature is piecewise constant: 0 on the lines, +-1/radius on the arcs.
+    ``radius = 0`` keeps sharp corners (the heading jumps there). The curvature is piecewise
+    constant: 0 on the lines, +-1/radius on the arcs.
+
+    Topology: a polyline whose last waypoint is its first (or built with ``closed=True``, which
+    joins the last waypoint back to the first) is a loop: its arc length wraps at ``length``, the
+    corner at the first waypoint is rounded too (its arc ends the lap, so s = 0 lies where the first
+    leg's straight begins) and it has no ends. An open polyline continues straight beyond its first
+    and last waypoints, so every point has a perpendicular foot and a sign; s < 0 and s > ``length``
+    lie on those extensions, which are not part of the path (progress does not count there).
     """
 
     #: points per block in the vectorized distance computation (bounds memory to ~block x segments)
     _BLOCK = 2048
+    #: first and last waypoints closer than this [m] close the polyline
+    _CLOSING = 1e-9
 
-    def __init__(self, waypoints: list[Point] | np.ndarray, radius: float = 0.0) -> None:
+    def __init__(self, waypoints: list[Point] | np.ndarray, radius: float = 0.0, *, closed: bool = False) -> None:
         pts = np.asarray(waypoints, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
             raise ValueError("a polyline needs at least two waypoints [x, y]")
+        ends_meet = len(pts) > 2 and bool(np.hypot(*(pts[-1] - pts[0])) <= self._CLOSING)
+        if closed and not ends_meet:
+            pts = np.vstack([pts, pts[:1]])
+        self.closed = closed = closed or ends_meet
+        if closed and len(pts) < 4:
+            raise ValueError("a closed polyline needs at least three distinct waypoints")
         legs = np.diff(pts, axis=0)
         lengths = np.hypot(legs[:, 0], legs[:, 1])
         if np.any(lengths <= 0):
             raise ValueError("polyline waypoints must be distinct (a leg has zero length)")
         headings = np.arctan2(legs[:, 1], legs[:, 0])
-        # tangent-arc set-back at each interior corner: t = radius tan(|turn| / 2)
-        turns = [wrap_angle(headings[i + 1] - headings[i]) for i in range(len(headings) - 1)]
+        # tangent-arc set-back at each corner: t = radius tan(|turn| / 2); a loop's corner n - 1 is at
+        # its first waypoint, between the last leg and the first
+        n_corners = len(headings) if closed else len(headings) - 1
+        turns = [wrap_angle(headings[(i + 1) % len(headings)] - headings[i]) for i in range(n_corners)]
         setback = [radius * math.tan(0.5 * abs(a)) for a in turns]
+        first_in = setback[-1] if closed else 0.0
         for i, leg_len in enumerate(lengths):
-            needed = (setback[i - 1] if i > 0 else 0.0) + (setback[i] if i < len(setback) else 0.0)
+            needed = (setback[i - 1] if i > 0 else first_in) + (setback[i] if i < len(setback) else 0.0)
             if needed > leg_len + 1e-12:
                 raise ValueError(
                     f"polyline leg {i} ({leg_len:.3g} m) is too short for corner arcs of radius {radius} m "
@@ -305,7 +373,7 @@ class PolylinePath(Path):
         s = 0.0
         for i, leg_len in enumerate(lengths):
             direction = np.array([math.cos(headings[i]), math.sin(headings[i])])
-            back_in = setback[i - 1] if i > 0 else 0.0
+            back_in = setback[i - 1] if i > 0 else first_in
             back_out = setback[i] if i < len(setback) else 0.0
             straight = leg_len - back_in - back_out
             if straight > 0.0:
@@ -328,11 +396,13 @@ class PolylinePath(Path):
         self._line_start = np.array([seg.start for seg in lines]).reshape(-1, 2)
         self._line_dir = np.array([[math.cos(seg.heading), math.sin(seg.heading)] for seg in lines]).reshape(-1, 2)
         self._arcs = [seg for seg in segments if seg.curvature != 0.0]
-        # the ends extrapolate: the first piece has no lower clamp, the last no upper clamp
-        self._low = np.where(self._line_s0 == 0.0, -np.inf, 0.0)
-        self._high = np.where(np.isclose(self._line_s0 + self._line_len, s), np.inf, self._line_len)
+        # an open path's ends extrapolate: the first piece has no lower clamp, the last no upper clamp
+        self._low = np.where((self._line_s0 == 0.0) & (not closed), -np.inf, 0.0)
+        self._high = np.where(np.isclose(self._line_s0 + self._line_len, s) & (not closed), np.inf, self._line_len)
 
     def at(self, s: float) -> PathPoint:
+        if self.closed:
+            s = float(s % self.length)
         i = int(np.searchsorted(self._starts_s, s, side="right")) - 1
         seg = self.segments[min(max(i, 0), len(self.segments) - 1)]
         u = s - seg.s0
@@ -366,6 +436,50 @@ class PolylinePath(Path):
             b = np.where(closer, signed, b)
             s = np.where(closer, arc.s0 + u, s)
         return b, s
+
+    def signed_distances_near(self, x: np.ndarray, y: np.ndarray, s_near: np.ndarray,
+                              window: float) -> tuple[np.ndarray, np.ndarray]:
+        """Each piece clamped to the part of it within ``window`` of ``s_near`` (on a loop, of s_near and
+        its copies one lap before and after); the extensions of an open path are searched too."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        s_near = np.broadcast_to(np.asarray(s_near, dtype=float), x.shape)
+        if self.closed:  # within the lap, [0, length); the shifts below look one lap either side
+            s_near = np.mod(s_near, self.length)
+        best = np.full(x.shape, np.inf)
+        b, s = np.zeros(x.shape), np.zeros(x.shape)
+        first, last = float(np.min(s_near)) - window, float(np.max(s_near)) + window  # every window lies inside
+        for shift in ((-self.length, 0.0, self.length) if self.closed else (0.0,)):
+            centre = s_near + shift
+            for seg, low, high in self._pieces:
+                if seg.s0 + high < first + shift or seg.s0 + low > last + shift:
+                    continue  # no point's window reaches this piece
+                lo = np.maximum(low, centre - window - seg.s0)
+                hi = np.minimum(high, centre + window - seg.s0)
+                inside = lo <= hi
+                if not inside.any():
+                    continue
+                lo, hi = np.where(inside, lo, 0.0), np.where(inside, hi, 0.0)
+                if seg.curvature == 0.0:
+                    c, sn = math.cos(seg.heading), math.sin(seg.heading)
+                    dx, dy = x - seg.start[0], y - seg.start[1]
+                    u = np.clip(dx * c + dy * sn, lo, hi)
+                    ex, ey = dx - u * c, dy - u * sn
+                    dist, signed = np.hypot(ex, ey), -sn * ex + c * ey
+                else:
+                    dist, signed, u = seg.arc_distances(x, y, lo, hi)
+                closer = inside & (dist < best)
+                best = np.where(closer, dist, best)
+                b = np.where(closer, signed, b)
+                s = np.where(closer, seg.s0 + u, s)
+        return b, np.mod(s, self.length) if self.closed else s
+
+    @functools.cached_property
+    def _pieces(self) -> list[tuple[_Segment, float, float]]:
+        """Each segment with its local arc-length range (an open path's end lines extend to +-inf)."""
+        last = len(self.segments) - 1
+        return [(seg, -math.inf if i == 0 and not self.closed and seg.curvature == 0.0 else 0.0,
+                 math.inf if i == last and not self.closed and seg.curvature == 0.0 else seg.length)
+                for i, seg in enumerate(self.segments)]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -567,11 +681,35 @@ class FigureEightPath(Path):
             d2 = (px - x) ** 2 + (py - y) ** 2
             closer = d2 < best_d2
             best_phi, best_d2 = np.where(closer, phi, best_phi), np.where(closer, d2, best_d2)
-        px, py = self.p(best_phi)
-        dx, dy = self.d1(best_phi)
+        return self._signed(best_phi, x, y)
+
+    def _signed(self, phi: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(b, s) of the points (x, y) whose closest parameter is ``phi``."""
+        px, py = self.p(phi)
+        dx, dy = self.d1(phi)
         b = (dx * (y - py) - dy * (x - px)) / np.hypot(dx, dy)
-        s = np.interp(np.mod(best_phi, 2.0 * math.pi), self._phi, self._s)
+        s = np.interp(np.mod(phi, 2.0 * math.pi), self._phi, self._s)
         return b, s
+
+    def signed_distances_near(self, x: np.ndarray, y: np.ndarray, s_near: np.ndarray,
+                              window: float) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest of 33 samples within ``window`` of ``s_near``, refined by Newton's method and kept
+        inside the window: at the crossing the branch the point came along is kept."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        s_near = np.broadcast_to(np.asarray(s_near, dtype=float), x.shape)
+        offsets = np.linspace(-window, window, 33)
+        local = np.mod(s_near, self.length)  # in [0, length)
+        # the parameter phi of every sample (unwrapped through the lap's ends)
+        def phi_of(s: np.ndarray) -> np.ndarray:
+            lap = np.floor(s / self.length)
+            return np.interp(s - lap * self.length, self._s, self._phi) + 2.0 * math.pi * lap
+        grid = phi_of(local[:, None] + offsets[None, :])
+        px, py = self.p(grid)
+        nearest = np.argmin((px - x[:, None]) ** 2 + (py - y[:, None]) ** 2, axis=1)
+        rows = np.arange(len(x))
+        lo, hi = grid[:, 0], grid[:, -1]
+        phi = np.clip(self._refine(grid[rows, nearest], x, y), lo, hi)
+        return self._signed(phi, x, y)
 
 
 class FigureEightTrajectory(ReferenceTrajectory):
@@ -719,7 +857,8 @@ class CircleSpec(PathSpec):
 
 class PolylineSpec(PathSpec):
     waypoints: tuple[Point, ...] = Field(min_length=2, description="waypoints [[x, y], ...] [m]")
-    radius: float = Field(0.0, ge=0, description="radius [m] of the tangent arcs at interior corners")
+    radius: float = Field(0.0, ge=0, description="radius [m] of the tangent arcs at the corners")
+    closed: bool = Field(False, description="a loop: the last waypoint joins the first (also when they coincide)")
 
     @field_validator("waypoints", mode="before")
     @classmethod
@@ -730,11 +869,11 @@ class PolylineSpec(PathSpec):
 
     @model_validator(mode="after")
     def _buildable(self) -> PolylineSpec:
-        PolylinePath(list(self.waypoints), self.radius)  # raises on short legs / duplicate points
+        self.build_path()  # raises on short legs / duplicate points
         return self
 
     def build_path(self) -> Path:
-        return PolylinePath(list(self.waypoints), self.radius)
+        return PolylinePath(list(self.waypoints), self.radius, closed=self.closed)
 
 
 class _Timed(TrajectorySpec):
@@ -744,9 +883,18 @@ class _Timed(TrajectorySpec):
         return PathTrajectory(self.build_path(), self.timing.build())  # type: ignore[attr-defined]
 
 
+class FigureEightPathSpec(PathSpec):
+    center: YamlPoint = Field((0.0, 0.0), description="centre (crossing point) [x, y] [m]")
+    size: float = Field(1.5, gt=0, description="half-width A [m]; the tightest turns have radius 0.209 A")
+
+    def build_path(self) -> Path:
+        return FigureEightPath(self.center, self.size)
+
+
 PATHS.register("line")(LineSpec)
 PATHS.register("circle")(CircleSpec)
 PATHS.register("polyline")(PolylineSpec)
+PATHS.register("figure_eight")(FigureEightPathSpec)
 
 
 @TRAJECTORIES.register("line")

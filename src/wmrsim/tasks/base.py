@@ -51,6 +51,8 @@ class Task(ABC):
     metrics: ClassVar[tuple[str, ...]] = ()
     #: free bodies the task adds to the world (a ball): physics moves them on the kinematic plant too
     free_bodies: ClassVar[tuple[str, ...]] = ()
+    #: what one case is called where cases have names of their own (the goalkeeper's "shot"), else None
+    case_noun: ClassVar[str | None] = None
 
     def __init__(self, params: TaskParams) -> None:
         self.params = params
@@ -69,6 +71,11 @@ class Task(ABC):
     def for_case(self, index: int) -> "Task":
         """The task of case ``index`` (tasks with their own cases pick theirs; default: itself)."""
         return self
+
+    @property
+    def case_label(self) -> str:
+        """The name of this case (tasks with a ``case_noun``: the run table's label column)."""
+        return ""
 
     def initialize(self, model: Any, data: Any) -> None:
         """Set the initial state of the task's own bodies (called once, at build time, before mj_forward)."""
