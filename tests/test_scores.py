@@ -270,3 +270,14 @@ def test_an_unbounded_line_has_progress_but_no_completion() -> None:
     m = compute_metrics(["path_progress", "path_completion", "lap_time"],
                         _recorded(t, 0.4 * t, np.zeros_like(t), np.zeros_like(t)), task)
     assert m["path_progress"] == pytest.approx(0.4 * t[-1]) and m["path_completion"] is None and m["lap_time"] is None
+
+
+def test_the_figure_eight_path_needs_the_tracked_projection() -> None:
+    """figure8_path_following passes with progress tracked through the crossing, and fails when the
+    window spans the whole path (a global projection jumps branches there)."""
+    tracked = wmrsim.run(wmrsim.load_scenario("figure8_path_following", overrides=["plant=kinematic"]))
+    assert tracked.passed and 1.05 < tracked.metrics["path_completion"] < 1.2
+    assert tracked.metrics["path_progress"] == pytest.approx(tracked.metrics["path_length"], rel=0.02)
+    jumping = wmrsim.run(wmrsim.load_scenario("figure8_path_following",
+                                              overrides=["plant=kinematic", "task.progress_window=20"]))
+    assert not jumping.passed and jumping.metrics["path_progress"] < 0.5 * tracked.metrics["path_progress"]
