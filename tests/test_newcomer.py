@@ -90,3 +90,12 @@ def test_list_params_is_describe_and_an_unknown_name_exits_2(capsys):
     assert main(["describe", "kanayam"]) == 2
     err = capsys.readouterr().err
     assert "did you mean 'kanayama'" in err and "Traceback" not in err
+
+
+def test_describe_prints_choices_as_yaml_writes_them_and_the_reference_once(capsys):
+    assert main(["describe", "goalkeeper"]) == 0
+    out = capsys.readouterr().out
+    assert "u_law = 'ball'  [-]" in out and "<SpeedLaw" not in out
+    reference = CONTROLLERS.get("goalkeeper").reference
+    assert out.count(reference) == 1  # in the header; a parameter names a source only when it has its own
+    assert "source: wmrsim's choice: the notes leave u open" in out

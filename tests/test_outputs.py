@@ -133,3 +133,29 @@ def test_a_nan_metric_is_null_in_json_output_and_result_file(tmp_path, capsys, m
     for text in (capsys.readouterr().out, (out / "result.json").read_text()):
         data = _strict(text)
         assert data["metrics"]["path_length"] is None and data["cases"][0]["metrics"]["effort"] is None
+
+
+@pytest.mark.parametrize("option, value", [("--output", "/proc/nope"), ("--plots", "/proc/nope"),
+                                           ("--video", "/proc/nope/x.mp4")])
+def test_a_folder_the_system_will_not_make_is_refused_before_the_run(option, value, monkeypatch, capsys):
+    """/proc refuses new folders: exit 2 naming the option and the system's reason, with no run and no traceback."""
+    import wmrsim
+    from wmrsim.cli import main
+
+    def refuse(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise AssertionError("the scenario ran before the bad path was refused")
+
+    monkeypatch.setattr(wmrsim, "run", refuse)
+    assert main(["run", "parking", option, value]) == 2
+    err = capsys.readouterr().err
+    assert f"{option} {value}:" in err and "cannot be made (No such file or directory)" in err
+    assert "Traceback" not in err
+
+
+def test_the_folder_probe_leaves_nothing_behind(tmp_path):
+    from wmrsim.io import folder_problem
+
+    target = tmp_path / "a" / "b" / "c"
+    assert folder_problem(target) is None and not (tmp_path / "a").exists()
+    (tmp_path / "file").write_text("x")
+    assert folder_problem(tmp_path / "file" / "sub") is not None

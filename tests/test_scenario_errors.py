@@ -234,3 +234,40 @@ def test_a_nan_case_is_an_error_row_and_the_rows_are_strict_json(tmp_path):
     rows = [json.loads(line, parse_constant=strict) for line in results.read_text().splitlines()]
     assert rows[0]["controller.k_rho"] is None and "controller.k_rho: got nan" in rows[0]["error"]
     assert rows[1]["controller.k_rho"] == 1.0 and rows[1]["final_position_error"] > 0
+
+
+@pytest.mark.parametrize("item", ["=3", "a..b=1", ".duration=1"])
+def test_a_set_without_a_key_is_refused_naming_it(item, capsys):
+    assert main(["run", "parking", "--set", item]) == 2
+    err = capsys.readouterr().err
+    assert f"--set: expected key.path=value with a key" in err and repr(item) in err and "Traceback" not in err
+
+
+def test_a_bad_set_value_blames_the_override_not_the_file(capsys):
+    assert main(["run", "parking", "--set", "duration=ten"]) == 2
+    err = capsys.readouterr().err
+    assert "duration: got 'ten'" in err and err.rstrip().endswith("(from --set duration=ten)")
+    assert "Traceback" not in err
+    # a problem under the overridden key, and one that the override did not cause, side by side
+    assert main(["run", "parking", "--set", "controller.k_rhoo=1", "--set", "duration=5"]) == 2
+    err = capsys.readouterr().err
+    assert "controller.k_rhoo: unknown key" in err and "(from --set controller.k_rhoo=1)" in err
+    assert "from --set duration=5" not in err
+
+
+def test_a_folder_named_like_a_bundled_scenario_does_not_hide_it(tmp_path, monkeypatch, capsys):
+    """`--output parking`, then `wmrsim run parking` in that folder: the bundled scenario runs (a folder
+    is never a scenario); a folder with no bundled name is refused as a folder."""
+    from wmrsim.scenario import load_scenario, resolve_path, scenario_dir
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "parking").mkdir()
+    assert resolve_path("parking") == scenario_dir() / "parking.yaml"
+    assert load_scenario("parking", overrides=["duration=1"]).name == "parking"
+    (tmp_path / "my_runs").mkdir()
+    assert main(["validate", "my_runs"]) == 2
+    err = capsys.readouterr().err
+    assert "my_runs: is a folder; expected a scenario YAML file or a bundled scenario name" in err
+    (tmp_path / "odd.yaml").mkdir()
+    assert main(["validate", "odd.yaml"]) == 2
+    assert "odd.yaml: is a folder; expected a scenario YAML file" in capsys.readouterr().err

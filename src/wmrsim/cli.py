@@ -255,7 +255,8 @@ def format_controller(name: str) -> str:
     for row in describe_parameters(cls):
         lines.append(f"    {row.name} = {row.default}  [{row.unit or '-'}]  constraint: {row.constraint}")
         lines.append(f"        {row.description}")
-        lines.append(f"        source: {row.source}")
+        if row.source != cls.reference:  # the law's own reference is printed once, above
+            lines.append(f"        source: {row.source}")
     return "\n".join(lines)
 
 

@@ -164,6 +164,11 @@ def _check_writable(option: str, path: Path, *, folder: bool) -> None:
     existing = next((p for p in (path if folder else path.parent, *path.parents) if p.exists()), Path("."))
     if not existing.is_dir():
         raise MediaError(f"{option} {path}: {existing} is a file, so the folder cannot be made")
+    from wmrsim.io import folder_problem
+
+    problem = folder_problem(path if folder else path.parent)
+    if problem is not None:
+        raise MediaError(f"{option} {path}: the folder {path if folder else path.parent} cannot be made ({problem})")
 
 
 def check_run_options(args: argparse.Namespace, scenario: Any) -> bool:

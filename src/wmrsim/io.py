@@ -61,3 +61,28 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def folder_problem(directory: str | Path) -> str | None:
+    """None when ``directory`` is a folder or can be made; else why not, in the system's words.
+
+    A missing folder is made to find out (the operating system has the last word: a read-only or
+    virtual file system such as ``/proc``, a full disk, permissions) and then removed again, so a
+    check before a run leaves nothing behind."""
+    directory = Path(directory)
+    if directory.is_dir():
+        return None
+    missing = []
+    probe = directory
+    while not probe.exists() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
+    try:
+        directory.mkdir(parents=True)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    finally:
+        for made in missing:  # the deepest first
+            with contextlib.suppress(OSError):
+                made.rmdir()
+    return None

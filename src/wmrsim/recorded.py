@@ -25,7 +25,7 @@ from typing import Any
 
 import yaml
 
-from wmrsim.io import atomic_path, atomic_write_text
+from wmrsim.io import atomic_path, atomic_write_text, folder_problem
 from wmrsim.kinematics import Pose
 from wmrsim.scenario import Scenario, ScenarioError, dump_yaml, load_yaml, read_text, validate
 from wmrsim.trajectory import Trajectory
@@ -96,6 +96,9 @@ def check_output_dir(directory: str | Path, *, overwrite: bool = False, option: 
         raise OutputError(f"{option} {directory}: {existing} is a file, so the folder cannot be made")
     if not os.access(existing, os.W_OK | os.X_OK):
         raise OutputError(f"{option} {directory}: no permission to write in {existing}")
+    problem = folder_problem(directory)
+    if problem is not None:
+        raise OutputError(f"{option} {directory}: the folder cannot be made ({problem})")
     found = run_files(directory)
     if found and not overwrite:
         names = ", ".join(p.name for p in found[:4]) + (f" and {len(found) - 4} more" if len(found) > 4 else "")

@@ -333,6 +333,9 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> d
         if "=" not in item:
             raise ScenarioError(source, [("--set", f"expected key.path=value, got {item!r}")])
         path, text = item.split("=", 1)
+        if any(not part.strip() for part in path.split(".")):
+            raise ScenarioError(source, [("--set", f"expected key.path=value with a key before '=' and no empty "
+                                                   f"part between dots, got {item!r}")])
         try:
             value = load_yaml(text)
         except yaml.YAMLError as exc:
@@ -349,13 +352,18 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> d
 def resolve_path(name_or_path: str | Path) -> Path:
     """A scenario file path, or the bundled scenario of that name (``parking`` -> parking.yaml)."""
     path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.exists():
+    if path.suffix in (".yaml", ".yml") or path.is_file():
+        if path.is_dir():
+            raise ScenarioError(str(path), [("", "is a folder; expected a scenario YAML file")])
         if not path.exists():
             raise ScenarioError(str(path), [("", "file not found")])
         return path
+    # a bundled name wins over a folder of that name (a run's --output folder is never a scenario)
     bundled = scenario_dir() / f"{name_or_path}.yaml"
     if bundled.exists():
         return bundled
+    if path.is_dir():
+        raise ScenarioError(str(path), [("", "is a folder; expected a scenario YAML file or a bundled scenario name")])
     names = bundled_scenarios()
     close = difflib.get_close_matches(str(name_or_path), names, n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -424,7 +432,24 @@ def load_scenario(
         path = resolve_path(source)
         raw, origin = read_yaml(path), str(path)
     raw = apply_overrides(raw, list(overrides), origin)
-    return validate(raw, origin, force=force, check_world=check_world)
+    try:
+        return validate(raw, origin, force=force, check_world=check_world)
+    except ScenarioError as exc:
+        raise _blame_overrides(exc, list(overrides)) from None
+
+
+def _blame_overrides(exc: ScenarioError, overrides: list[str]) -> ScenarioError:
+    """``exc`` with each problem at (or under, or above) a key that ``--set`` changed saying so, so the
+    message blames the override, not the file (``duration: got 'ten': ... (from --set duration=ten)``)."""
+    items = [(item.split("=", 1)[0], item) for item in overrides if "=" in item]
+    if not items:
+        return exc
+    problems = []
+    for key, message in exc.problems:
+        item = next((item for path, item in items
+                     if key and (key == path or key.startswith(path + ".") or path.startswith(key + "."))), None)
+        problems.append((key, f"{message} (from --set {item})" if item else message))
+    return ScenarioError(exc.source, problems)
 
 
 def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_world: bool = True) -> Scenario:

@@ -6,6 +6,7 @@ import inspect
 import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any, ClassVar
 
 import annotated_types
@@ -145,7 +146,8 @@ def describe_parameters(controller: type[Controller]) -> list[ParameterInfo]:
         if field.default is PydanticUndefined:
             default = "(required)"
         else:
-            default = "(derived)" if field.default is None else repr(field.default)
+            value = field.default.value if isinstance(field.default, Enum) else field.default  # as YAML writes it
+            default = "(derived)" if value is None else repr(value)
         extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
         if re.search(rf"\b{re.escape(name)}\b", stability_conditions(controller)):
             bounds.append("stability condition")
