@@ -271,3 +271,14 @@ def test_a_folder_named_like_a_bundled_scenario_does_not_hide_it(tmp_path, monke
     (tmp_path / "odd.yaml").mkdir()
     assert main(["validate", "odd.yaml"]) == 2
     assert "odd.yaml: is a folder; expected a scenario YAML file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("start, where", [("[-0.3, 0.0]", "0.3 m behind the goal line"),
+                                          ("[0.05, 0.5]", "only 0.05 m in front of the goal line")])
+def test_a_ball_that_starts_in_the_goal_is_refused(start, where, capsys):
+    """A shot whose ball starts behind or on the goal line would count as a goal before it is kicked."""
+    assert main(["validate", "goalkeeper_shots", "--set",
+                 f"task.shots=[{{from: [0.5, 0.0], speed: 3, aim: 0}}, {{from: {start}, speed: 3, aim: 0}}]"]) == 2
+    err = capsys.readouterr().err
+    assert f"shots.1.from: the ball starts at {start.replace(' ', ' ')}, {where}" in err
+    assert "more than the ball's radius (0.11 m) in front of the line" in err and "Traceback" not in err

@@ -188,6 +188,21 @@ class GoalkeeperShotsParams(GoalkeeperTaskParams):
         0.2, gt=0, description="half-extent [m] of the robot that blocks a ball (reachability; diffdrive: 0.2 m)"
     )
 
+    @model_validator(mode="after")
+    def _shots_start_in_the_field(self) -> "GoalkeeperShotsParams":
+        """Every ball starts in the field: its centre more than its radius in front of the goal line (a
+        ball on or behind the line would count as a goal, or lie in the net, before it is kicked)."""
+        frame = GoalFrame.of(self.goal)
+        for i, shot in enumerate(self.shots):
+            depth = float(frame.to_goal(np.array(shot.start))[0])
+            if depth <= self.ball.radius:
+                where = (f"{-depth:.3g} m behind the goal line" if depth < 0 else
+                         f"only {depth:.3g} m in front of the goal line (the ball overlaps it)")
+                raise ValueError(
+                    f"shots.{i}.from: the ball starts at {list(shot.start)}, {where}; a shot starts in the field, "
+                    f"more than the ball's radius ({self.ball.radius:g} m) in front of the line")
+        return self
+
 
 @TASKS.register("goalkeeper_shots")
 class GoalkeeperShotsTask(GoalkeeperTask):
