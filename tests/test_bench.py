@@ -254,7 +254,7 @@ def test_whole_baseline_worsened_exits_1_naming_each_entry(side: int, monkeypatc
     metrics without a direction the other way."""
     from wmrsim.runner import CaseResult
 
-    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset()):  # noqa: ANN001, ANN202
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset(), progress=None):  # noqa: ANN001, ANN202
         out = {}
         for s, i in jobs:
             base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
@@ -514,7 +514,7 @@ def _replay(monkeypatch: pytest.MonkeyPatch, change) -> None:  # noqa: ANN001
     monkeypatch.setattr(bench, "environment", lambda: dict(INSTALLED_BASELINE["environment"]))
     from wmrsim.runner import CaseResult
 
-    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset()):  # noqa: ANN001, ANN202
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset(), progress=None):  # noqa: ANN001, ANN202
         out = {}
         for s, i in jobs:
             base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
@@ -632,3 +632,14 @@ def test_every_measured_chaotic_metric_has_its_band() -> None:
     for e in CHAOS["entries"]:
         if not e["chaotic"] and e["value"] is not None:
             assert 10 * e["max_abs"] <= INSTALLED_TOLERANCES.across(e["scenario"], e["metric"]).allowed(e["value"]), e
+
+
+def test_bench_reports_its_progress_on_stderr(tree: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A log (CI, a pipe) sees the suite move: 'bench: N/M cases, T s' on stderr, the last one at the end;
+    --no-progress silences it. The cases counted are the ones run (the short scenario's two)."""
+    assert _bench(tree, tree / "parking_short.yaml", "--workers", "2") == 0
+    err = capsys.readouterr().err
+    lines = [l for l in err.splitlines() if l.startswith("bench: ")]
+    assert lines and lines[-1].startswith("bench: 2/2 cases, ")
+    assert _bench(tree, tree / "parking_short.yaml", "--workers", "1", "--no-progress") == 0
+    assert "bench: " not in capsys.readouterr().err

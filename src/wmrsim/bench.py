@@ -22,7 +22,7 @@ import math
 import platform
 import statistics
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -252,18 +252,44 @@ def _run_one(scenario: Scenario, index: int, keep_trajectory: bool = False, raw:
 
 def run_cases(
     jobs: Sequence[tuple[Scenario, int]], *, workers: int, keep_trajectories: bool = False,
-    measure_raw: frozenset[tuple[str, int]] = frozenset(),
+    measure_raw: frozenset[tuple[str, int]] = frozenset(), progress: "Callable[[int, int], None] | None" = None,
 ) -> dict[tuple[str, int], CaseResult]:
     """Run (scenario, case index) pairs, on a process pool when ``workers`` > 1; for the pairs in
-    ``measure_raw`` also measure bare mj_step on the same model (the throughput check)."""
+    ``measure_raw`` also measure bare mj_step on the same model (the throughput check).
+    ``progress(done, total)`` is called as each case finishes."""
+    report = progress or (lambda done, total: None)
     if workers == 1:
-        return {(s.name, i): _run_one(s, i, keep_trajectories, (s.name, i) in measure_raw) for s, i in jobs}
+        out = {}
+        for n, (s, i) in enumerate(jobs, 1):
+            out[(s.name, i)] = _run_one(s, i, keep_trajectories, (s.name, i) in measure_raw)
+            report(n, len(jobs))
+        return out
+    from concurrent.futures import as_completed
+
     from wmrsim.parallel import process_pool
 
     with process_pool(min(workers, max(len(jobs), 1))) as pool:
         futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories, (s.name, i) in measure_raw)
                    for s, i in jobs}
+        for n, _ in enumerate(as_completed(futures.values()), 1):
+            report(n, len(jobs))
         return {key: future.result() for key, future in futures.items()}
+
+
+class ProgressLines:
+    """``progress(done, total)`` for :func:`run_cases` that prints ``bench: 40/98 cases, 12 s`` to
+    ``stream`` at most every ``every`` seconds and when the last case is done: plain lines, so a log
+    (CI, a pipe) sees the suite move as a terminal does."""
+
+    def __init__(self, stream: Any, *, label: str = "bench", every: float = 5.0) -> None:
+        self.stream, self.label, self.every = stream, label, every
+        self.began = self.last = time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done == total or now - self.last >= self.every:
+            self.last = now
+            print(f"{self.label}: {done}/{total} cases, {now - self.began:.0f} s", file=self.stream, flush=True)
 
 
 def throughput(reports: list["ScenarioReport"]) -> list[Throughput]:
@@ -563,6 +589,7 @@ def bench(
     workers: int = 1,
     keep_trajectories: bool = False,
     strict: bool = False,
+    progress: "Callable[[int, int], None] | None" = None,
 ) -> BenchReport:
     """Run the suite (all cases, or the quick ones) and compare it with the baseline.
 
@@ -572,6 +599,7 @@ def bench(
     arrays (for plots and the HTML report). A baseline made with another MuJoCo, numpy or platform
     (:data:`NUMERICS_KEYS`) is compared with the cross-version band, and what moved inside it is
     reported as ``changed``; ``strict`` compares with the same-environment tolerances all the same.
+    ``progress(done, total)``: called as each case finishes (:class:`ProgressLines`).
     """
     baseline = read_baseline(baseline_path or default_baseline())
     tolerances = tolerances or load_tolerances()
@@ -581,7 +609,7 @@ def bench(
     picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
     began = time.perf_counter()
     done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
-                     keep_trajectories=keep_trajectories,
+                     keep_trajectories=keep_trajectories, progress=progress,
                      measure_raw=frozenset((s.name, picks[s.name][0]) for s in scenarios if picks[s.name]))
     wall = time.perf_counter() - began
 
@@ -617,7 +645,8 @@ def _score_passed(scenario: Scenario, cases: list[CaseResult], quick: bool) -> b
     return aggregate(scenario, cases, wall_time_s=0.0).passed
 
 
-def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: int = 1) -> dict[str, Any]:
+def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: int = 1,
+                    progress: "Callable[[int, int], None] | None" = None) -> dict[str, Any]:
     """Run every case of the suite and write the baseline at ``baseline_path`` (atomically).
 
     Named scenarios replace only their entries. The path is always explicit: the installed baseline
@@ -625,7 +654,7 @@ def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: 
     """
     check_output_file(baseline_path, "--baseline")
     scenarios = suite(names)
-    done = run_cases([(s, i) for s in scenarios for i in range(len(s.starts))], workers=workers)
+    done = run_cases([(s, i) for s in scenarios for i in range(len(s.starts))], workers=workers, progress=progress)
     entries: dict[str, Any] = {}
     if names and baseline_path.exists():
         entries = dict(read_baseline(baseline_path)["scenarios"])

@@ -308,7 +308,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if baseline is None:
             raise UsageError("--update-baseline writes only the file that --baseline names; to refresh the "
                              f"committed baseline, run from the clone's root: {bench.UPDATE_COMMAND}")
-        data = bench.update_baseline(args.scenarios, baseline_path=baseline, workers=workers)
+        data = bench.update_baseline(args.scenarios, baseline_path=baseline, workers=workers,
+                                     progress=None if args.no_progress else bench.ProgressLines(sys.stderr))
         n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
         print(f"wrote {baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
         return EXIT_PASS
@@ -320,7 +321,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
     report = bench.bench(args.scenarios, baseline_path=baseline, tolerances=tolerances, overrides=args.set,
                          quick=args.quick, workers=workers, keep_trajectories=bool(args.report),
-                         strict=args.strict)
+                         strict=args.strict, progress=None if args.no_progress else bench.ProgressLines(sys.stderr))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
     if report.comparison == "cross-version":
@@ -524,6 +525,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
                        help="override a field of every scenario in the suite, as `run --set` (repeatable)")
     bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
+    bench.add_argument("--no-progress", action="store_true",
+                       help="no 'bench: N/M cases' lines on stderr (printed every 5 s and at the end)")
     bench.add_argument("--strict", action="store_true",
                        help="compare with the same-environment tolerances even when the baseline was made with "
                             "another MuJoCo, numpy or platform (default there: the cross-version band)")
