@@ -20,7 +20,6 @@ value, how many cases it counts and the bound (:func:`aggregate_lines`).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -44,11 +43,12 @@ def bound_text(bound: Any) -> str:
 
 
 def passes(value: float | None, bound: Any) -> bool:
-    """Whether ``value`` satisfies the bound (None and NaN never do)."""
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return False
+    """Whether ``value`` satisfies the bound (None and NaN never do): ``scenario.Threshold.passes``,
+    for a mapping bound too."""
+    from wmrsim.scenario import Threshold
+
     low, high = _limits(bound)
-    return (high is None or value <= high) and (low is None or value >= low)
+    return Threshold(max=high, min=low).passes(value)
 
 
 def scored_per_case(name: str) -> bool:
