@@ -342,6 +342,37 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_PASS if report.ok else EXIT_FAIL
 
 
+def cmd_converge(args: argparse.Namespace) -> int:
+    from wmrsim import bench, convergence
+    from wmrsim.io import atomic_write_text
+    from wmrsim.parallel import default_workers
+
+    if args.levels < 2:
+        raise UsageError(f"--levels: got {args.levels}: at least 2 (3 or more to measure the order)")
+    if args.output:
+        bench.check_output_file(Path(args.output), "--output")
+    scenarios = bench.suite(args.scenarios, overrides=args.set)
+    floors = bench.load_tolerances(None).floors
+    studies = convergence.converge(scenarios, levels=args.levels, overrides=args.set,
+                                   workers=args.workers or default_workers(), floors=floors,
+                                   progress=None if args.no_progress else bench.ProgressLines(sys.stderr,
+                                                                                              label="converge"))
+    data = convergence.to_json(studies, levels=args.levels, overrides=args.set)
+    if args.output:
+        atomic_write_text(Path(args.output), json.dumps(data, indent=1, allow_nan=False) + "\n")
+    if args.json:
+        print(json.dumps(data, indent=2, allow_nan=False))
+    else:
+        print("\n\n".join(convergence.format_study(s) for s in studies))
+        unclear = [s.scenario for s in studies if not s.clear]
+        print(f"\n{len(studies) - len(unclear)}/{len(studies)} scenario(s) with every scored threshold at least "
+              f"{convergence.CLEAR_FACTOR:g}x its numerical error from the value"
+              + (f"; not: {', '.join(unclear)}" if unclear else ""))
+        if args.output:
+            print(f"wrote {args.output}")
+    return EXIT_PASS if all(s.clear for s in studies) else EXIT_FAIL
+
+
 def cmd_leaderboard(args: argparse.Namespace) -> int:
     from wmrsim import leaderboard as lb
     from wmrsim.bench import check_output_dir, check_output_file, default_baseline, read_baseline
@@ -536,6 +567,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--report", metavar="DIR", help="also write DIR/report.html with tables and plots (plots extra)")
     bench.set_defaults(func=cmd_bench)
 
+    conv = sub.add_parser("converge", help="refine the physics step (h, h/2, h/4) with the rates fixed: each "
+                                           "score's numerical error, order and verdict")
+    conv.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
+    conv.add_argument("--levels", type=int, default=3, help="number of steps, each half the last (default 3)")
+    conv.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
+                      help="override a field of every scenario, as `run --set` (repeatable)")
+    conv.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
+    conv.add_argument("--json", action="store_true", help="print the studies as JSON")
+    conv.add_argument("--output", metavar="FILE", help="also write the studies as JSON to FILE")
+    conv.add_argument("--no-progress", action="store_true", help="no 'converge: N/M cases' lines on stderr")
+    conv.set_defaults(func=cmd_converge)
+
     board = sub.add_parser("leaderboard", help="every compatible controller on every scenario family, both plants")
     board.add_argument("scenarios", nargs="*", help="scenario files or bundled names (default: all tagged benchmark)")
     board.add_argument("--families", metavar="FILE", help="families YAML (default: the installed families.yaml)")
@@ -650,7 +693,7 @@ def _load_simulation_stack() -> None:
 
 
 #: the commands that load scenarios and run simulations (``list``, ``describe`` and ``--help`` load less)
-_SIMULATING = (cmd_run, cmd_validate, cmd_bench, cmd_leaderboard, cmd_sweep, cmd_identify)
+_SIMULATING = (cmd_run, cmd_validate, cmd_bench, cmd_converge, cmd_leaderboard, cmd_sweep, cmd_identify)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -167,7 +167,7 @@ def _steering_matches(loop: "ClosedLoop", steering: tuple) -> bool:
 def _steering_mismatch(loop: "ClosedLoop", sf: np.ndarray, sp: np.ndarray, si: np.ndarray) -> str | None:
     """The first of the compiled command map, maps and servo torque that differs from the robot's
     own (``update_command``, ``sparse_maps``, ``input_torques``) at a few states, bit for bit; None."""
-    robot, data, dt = loop.robot, loop.data, loop.dt
+    robot, data, dt = loop.robot, loop.data, loop.inner_dt
     steer_qpos, steer_dof = int(si[_STEER_QPOS]), int(si[_STEER_DOF])
     maps, powers = np.zeros((3, len(robot.map_dofs))), np.zeros(sp.shape[1])
     q = data.qpos.tolist()
@@ -249,9 +249,10 @@ def _build() -> Any:
         raise ImportError("libmujoco.so not found beside the mujoco package")
     llvm.load_library_permanently(libs[0])
     # pointers are passed as integers (x86-64 / aarch64 pass both in the same registers)
-    global _step1, _step2, _mul_m, _sense_jit
+    global _step1, _step2, _step, _mul_m, _sense_jit
     _step1 = types.ExternalFunction("mj_step1", types.void(types.uintp, types.uintp))
     _step2 = types.ExternalFunction("mj_step2", types.void(types.uintp, types.uintp))
+    _step = types.ExternalFunction("mj_step", types.void(types.uintp, types.uintp))
     _mul_m = types.ExternalFunction("mj_mulM", types.void(types.uintp, types.uintp, types.uintp, types.uintp))
     # libm's pow under its _Float64 name (the same function in glibc), which LLVM does not rewrite:
     # pow(x, 2.0) becomes x * x when called as "pow", and CPython's float ** int calls pow itself
@@ -260,6 +261,7 @@ def _build() -> Any:
         llvm.load_library_permanently(ctypes.util.find_library("m") or "libm.so.6")
     except RuntimeError:
         pass  # libm's symbols are usually in the process already
+    global _record_jit
     global _powf64, _ipow_jit, _poly_at_jit, _front_jit, _steer_command_jit, _steer_maps_jit, _servo_torque_jit
     global _steering_available
     _steering_available = bool(llvm.address_of_symbol("powf64"))
@@ -269,11 +271,12 @@ def _build() -> Any:
     _ipow_jit, _poly_at_jit, _front_jit = jit(_ipow), jit(_poly_at), jit(_front)
     _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
     _sense_jit = jit(_sense)
+    _record_jit = jit(_record)
     return _sense_jit, jit(_period)
 
 
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
-_step1 = _step2 = _mul_m = _sense_jit = _powf64 = None
+_step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -426,13 +429,15 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     (v_c, omega_c, from, target, step), updated; qpos ... xmat, ``clock`` (mjData.time): views of
     MjData; ``cols``, ``saturated``, ``inputs``, ``rates``, ``qrows``: the trajectory, row i on.
     """
-    every, n_steps, friction, kind = ints[2], ints[3], ints[4], ints[6]
-    dt, k_v, k_omega, k_position = fl[0], fl[1], fl[2], fl[15]
+    every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
+    dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
     mu, eps2, k_f, at_command, dv_max, dw_max = fl[5], fl[6], fl[7], fl[8], fl[9], fl[10]
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
     steer_qpos, steer_dof, servo = si[_STEER_QPOS], si[_STEER_DOF], si[_SERVO] == 1
     nmap = dofs.shape[0]
     t = i * dt
+    # the last inner-loop update's command, inputs and saturation (every period starts with an update)
+    v_c, omega_c, tau0, tau1, held = shaper[0], shaper[1], 0.0, 0.0, False
     for j in range(every):
         # ---- MuJoCoPlant.sense (the first step's state is the one observe() sensed into ``out``)
         if j > 0:
@@ -440,10 +445,25 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             if status != OK:
                 return status, i, -1
         px, py, theta, v, omega, lateral = out[0], out[1], out[2], out[3], out[4], out[5]
+        if j % inner_every != 0:  # ---- MuJoCoPlant.hold: the inputs held between inner-loop updates
+            _record_jit(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
+                    lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof)
+            if i == n_steps:
+                return DONE, i, -1
+            before = clock[0]
+            if whole:
+                _step(m, d)
+            else:
+                _step2(m, d)
+            if clock[0] < before:
+                return RESET, i, -1
+            i += 1
+            t = i * dt
+            continue
         c, s = math.cos(theta), math.sin(theta)
         # ---- CommandShaper.advance (first-order hold, rate limit)
         shaper[6] += 1.0
-        fraction = shaper[6] / every
+        fraction = shaper[6] / (every // inner_every)
         v0, w0, v1, w1 = shaper[2], shaper[3], shaper[4], shaper[5]
         if fraction < 1.0:
             v1, w1 = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
@@ -452,12 +472,12 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
         scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
         v_c, omega_c = pv + dv / scale, pw + dw / scale
         shaper[0], shaper[1] = v_c, omega_c
-        dv_c, domega_c = (v_c - pv) / dt, (omega_c - pw) / dt
+        dv_c, domega_c = (v_c - pv) / inner_dt, (omega_c - pw) / inner_dt
         # ---- ComputedTorque._sparse_terms: u = dnu_c/dt + K (nu_c - nu), S and S_dot nu on the map dofs
         command_limited = limited
         if kind == STEERED:
             # CarLike.update_command, then nu_c = (v_c, phi_dot_c + k_position (phi_c - phi)), nu = (v, phi_dot)
-            command_limited = _steer_command_jit(sf, v_c, omega_c, dt, steer) or limited
+            command_limited = _steer_command_jit(sf, v_c, omega_c, inner_dt, steer) or limited
             phi = qpos[steer_qpos]
             n0, n1 = v, qvel[steer_dof]
             t1 = steer[1] + k_position * (steer[0] - phi)
@@ -517,28 +537,38 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
         tau1 = lo1 if lo1 > raw1 else raw1
         tau1 = hi1 if hi1 < tau1 else tau1
         ctrl[0], ctrl[1] = tau0, tau1
-        # ---- record the row (a servo's input as the torque it applies: CarLikeServo.input_torques)
-        cols[0, i], cols[1, i], cols[2, i], cols[3, i], cols[4, i] = t, px, py, theta, v
-        cols[5, i], cols[6, i], cols[7, i], cols[8, i] = omega, lateral, v_c, omega_c
-        saturated[i] = command_limited or tau0 != raw0 or tau1 != raw1
-        inputs[i, 0] = tau0
-        inputs[i, 1] = _servo_torque_jit(sf, tau1, qpos[steer_qpos], qvel[steer_dof]) if servo else tau1
-        for r in range(2):
-            total = qvel[rdofs[r, 0]]
-            for e in range(1, rcount[r]):
-                total += qvel[rdofs[r, e]]
-            rates[i, r] = total / rcount[r] if rcount[r] > 1 else total
-        qrows[i, :] = qpos
+        held = command_limited or tau0 != raw0 or tau1 != raw1
+        _record_jit(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
+                lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof)
         if i == n_steps:
             return DONE, i, -1
-        # ---- MuJoCoPlant.advance
+        # ---- MuJoCoPlant.advance (RK4 whole: mj_step2 would integrate with Euler)
         before = clock[0]
-        _step2(m, d)
+        if whole:
+            _step(m, d)
+        else:
+            _step2(m, d)
         if clock[0] < before:
             return RESET, i, -1
         i += 1
         t = i * dt
     return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out)
+
+
+def _record(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
+            lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof):
+    """Record row ``i`` (a servo's input as the torque it applies: CarLikeServo.input_torques)."""
+    cols[0, i], cols[1, i], cols[2, i], cols[3, i], cols[4, i] = t, px, py, theta, v
+    cols[5, i], cols[6, i], cols[7, i], cols[8, i] = omega, lateral, v_c, omega_c
+    saturated[i] = held
+    inputs[i, 0] = tau0
+    inputs[i, 1] = _servo_torque_jit(sf, tau1, qpos[steer_qpos], qvel[steer_dof]) if servo else tau1
+    for r in range(2):
+        total = qvel[rdofs[r, 0]]
+        for e in range(1, rcount[r]):
+            total += qvel[rdofs[r, e]]
+        rates[i, r] = total / rcount[r] if rcount[r] > 1 else total
+    qrows[i, :] = qpos
 
 
 class Kernel:
@@ -586,7 +616,7 @@ class Kernel:
         p = inner.params
         limits = loop.scenario.limits
         self.ints = np.array([sim._free_qpos, sim._free_dof, loop.every, loop.n_steps, int(friction),
-                              robot.base_body_id, self.kind], dtype=np.int64)
+                              robot.base_body_id, self.kind, loop.inner_every, int(sim._whole_step)], dtype=np.int64)
         from wmrsim.dynamics.friction_torque import FrictionAt
 
         self.floats = np.array([
@@ -594,7 +624,7 @@ class Kernel:
             inner.mu if friction else 0.0, p.slip_velocity ** 2 if friction else 0.0,
             p.friction_scale if friction else 0.0, float(friction and p.friction_at is FrictionAt.command),
             loop.shaper._dv_max, loop.shaper._dw_max, sim.low[0], sim.high[0], sim.low[1], sim.high[1],
-            p.k_position])
+            p.k_position, loop.inner_dt])
         self.m, self.d, self.sim, self.data = model._address, data._address, sim, data
         self.qpos, self.qvel, self.ctrl = data.qpos, data.qvel, data.ctrl
         self.bias, self.passive, self.xmat = data.qfrc_bias, data.qfrc_passive, data.xmat.reshape(-1)
@@ -739,8 +769,8 @@ def _unicycle(x: float, y: float, theta: float, v: float, omega: float, dt: floa
     return x + dx, y + dy, (math.pi if wrapped <= -math.pi else wrapped)
 
 
-def _twin(shaper, pose, i, every, n_steps, dt, x_icr, limited, t_col, x_col, y_col, theta_col, v_col, omega_col,
-          v_cmd, omega_cmd, saturated, car, sf, steer):  # pragma: no cover - compiled
+def _twin(shaper, pose, i, every, n_steps, dt, inner_every, inner_dt, x_icr, limited, t_col, x_col, y_col, theta_col,
+          v_col, omega_col, v_cmd, omega_cmd, saturated, car, sf, steer):  # pragma: no cover - compiled
     """One period of ``ClosedLoop._twin_period``; shaper = (v, omega, from v, from omega, target v,
     target omega, step, steps per update, dv_max, dw_max), pose = (x, y, theta), both updated in
     place. ``car``: the car's command map (:func:`_steer_command` with its table ``sf`` and state
@@ -750,20 +780,22 @@ def _twin(shaper, pose, i, every, n_steps, dt, x_icr, limited, t_col, x_col, y_c
     step, per, dv_max, dw_max = int(shaper[6]), int(shaper[7]), shaper[8], shaper[9]
     x, y, theta = pose[0], pose[1], pose[2]
     done = 0
-    for _ in range(every):
-        step += 1
-        fraction = step / per
-        tv, tw = v1, w1
-        if fraction < 1.0:
-            tv, tw = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
-        dv, dw = tv - v, tw - omega
-        scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
-        v, omega = v + dv / scale, omega + dw / scale
-        moving, held = omega, limited
-        if car:  # CarLike.update_command, then CarLike.kinematic_twist
-            if _steer_command_jit(sf, v, omega, dt, steer):
-                held = True
-            moving = v * math.tan(steer[0]) / sf[0]
+    moving, held = omega, limited
+    for j in range(every):
+        if j % inner_every == 0:  # an inner-loop update; the twist is held in between
+            step += 1
+            fraction = step / per
+            tv, tw = v1, w1
+            if fraction < 1.0:
+                tv, tw = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+            dv, dw = tv - v, tw - omega
+            scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
+            v, omega = v + dv / scale, omega + dw / scale
+            moving, held = omega, limited
+            if car:  # CarLike.update_command, then CarLike.kinematic_twist
+                if _steer_command_jit(sf, v, omega, inner_dt, steer):
+                    held = True
+                moving = v * math.tan(steer[0]) / sf[0]
         t_col[i], x_col[i], y_col[i], theta_col[i] = i * dt, x, y, theta
         v_col[i], omega_col[i], v_cmd[i], omega_cmd[i], saturated[i] = v, moving, v, omega, held
         if i == n_steps:
@@ -818,7 +850,8 @@ class TwinKernel:
                                shaper._dw_max])
         self.pose = np.zeros(3)
         traj = loop._trajectory
-        _ready(self.period, (self.state, self.pose, 0, loop.every, loop.n_steps, loop.dt, self.x_icr, False, traj.t,
+        _ready(self.period, (self.state, self.pose, 0, loop.every, loop.n_steps, loop.dt, loop.inner_every,
+                             loop.inner_dt, self.x_icr, False, traj.t,
                              traj.x, traj.y, traj.theta, traj.v, traj.omega, traj.v_cmd, traj.omega_cmd, traj.saturated,
                              self.car, self.sf, self.steer))
 
@@ -831,7 +864,8 @@ class TwinKernel:
         pose[0], pose[1], pose[2] = sim._pose
         if self.car:
             self.steer[:] = self.robot.command_state()
-        i, done = self.period(state, pose, loop.step, loop.every, loop.n_steps, loop.dt, self.x_icr,
+        i, done = self.period(state, pose, loop.step, loop.every, loop.n_steps, loop.dt, loop.inner_every,
+                              loop.inner_dt, self.x_icr,
                               shaper.curvature_saturated, traj.t, traj.x, traj.y, traj.theta, traj.v, traj.omega,
                               traj.v_cmd, traj.omega_cmd, traj.saturated, self.car, self.sf, self.steer)
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])

@@ -83,6 +83,11 @@ class SimPlant(ABC):
         actuated joints' rates [rad/s]. Raises :class:`PlantDiverged`."""
 
     @abstractmethod
+    def hold(self) -> tuple[list[float], bool, list[float]]:
+        """A physics step between inner-loop updates: the last :meth:`actuate`'s inputs held (zero-order
+        hold); returns what :meth:`actuate` returns, for the state now."""
+
+    @abstractmethod
     def advance(self, dt: float) -> None:
         """Move to the next step; raises :class:`PlantDiverged` when the simulator reset itself."""
 
@@ -111,6 +116,10 @@ class MuJoCoPlant(SimPlant):
         self._mapped_torques = type(robot).input_torques is not Robot.input_torques
         self.q: list[float] = []
         self.qd: list[float] = []
+        #: the last update's clipped inputs (before the motor model) and saturation, held in between
+        self._held: tuple[list[float], bool] = ([0.0] * model.nu, False)
+        #: RK4 is not split in mj_step1 / mj_step2 (mj_step2 integrates with Euler): step whole
+        self._whole_step = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
 
     def sense(self) -> str | None:
         if self.friction is not None:  # the wheels' friction where they stand, before the contacts
@@ -147,6 +156,14 @@ class MuJoCoPlant(SimPlant):
             raise PlantDiverged(f"inner loop returned non-finite inputs {list(raw)}")
         tau = [min(max(u, lo), hi) for u, lo, hi in zip(raw, self.low, self.high)]
         saturated = command_limited or tau != raw
+        self._held = (tau, saturated)
+        return self._deliver(tau, saturated)
+
+    def hold(self) -> tuple[list[float], bool, list[float]]:
+        return self._deliver(*self._held)
+
+    def _deliver(self, tau: list[float], saturated: bool) -> tuple[list[float], bool, list[float]]:
+        """Write the inputs ``tau`` to ctrl (through the motor model); the recorded torques, saturation, rates."""
         rates = self.robot.rates(self.qd)
         ctrl = self._ctrl
         if self.motor is not None:
@@ -165,7 +182,10 @@ class MuJoCoPlant(SimPlant):
         t = data.time
         if self.pushes is not None:
             self.pushes.apply(data, t)
-        mujoco.mj_step2(self.model, data)
+        if self._whole_step:  # RK4 over the step with ctrl held (its first stage redoes step1's work)
+            mujoco.mj_step(self.model, data)
+        else:
+            mujoco.mj_step2(self.model, data)
         if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
             raise PlantDiverged(unstable_state(data), advanced=True)
 
@@ -185,6 +205,7 @@ class KinematicPlant(SimPlant):
         self.pose_only = pose_only
         self._zeros = [0.0] * model.nu
         self._maps_twist = type(robot).kinematic_twist is not Robot.kinematic_twist
+        self._command = (0.0, 0.0, False)
 
     def sense(self) -> str | None:
         return None
@@ -193,6 +214,7 @@ class KinematicPlant(SimPlant):
                 command_limited: bool) -> tuple[list[float], bool, list[float]]:
         robot = self.robot
         command = Twist(v_c, omega_c)
+        self._command = (v_c, omega_c, command_limited)
         # the robot moves at the mapped v_c over [t, t + dt]
         twist = self._twist = robot.kinematic_twist(command) if self._maps_twist else command
         self.v, self.omega = twist
@@ -200,6 +222,10 @@ class KinematicPlant(SimPlant):
             return self._zeros, command_limited, self._zeros
         qvel = robot.velocity_map(self.data, self._pose) @ robot.kinematic_pseudo_velocity(command)
         return self._zeros, command_limited, robot.actuator_rates(qvel).tolist()
+
+    def hold(self) -> tuple[list[float], bool, list[float]]:
+        v_c, omega_c, limited = self._command
+        return self.actuate(v_c, omega_c, 0.0, 0.0, limited)
 
     #: qpos and qvel indices of the task's free bodies (a ball), which stay physical: set by the runner
     world_q: np.ndarray = np.zeros(0, dtype=int)

@@ -1,8 +1,10 @@
 """The closed loop (DESIGN.md "The loop"): Robot readout -> Controller -> InnerLoop -> MuJoCo.
 
-Each physics step the plant senses the state, the kinematic controller runs every
-``control_period``, the shaper limits the command, the robot maps it (a car's steering angle), the
-plant actuates and advances. The MuJoCo plant and the kinematic plant (q_dot = S(q) nu_c,
+Each physics step the plant senses the state and advances; the kinematic controller runs every
+``control_period``; at the inner loop's rate (``inner_loop.rate``) the shaper limits the command,
+the robot maps it (a car's steering angle) and the plant actuates, and the inputs are held between
+those updates (DESIGN.md "Rates and numerics"), so refining the physics step leaves both
+controllers as they were. The MuJoCo plant and the kinematic plant (q_dot = S(q) nu_c,
 integrated exactly) sit behind one interface (``wmrsim.plants``), so the loop is the same for both
 and for every robot. A case that produces NaN, flips the robot or runs away is
 marked ``diverged`` with the time and reason; the other cases still run.
@@ -180,7 +182,8 @@ class ClosedLoop:
                 task.decorate(arena)
                 decorate_patches(arena, scenario.surface)
         world = build_world(robot, start, timestep=scenario.timestep, decorate=decorate,
-                            initialize=task.initialize, surface=scenario.surface, compiled=compiled)
+                            initialize=task.initialize, surface=scenario.surface, compiled=compiled,
+                            integrator=scenario.integrator.mujoco)
         self.model, self.data = model, data = world.model, world.data
         task.bind(WorldView(model, data))
         self.controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
@@ -197,6 +200,7 @@ class ClosedLoop:
             inner = INNER_LOOPS.get("ideal" if kinematic else scenario.inner_loop.type)(
                 None if kinematic else scenario.inner_loop.params
             )
+        inner.period = scenario.inner_period
         input_limits = robot.input_limits.copy()
         if scenario.wheel_torque is not None:  # limits.wheel_torque bounds the wheel torques only
             wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
@@ -214,6 +218,9 @@ class ClosedLoop:
         self.dt = dt = scenario.timestep
         self.n_steps = round(scenario.duration / dt)
         self.every = scenario.steps_per_control
+        #: physics steps per inner-loop update, and its period [s]: the shaper, the robot's command
+        #: map and the inner loop run once per update and hold their outputs in between
+        self.inner_every, self.inner_dt = scenario.steps_per_inner, scenario.inner_period
         self._trajectory = Trajectory.allocate(self.n_steps + 1, nq=model.nq, input_names=input_names,
                                                input_limits=robot.torque_limits(input_limits), dt=dt)
         # each step appends its row here (cheaper than writing a dozen arrays); flushed on reading
@@ -225,7 +232,7 @@ class ClosedLoop:
         self._map_command = robot.update_command if type(robot).update_command is not Robot.update_command else None
         #: the pose-only kinematic twin with nothing physical in its world takes a lean loop
         self._twin = kinematic and self.sim.pose_only and not len(self.sim.world_v)
-        self.shaper = CommandShaper(limits, steps_per_update=self.every, dt=dt)
+        self.shaper = CommandShaper(limits, steps_per_update=self.every // self.inner_every, dt=self.inner_dt)
         # what the controller senses (docs/robustness.md): the odometry estimate, the delays
         self.odometer = (Odometer(scenario.sensing, robot, data, start, period=scenario.control_period, case=case)
                          if scenario.sensing.enabled else None)
@@ -336,26 +343,30 @@ class ClosedLoop:
             self._twin_period(i, t)
             return
         sim, shaper, dt, n_steps = self.sim, self.shaper, self.dt, self.n_steps
-        sense, actuate, advance, shape, map_command = sim.sense, sim.actuate, sim.advance, shaper.advance, self._map_command
+        sense, actuate, hold, advance, shape = sim.sense, sim.actuate, sim.hold, sim.advance, shaper.advance
+        map_command, inner_every, inner_dt = self._map_command, self.inner_every, self.inner_dt
         record, record_inputs, record_rates = self._rows.append, self._inputs.append, self._rates.append
         qpos_rows, qpos = (self._trajectory.qpos, self.data.qpos) if self._record_qpos else (None, None)
         estimate, odometer = self._estimate, self.odometer
-        for _ in range(self.every):
+        for j in range(self.every):
             if i != self.step:  # the first step was sensed by observe()
                 problem = sense()
                 if problem is not None:
                     self._diverge(problem, t, i)
                     return
-            dv_c, domega_c = shape()
-            v_c, omega_c = shaper.v, shaper.omega
-            limited = shaper.curvature_saturated
-            if map_command is not None:  # the robot's command map (a car's steering angle)
-                limited = map_command(Twist(v_c, omega_c), dt) or limited
-            try:
-                torques, saturated, rates = actuate(v_c, omega_c, dv_c, domega_c, limited)
-            except PlantDiverged as exc:
-                self._diverge(exc.reason, t, i)
-                return
+            if j % inner_every == 0:  # an inner-loop update (every control instant is one)
+                dv_c, domega_c = shape()
+                v_c, omega_c = shaper.v, shaper.omega
+                limited = shaper.curvature_saturated
+                if map_command is not None:  # the robot's command map (a car's steering angle)
+                    limited = map_command(Twist(v_c, omega_c), inner_dt) or limited
+                try:
+                    torques, saturated, rates = actuate(v_c, omega_c, dv_c, domega_c, limited)
+                except PlantDiverged as exc:
+                    self._diverge(exc.reason, t, i)
+                    return
+            else:  # the inputs held (zero-order hold) between updates
+                torques, saturated, rates = hold()
             record((t, sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral, v_c, omega_c, saturated))
             record_inputs(torques)
             record_rates(rates)
@@ -380,16 +391,18 @@ class ClosedLoop:
         kinematic plant's sense, actuate and advance, inlined (nothing diverges, no joints)."""
         sim, shaper, robot, dt, n_steps = self.sim, self.shaper, self.robot, self.dt, self.n_steps
         shape, map_command, integrate = shaper.advance, self._map_command, robot.integrate
+        inner_every, inner_dt = self.inner_every, self.inner_dt
         kinematic_twist = robot.kinematic_twist if sim._maps_twist else None
         record, record_inputs, record_rates, zeros = self._rows.append, self._inputs.append, self._rates.append, sim._zeros
         pose, twist = sim._pose, sim._twist
-        for _ in range(self.every):
-            shape()
-            v_c, omega_c = shaper.v, shaper.omega
-            limited = shaper.curvature_saturated
-            if map_command is not None:
-                limited = map_command(Twist(v_c, omega_c), dt) or limited
-            twist = kinematic_twist(Twist(v_c, omega_c)) if kinematic_twist is not None else Twist(v_c, omega_c)
+        for j in range(self.every):
+            if j % inner_every == 0:  # an inner-loop update; the twist is held in between
+                shape()
+                v_c, omega_c = shaper.v, shaper.omega
+                limited = shaper.curvature_saturated
+                if map_command is not None:
+                    limited = map_command(Twist(v_c, omega_c), inner_dt) or limited
+                twist = kinematic_twist(Twist(v_c, omega_c)) if kinematic_twist is not None else Twist(v_c, omega_c)
             record((t, pose.x, pose.y, pose.theta, twist.v, twist.omega, 0.0, v_c, omega_c, limited))
             record_inputs(zeros)
             record_rates(zeros)

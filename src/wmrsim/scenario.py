@@ -19,6 +19,7 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
@@ -130,6 +131,23 @@ class Plant(str, Enum):
     kinematic = "kinematic"
 
 
+class Integrator(str, Enum):
+    """MuJoCo's physics integrator (``mjtIntegrator``); docs/numerics.md compares them."""
+
+    implicitfast = "implicitfast"
+    euler = "euler"
+    rk4 = "rk4"
+
+    @property
+    def mujoco(self) -> int:
+        """The ``mujoco.mjtIntegrator`` value."""
+        return int(getattr(mujoco.mjtIntegrator, f"mjINT_{self.name.upper()}"))
+
+
+#: [Hz] the inner loop's default rate (``inner_loop.rate``)
+INNER_RATE = 1000.0
+
+
 @dataclass(frozen=True)
 class Component:
     """A registered component chosen by ``type`` with its validated parameters."""
@@ -178,11 +196,31 @@ class Scenario:
     delay: DelaySpec = DelaySpec()
     surface: Surface = Surface()
     disturbances: Disturbances = Disturbances()
+    #: [Hz] the inner loop's rate (``inner_loop.rate``); its period is a whole number of physics steps
+    inner_rate: float = INNER_RATE
+    integrator: Integrator = Integrator.implicitfast
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def steps_per_control(self) -> int:
+        """Physics steps per control period."""
         return round(self.control_period / self.timestep)
+
+    @property
+    def steps_per_inner(self) -> int:
+        """Physics steps per inner-loop update (the inner loop holds its inputs in between)."""
+        return round(1.0 / (self.inner_rate * self.timestep))
+
+    @property
+    def inner_period(self) -> float:
+        """[s] the inner loop's period: a whole number of physics steps."""
+        return self.steps_per_inner * self.timestep
+
+    @property
+    def rates(self) -> dict[str, Any]:
+        """The three clocks and the integrator, as the bench records them."""
+        return {"timestep": self.timestep, "inner_rate": self.inner_rate, "control_period": self.control_period,
+                "integrator": self.integrator.value}
 
 
 class _Top(BaseModel):
@@ -195,6 +233,7 @@ class _Top(BaseModel):
     duration: float = Field(gt=0, description="simulated time per case [s]")
     timestep: float = Field(0.001, gt=0, description="physics step [s]")
     control_period: float = Field(0.01, gt=0, description="kinematic controller period [s]")
+    integrator: Integrator = Field(Integrator.implicitfast, description="MuJoCo's physics integrator")
     start: Any
     task: dict[str, Any]
     controller: dict[str, Any]
@@ -452,6 +491,27 @@ def _blame_overrides(exc: ScenarioError, overrides: list[str]) -> ScenarioError:
     return ScenarioError(exc.source, problems)
 
 
+def _whole(ratio: float) -> bool:
+    """Whether ``ratio`` is a whole number of at least 1 (to 1e-9, relative)."""
+    return math.isfinite(ratio) and abs(ratio - round(ratio)) <= 1e-9 * max(ratio, 1.0) and round(ratio) >= 1
+
+
+def _rate_problem(rate: Any, timestep: float, control_period: float) -> str | None:
+    """Why ``rate`` [Hz] cannot be the inner loop's (its period a whole number of physics steps,
+    the control period a whole number of its periods); None if it can."""
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:
+        return f"got {_describe(rate)}: expected a rate in Hz, a number > 0"
+    steps = 1.0 / (rate * timestep)
+    if not _whole(steps):
+        below = 1.0 / (max(1, math.floor(steps)) * timestep)
+        return (f"got {rate:g} Hz: its period {1.0 / rate:g} s must be a whole number of physics steps "
+                f"(timestep {timestep:g} s, {steps:.4g} steps); the nearest rate at or below is {below:g} Hz")
+    if not _whole(control_period * rate):
+        return (f"got {rate:g} Hz: control_period ({control_period:g} s) must be a whole number of inner-loop "
+                f"periods ({1.0 / rate:g} s)")
+    return None
+
+
 def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_world: bool = True) -> Scenario:
     """A :class:`Scenario` from its raw mapping, or :class:`ScenarioError` listing every problem.
 
@@ -475,6 +535,18 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         )
     if top.duration < top.control_period:
         problems.append(("duration", f"got {top.duration}: must be at least one control_period ({top.control_period} s)"))
+    inner_section = dict(top.inner_loop) if isinstance(top.inner_loop, dict) else top.inner_loop
+    inner_rate = INNER_RATE
+    if isinstance(inner_section, dict) and "rate" in inner_section:
+        inner_rate = inner_section.pop("rate")
+        problem = _rate_problem(inner_rate, top.timestep, top.control_period)
+        if problem:
+            problems.append(("inner_loop.rate", problem))
+            inner_rate = INNER_RATE
+    elif not any(key == "control_period" for key, _ in problems):
+        problem = _rate_problem(inner_rate, top.timestep, top.control_period)
+        if problem:
+            problems.append(("inner_loop.rate", f"{problem} (the default; set inner_loop.rate)"))
 
     task = _component(top.task, "task", TASKS, problems)
     # a transient the scenario sets must leave samples to score; the default one (0.5 s) on a
@@ -483,7 +555,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         problems.append(("task.transient", f"got {task.params.transient}: must be shorter than duration "
                          f"({top.duration} s), or no sample is left to score"))
     controller = _component(top.controller, "controller", CONTROLLERS, problems)
-    inner_loop = _component(top.inner_loop, "inner_loop", INNER_LOOPS, problems)
+    inner_loop = _component(inner_section, "inner_loop", INNER_LOOPS, problems)
     if inner_loop is not None:  # file paths in the inner loop's parameters: relative to the scenario file
         base = Path(origin).parent if not origin.startswith("<") else Path.cwd()
         try:
@@ -616,5 +688,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         score=score,
         source=origin,
         raw=raw,
+        inner_rate=float(inner_rate),
+        integrator=top.integrator,
         **realism,
     )

@@ -127,6 +127,7 @@ def build_world(
     initialize: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
     surface: Any = None,
     compiled: mujoco.MjModel | None = None,
+    integrator: int | None = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
@@ -136,7 +137,8 @@ def build_world(
     velocity) once the robot stands at ``start``. ``surface`` (a ``disturbances.Surface``, or None)
     sets the floor's friction for the robot's tyres: :func:`apply_surface`. ``compiled``: this very
     world compiled before (the kinematic twin reuses its run's): a copy of it is used and no MJCF
-    is assembled (``spec`` is then None).
+    is assembled (``spec`` is then None). ``integrator``: a ``mujoco.mjtIntegrator`` value (None:
+    the arena's, implicitfast).
     """
     if compiled is not None:
         arena, model = None, copy.copy(compiled)
@@ -149,6 +151,8 @@ def build_world(
         base.add_freejoint(name=robot.prefix)
         arena.attach(robot.mjcf_model(), prefix=robot.prefix, frame=base.add_frame())
         model = arena.compile()
+    if integrator is not None:
+        model.opt.integrator = integrator
     if surface is not None and surface.friction is not None:
         apply_surface(model, robot, friction=surface.friction)
     data = mujoco.MjData(model)

@@ -33,7 +33,8 @@ class InnerLoopParams(BaseModel):
 
 
 class InnerLoop(ABC):
-    """Maps (v_c, dv_c/dt) and the measured state to actuator inputs, every physics step."""
+    """Maps (v_c, dv_c/dt) and the measured state to actuator inputs, at ``inner_loop.rate``
+    (the runner holds the inputs between updates)."""
 
     Params: ClassVar[type[InnerLoopParams]] = InnerLoopParams
     description: ClassVar[str] = ""
@@ -44,6 +45,9 @@ class InnerLoop(ABC):
 
     def __init__(self, params: InnerLoopParams | None = None) -> None:
         self.params = params if params is not None else self.Params()
+        #: [s] between updates (1 / inner_loop.rate), set by the runner before :meth:`reset`; None:
+        #: every physics step
+        self.period: float | None = None
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, *,
               input_limits: np.ndarray | None = None) -> None:

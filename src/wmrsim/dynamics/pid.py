@@ -38,7 +38,7 @@ class SpeedPI(InnerLoop):
               input_limits: np.ndarray | None = None) -> None:
         super().reset(model, data, robot, input_limits=input_limits)
         self._integral = np.zeros(model.nu)
-        self._dt = model.opt.timestep
+        self._dt = self.period if self.period is not None else model.opt.timestep
         self._angle = np.array([kind == STEERING_TORQUE for kind in robot.input_kinds], dtype=bool)
 
     def inputs(self, command: Twist, command_rate: Twist, measured: Twist, pose: Pose) -> np.ndarray:
