@@ -1,7 +1,7 @@
 <!-- The flat arena every wmrsim world starts from: floor, lights, a top-down camera and the
      simulation options. Robots and markers are attached to it by wmrsim.world. -->
 <mujoco model="arena">
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="0.001" integrator="RK4" cone="elliptic" impratio="10"/>
   <visual>
     <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35" specular="0.05 0.05 0.05"/>
     <global offwidth="1280" offheight="960"/>

@@ -625,6 +625,7 @@ def bench(
             findings.append(Finding("regression", s.name, None, "cases", len(entry["cases"]), len(s.starts),
                                     "the number of cases changed; version the scenario or run --update-baseline"))
         else:
+            findings.extend(numerics_findings(s, entry, overridden=bool(overrides)))
             for i, case in zip(picks[s.name], cases):
                 findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances, across=across))
         reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), _score_passed(s, cases, quick), findings,
@@ -634,6 +635,27 @@ def bench(
         sum(c.sim_steps for c in done.values()), tuple(overrides), throughput=throughput(reports),
         comparison="cross-version" if across else ("strict" if strict else "same environment"),
     )
+
+
+def numerics_findings(scenario: Scenario, entry: dict[str, Any], *, overridden: bool = False,
+                      record: Path | None = None) -> list[Finding]:
+    """The scenario's clocks against the baseline's (a regression, or ``changed`` under ``--set``), and
+    its ``wmrsim converge`` study (benchmarks/convergence.json): a study of another version of the
+    scenario no longer says how much of its scores is numerics (a regression)."""
+    from wmrsim import convergence
+
+    out = []
+    recorded = entry.get("rates")
+    if recorded is not None and recorded != scenario.rates:
+        out.append(Finding("changed" if overridden else "regression", scenario.name, None, "rates", recorded,
+                           scenario.rates, "the physics step, the inner loop's rate, the control period or the "
+                           "integrator changed" + ("" if overridden else "; run --update-baseline")))
+    study = convergence.recorded_study(scenario.name, record)
+    if not overridden and study is not None and study.get("fingerprint") != convergence.fingerprint(scenario):
+        out.append(Finding("regression", scenario.name, None, "convergence", study.get("fingerprint"),
+                           convergence.fingerprint(scenario), "the scenario changed since its convergence study; "
+                           f"run {convergence.UPDATE_COMMAND}"))
+    return out
 
 
 def _score_passed(scenario: Scenario, cases: list[CaseResult], quick: bool) -> bool:
@@ -661,6 +683,7 @@ def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: 
     for s in scenarios:
         entries[s.name] = {
             "source": Path(s.source).name,
+            "rates": s.rates,
             "cases": [done[(s.name, i)].to_dict() for i in range(len(s.starts))],
         }
     data = {"format": BASELINE_FORMAT, "environment": environment(),

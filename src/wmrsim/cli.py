@@ -351,6 +351,14 @@ def cmd_converge(args: argparse.Namespace) -> int:
         raise UsageError(f"--levels: got {args.levels}: at least 2 (3 or more to measure the order)")
     if args.output:
         bench.check_output_file(Path(args.output), "--output")
+    record = None
+    if args.compare:  # read before the run: a bad file loses nothing
+        try:
+            record = json.loads(Path(args.compare).read_text(encoding="utf-8"))
+            if not isinstance(record, dict) or not isinstance(record.get("scenarios"), dict):
+                raise ValueError("no 'scenarios' mapping")
+        except (OSError, ValueError) as exc:
+            raise UsageError(f"--compare {args.compare}: not a convergence study ({exc})") from None
     scenarios = bench.suite(args.scenarios, overrides=args.set)
     floors = bench.load_tolerances(None).floors
     studies = convergence.converge(scenarios, levels=args.levels, overrides=args.set,
@@ -358,6 +366,7 @@ def cmd_converge(args: argparse.Namespace) -> int:
                                    progress=None if args.no_progress else bench.ProgressLines(sys.stderr,
                                                                                               label="converge"))
     data = convergence.to_json(studies, levels=args.levels, overrides=args.set)
+    changes = convergence.compare(studies, record) if record is not None else []
     if args.output:
         atomic_write_text(Path(args.output), json.dumps(data, indent=1, allow_nan=False) + "\n")
     if args.json:
@@ -368,9 +377,12 @@ def cmd_converge(args: argparse.Namespace) -> int:
         print(f"\n{len(studies) - len(unclear)}/{len(studies)} scenario(s) with every scored threshold at least "
               f"{convergence.CLEAR_FACTOR:g}x its numerical error from the value"
               + (f"; not: {', '.join(unclear)}" if unclear else ""))
+        if args.compare:
+            print("\n".join(changes) if changes else f"no verdict changed against {args.compare}")
         if args.output:
             print(f"wrote {args.output}")
-    return EXIT_PASS if all(s.clear for s in studies) else EXIT_FAIL
+    regressed = any(c.startswith("REGRESSION") for c in changes)
+    return EXIT_PASS if all(s.clear for s in studies) and not regressed else EXIT_FAIL
 
 
 def cmd_leaderboard(args: argparse.Namespace) -> int:
@@ -577,6 +589,8 @@ def build_parser() -> argparse.ArgumentParser:
     conv.add_argument("--json", action="store_true", help="print the studies as JSON")
     conv.add_argument("--output", metavar="FILE", help="also write the studies as JSON to FILE")
     conv.add_argument("--no-progress", action="store_true", help="no 'converge: N/M cases' lines on stderr")
+    conv.add_argument("--compare", metavar="FILE", help="report each verdict that changed against a recorded study "
+                                                        "(e.g. benchmarks/convergence.json)")
     conv.set_defaults(func=cmd_converge)
 
     board = sub.add_parser("leaderboard", help="every compatible controller on every scenario family, both plants")

@@ -22,14 +22,23 @@ the step that would converge it is estimated from the order (1 where none was ob
 from __future__ import annotations
 
 import copy
+import functools
+import hashlib
+import json
 import math
 from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from wmrsim.metrics import METRICS
 from wmrsim.runner import aggregate
 from wmrsim.scenario import Scenario, Threshold, load_scenario
 
+#: the study of the bundled suite, in benchmarks/ (shipped as package data)
+RECORD_FILE = "convergence.json"
+#: refreshes the committed study (from the clone's root)
+UPDATE_COMMAND = "wmrsim converge --output benchmarks/convergence.json"
 #: metrics reported even when unscored (DESIGN.md "Metrics": what the dynamics cost)
 ALWAYS = ("kinematic_deviation",)
 #: a scored metric is converged when its numerical error is below this share of its margin
@@ -91,9 +100,47 @@ class ScenarioConvergence:
         """Every scored threshold stands at least CLEAR_FACTOR x its numerical error from the value."""
         return not self.diverged and all(m.clear for m in self.metrics.values() if m.bound is not None)
 
+    #: :func:`fingerprint` of the scenario studied
+    fingerprint: str = ""
+
     def to_dict(self) -> dict[str, Any]:
-        return {"timesteps": self.timesteps, "rates": self.rates, "clear": self.clear, "diverged": self.diverged,
+        return {"fingerprint": self.fingerprint, "timesteps": self.timesteps, "rates": self.rates,
+                "clear": self.clear, "diverged": self.diverged,
                 "metrics": {name: m.to_dict() for name, m in self.metrics.items()}}
+
+
+def fingerprint(scenario: Scenario) -> str:
+    """A digest of the scenario's mapping (after ``--set``): a recorded study applies to a run only
+    when the run's scenario has the same one."""
+    text = json.dumps(scenario.raw, sort_keys=True, default=str, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def installed_record() -> Path:
+    """The convergence study of the bundled suite shipped with wmrsim (benchmarks/convergence.json)."""
+    return Path(str(resources.files("wmrsim.benchmarks").joinpath(RECORD_FILE)))
+
+
+@functools.cache
+def _record(path: str) -> dict[str, Any]:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8")).get("scenarios", {})
+    except (OSError, ValueError):
+        return {}
+
+
+def recorded_study(name: str, path: Path | None = None) -> dict[str, Any] | None:
+    """The recorded study of scenario ``name`` (the shipped one by default), or None."""
+    return _record(str(path or installed_record())).get(name)
+
+
+def recorded_errors(scenario: Scenario, path: Path | None = None) -> dict[str, float] | None:
+    """The numerical error [metric unit] of each metric of the scenario at its own step, from the
+    shipped study (``wmrsim converge``), where the study ran this very scenario; None otherwise."""
+    entry = recorded_study(scenario.name, path)
+    if entry is None or entry.get("fingerprint") != fingerprint(scenario):
+        return None
+    return {name: m["error"] for name, m in entry["metrics"].items() if m.get("error") is not None}
 
 
 def estimate(values: Sequence[float], *, floor: float = 0.0) -> tuple[float, float | None, float | None, str]:
@@ -117,7 +164,8 @@ def estimate(values: Sequence[float], *, floor: float = 0.0) -> tuple[float, flo
 def study(scenario: Scenario, results: Sequence[Any], *, floors: dict[str, float] | None = None) -> ScenarioConvergence:
     """The convergence of ``scenario`` from its Results at h, h/2, ... (``runner.Result`` each)."""
     h = scenario.timestep
-    out = ScenarioConvergence(scenario.name, [h / 2 ** k for k in range(len(results))], scenario.rates)
+    out = ScenarioConvergence(scenario.name, [h / 2 ** k for k in range(len(results))], scenario.rates,
+                              fingerprint=fingerprint(scenario))
     for k, result in enumerate(results):
         bad = [f"case {i}" for i, c in enumerate(result.cases) if c.status != "ok"]
         if bad:
@@ -226,3 +274,27 @@ def to_json(studies: Sequence[ScenarioConvergence], *, levels: int, overrides: S
     return {"levels": levels, "overrides": list(overrides), "environment": environment(),
             "clear_factor": CLEAR_FACTOR, "converged_share": CONVERGED_SHARE,
             "scenarios": {s.scenario: s.to_dict() for s in studies}}
+
+
+def compare(studies: Sequence[ScenarioConvergence], record: dict[str, Any]) -> list[str]:
+    """Each change of verdict against a recorded study (``--compare FILE``): a metric that is no
+    longer converged or clear of numerics, or is now; a scenario the record lacks."""
+    out = []
+    scenarios = record.get("scenarios", {})
+    for s in studies:
+        old = scenarios.get(s.scenario)
+        if old is None:
+            out.append(f"NEW: {s.scenario}: not in the record")
+            continue
+        for name, m in s.metrics.items():
+            before = old["metrics"].get(name)
+            if before is None:
+                out.append(f"NEW: {s.scenario}: {name}: {m.verdict}")
+                continue
+            if before.get("clear") is not None and m.clear is not None and before["clear"] != m.clear:
+                kind = "REGRESSION" if before["clear"] else "IMPROVEMENT"
+                out.append(f"{kind}: {s.scenario}: {name}: margin {'no longer' if before['clear'] else 'now'} at "
+                           f"least {CLEAR_FACTOR:g}x its numerical error ({m.verdict})")
+            elif before.get("converged") != m.converged:
+                out.append(f"CHANGED: {s.scenario}: {name}: {before.get('verdict')} -> {m.verdict}")
+    return out

@@ -98,6 +98,9 @@ class Result:
     metrics: dict[str, float | None]
     cases: list[CaseResult]
     twin_wall_time_s: float = 0.0
+    #: per metric, its numerical error [metric unit] at this step, from the shipped ``wmrsim
+    #: converge`` study where it studied this very scenario (``wmrsim.convergence``); else None
+    numerical_error: dict[str, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -110,6 +113,7 @@ class Result:
             "wall_time_s": self.wall_time_s,
             "twin_wall_time_s": self.twin_wall_time_s,
             "metrics": self.metrics,
+            "numerical_error": self.numerical_error,
             "cases": [case.to_dict() for case in self.cases],
         }
 
@@ -502,6 +506,8 @@ def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float
     worst = {name: metric_fns.combine(name, [c.metrics.get(name) for c in cases]) for name in names}
     scenario_level = all(bound.passes(worst.get(name)) for name, bound in scenario.score.items()
                          if not metric_fns.scored_per_case(name))
+    from wmrsim.convergence import recorded_errors
+
     return Result(
         scenario=scenario.name,
         robot=scenario.robot,
@@ -513,4 +519,5 @@ def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float
         metrics=worst,
         cases=cases,
         twin_wall_time_s=sum(c.twin_wall_time_s for c in cases),
+        numerical_error=recorded_errors(scenario),
     )

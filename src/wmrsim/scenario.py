@@ -132,11 +132,12 @@ class Plant(str, Enum):
 
 
 class Integrator(str, Enum):
-    """MuJoCo's physics integrator (``mjtIntegrator``); docs/numerics.md compares them."""
+    """MuJoCo's physics integrator (``mjtIntegrator``); docs/numerics.md compares them (RK4, the
+    default, is converged at 1 ms where implicitfast carries millimetres of error)."""
 
+    rk4 = "rk4"
     implicitfast = "implicitfast"
     euler = "euler"
-    rk4 = "rk4"
 
     @property
     def mujoco(self) -> int:
@@ -198,7 +199,7 @@ class Scenario:
     disturbances: Disturbances = Disturbances()
     #: [Hz] the inner loop's rate (``inner_loop.rate``); its period is a whole number of physics steps
     inner_rate: float = INNER_RATE
-    integrator: Integrator = Integrator.implicitfast
+    integrator: Integrator = Integrator.rk4
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -233,7 +234,7 @@ class _Top(BaseModel):
     duration: float = Field(gt=0, description="simulated time per case [s]")
     timestep: float = Field(0.001, gt=0, description="physics step [s]")
     control_period: float = Field(0.01, gt=0, description="kinematic controller period [s]")
-    integrator: Integrator = Field(Integrator.implicitfast, description="MuJoCo's physics integrator")
+    integrator: Integrator = Field(Integrator.rk4, description="MuJoCo's physics integrator")
     start: Any
     task: dict[str, Any]
     controller: dict[str, Any]

@@ -19,7 +19,7 @@ WARN_RATIO = 0.5
 
 
 def raw_steps_per_second(scenario, *, steps: int = 2000, case: int = 0) -> float:
-    """Physics steps/s of bare ``mj_step`` (constant inputs) on the scenario's compiled world for
+    """Physics steps/s of bare ``mj_step`` (constant inputs, the scenario's integrator) on its compiled world for
     case ``case`` (task decorations included), ``steps`` steps after 100 warm-up steps."""
     from wmrsim.robots import ROBOTS
     from wmrsim.runner import make_task
@@ -28,7 +28,8 @@ def raw_steps_per_second(scenario, *, steps: int = 2000, case: int = 0) -> float
     task = make_task(scenario, case)
     robot = ROBOTS.get(scenario.robot)()
     world = build_world(robot, scenario.starts[min(case, len(scenario.starts) - 1)], timestep=scenario.timestep,
-                        decorate=task.decorate, initialize=task.initialize, surface=scenario.surface)
+                        decorate=task.decorate, initialize=task.initialize, surface=scenario.surface,
+                        integrator=scenario.integrator.mujoco)
     model, data = world.model, world.data
     data.ctrl[:] = 0.1 * model.actuator_ctrlrange[:, 1]
     step = mujoco.mj_step
