@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import wmrsim
+from wmrsim.scenario import Integrator
 from wmrsim import compiled
 from wmrsim.runner import ClosedLoop, simulate
 
@@ -131,7 +132,9 @@ BAD_STATE = "bad qacc" if tuple(int(p) for p in mujoco.__version__.split(".")[:2
     (_poison, f"MuJoCo found an unstable state ({BAD_STATE}) and reset it"),
 ])
 def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
-    scenario = _scenario("parking", duration=3.0)
+    # implicitfast: MuJoCo's RK4 step lets a NaN applied force pass without effect (measured on 4.1.0),
+    # so the poisoned state is the semi-implicit integrator's
+    scenario = _scenario("parking", duration=3.0, integrator=Integrator.implicitfast)
     loop, fast, diverged, _ = _run(monkeypatch, scenario, True, poke)
     assert loop._kernel is not None
     _, slow, reference, _ = _run(monkeypatch, scenario, False, poke)

@@ -21,7 +21,8 @@ LINE = {
     "name": "rates_line",
     "duration": 3.0,
     "start": [0.0, -0.3, 0.4],
-    "task": {"type": "tracking", "reference": {"type": "line", "start": [0.0, 0.0], "heading": 0.0, "speed": 0.3}},
+    "task": {"type": "tracking", "reference": {"type": "line", "start": [0.0, 0.0], "heading": 0.0,
+                                                "timing": {"type": "constant", "speed": 0.3}}},
     "controller": {"type": "kanayama"},
 }
 
@@ -86,10 +87,12 @@ def test_the_pid_integrates_over_its_own_period():
 
 
 @pytest.mark.parametrize("changes, words", [
-    ({"timestep": 0.0003}, ["inner_loop.rate", "1000 Hz", "whole number of physics steps", "3.333"]),
-    ({"timestep": 0.002}, ["inner_loop.rate", "nearest rate at or below is 500 Hz", "(the default; set inner_loop.rate)"]),
+    ({"timestep": 0.0004}, ["inner_loop.rate", "1000 Hz", "whole number of physics steps", "2.5 steps",
+                             "the nearest rates are 833.3 Hz and 1250 Hz"]),
+    ({"timestep": 0.002, "inner_loop": {"type": "computed_torque", "rate": 1000}}, ["inner_loop.rate", "shorter than the physics step", "the fastest rate is 500 Hz"]),
+    ({"timestep": 0.0004}, ["(the default; set inner_loop.rate)"]),
     ({"inner_loop": {"type": "computed_torque", "rate": 300}}, ["inner_loop.rate", "300 Hz", "3.333"]),
-    ({"inner_loop": {"type": "computed_torque", "rate": 400}}, ["control_period (0.01 s) must be a whole number of"]),
+    ({"inner_loop": {"type": "computed_torque", "rate": 1000 / 3}}, ["control_period (0.01 s) must be a whole number of"]),
     ({"inner_loop": {"type": "computed_torque", "rate": "fast"}}, ["inner_loop.rate", "expected a rate in Hz"]),
     ({"integrator": "rk45"}, ["integrator", "implicitfast", "rk4"]),
 ])
@@ -106,6 +109,7 @@ def test_impossible_rates_exit_2_with_the_numbers(changes, words, tmp_path, caps
 
 
 def test_a_rate_at_a_coarser_step_is_accepted_and_the_integrator_applied():
+    assert _at(0.002).inner_rate == 500 and _at(0.00025).inner_rate == 1000  # the default: 1 kHz, or every step
     scenario = _at(0.002, integrator="rk4", inner_loop={"type": "computed_torque", "rate": 500})
     assert (scenario.steps_per_inner, scenario.steps_per_control, scenario.inner_period) == (1, 5, 0.002)
     loop = ClosedLoop(scenario, scenario.starts[0])
@@ -127,7 +131,7 @@ def test_rk4_is_stepped_whole_on_both_paths():
     np.testing.assert_array_equal(a.x, b.x)
     fine_scenario = _at(0.000125, integrator="rk4")
     fine, _ = simulate(fine_scenario, fine_scenario.starts[0])
-    implicit_scenario = _at(0.001)
+    implicit_scenario = _at(0.001, integrator="implicitfast")
     implicit, _ = simulate(implicit_scenario, implicit_scenario.starts[0])
     n = min(len(a.t), len(fine.t[::8]))
     rk4_error = np.hypot(a.x[:n] - fine.x[::8][:n], a.y[:n] - fine.y[::8][:n]).max()
@@ -151,11 +155,16 @@ def test_richardson_recovers_a_known_order_and_error():
 
 
 def test_converge_on_the_kinematic_plant_is_round_off():
-    """The kinematic plant integrates the held commands exactly: refining the step changes nothing."""
-    scenario = _at(0.001, plant="kinematic", score={"rms_position_error": {"max": 0.01}})
+    """The kinematic plant integrates the held commands exactly: refining the step changes the final
+    error by round-off. (An RMS over the recorded samples is a quadrature, whose first-order error
+    converge reports as such.)"""
+    scenario = _at(0.001, plant="kinematic", score={"final_position_error": {"max": 1.0},
+                                                    "rms_position_error": {"max": 1.0}})
     (study,) = convergence.converge([scenario], levels=3, floors={"m": 1e-9})
-    entry = study.metrics["rms_position_error"]
+    entry = study.metrics["final_position_error"]
     assert entry.note == "round-off" and entry.error < 1e-9 and entry.converged and entry.clear
+    quadrature = study.metrics["rms_position_error"]
+    assert 0.8 < quadrature.order < 1.2 and quadrature.error > 1e-6
     assert study.clear
 
 
@@ -167,11 +176,12 @@ def test_converge_measures_the_integrators_order_on_an_open_loop_arc():
            "task": {"type": "pose", "goal": [0.0, 0.0, 0.0], "transient": 0.1},
            "controller": {"type": "open_loop", "segments": [{"kind": "arc", "duration": 2.0, "radius": 0.5, "angle": 1.2}]},
            "score": {"final_position_error": {"max": 10.0}}}
-    scenario = wmrsim.load_scenario(arc)
-    (study,) = convergence.converge([scenario], levels=3, floors={"m": 1e-9})
+    scenario = wmrsim.load_scenario(arc, overrides=["integrator=implicitfast"])
+    (study,) = convergence.converge([scenario], levels=3, floors={"m": 1e-9}, overrides=["integrator=implicitfast"])
     entry = study.metrics["final_position_error"]
     assert 0.7 < entry.order < 1.4
-    truth_scenario = wmrsim.load_scenario(arc, overrides=["timestep=0.000015625"])
+    truth_scenario = wmrsim.load_scenario(arc, overrides=["timestep=0.000015625", "integrator=implicitfast",
+                                                          "inner_loop.rate=1000"])
     truth = wmrsim.run(truth_scenario).metrics["final_position_error"]
     actual = abs(entry.values[0] - truth)
     assert actual / 2 < entry.error < actual * 2

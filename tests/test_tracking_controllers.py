@@ -228,9 +228,9 @@ def test_circle_offset_is_the_contact_solvers_side_slip() -> None:
 
     Kanayama's law then settles where e1 = omega_r e2 / k1, k2 e2 = -k3 sin e3 and
     v_r sin e3 = v_s + omega_r e1, i.e. e2 (1 + k3 omega_r^2 / (k1 k2 v_r)) = -(k3 / k2) v_s / v_r,
-    with v_s the sideways velocity of P along the recorded path. (That is qvel's, less v omega dt / 2:
-    MuJoCo's semi-implicit step moves the pose with the end-of-step velocity.) The kinematic plant
-    has no slip and no offset.
+    with v_s the sideways velocity of P along the recorded path: qvel's under RK4 (the default); a
+    semi-implicit step (implicitfast) would move the pose with the end-of-step velocity and add
+    v omega dt / 2. The kinematic plant has no slip and no offset.
     """
     scenario, traj, task = _bundled("circle_tracking")
     p = scenario.controller.params
@@ -247,7 +247,7 @@ def test_circle_offset_is_the_contact_solvers_side_slip() -> None:
 
     lateral = -np.sin(traj.theta) * np.gradient(traj.x, traj.t) + np.cos(traj.theta) * np.gradient(traj.y, traj.t)
     v_s = float(np.mean(lateral[late]))
-    assert v_s == pytest.approx(qvel_slip + v_r * omega_r * traj.dt / 2.0, rel=0.03)
+    assert v_s == pytest.approx(qvel_slip, rel=0.03)
     e2 = float(np.mean(_pose_errors(traj, task)[late, 1]))
     predicted = -(p.k3 / p.k2) * v_s / v_r / (1.0 + p.k3 * omega_r**2 / (p.k1 * p.k2 * v_r))
     assert predicted > 1e-4  # outside the circle (e2 > 0: the reference is to the robot's left)

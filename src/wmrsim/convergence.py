@@ -196,24 +196,30 @@ def study(scenario: Scenario, results: Sequence[Any], *, floors: dict[str, float
     return out
 
 
-def refine(scenario: Scenario, levels: int, overrides: Sequence[str] = ()) -> list[Scenario]:
-    """The scenario at h, h/2, ..., h/2^(levels-1): only ``timestep`` changes (rates stay)."""
+def refine(scenario: Scenario, levels: int, overrides: Sequence[str] = (),
+           per_level: Callable[[Scenario, int], list[str]] | None = None) -> list[Scenario]:
+    """The scenario at h, h/2, ..., h/2^(levels-1): only ``timestep`` changes (rates stay).
+    ``per_level(scenario, k)``: more overrides for level k >= 1 (a study of another design)."""
     if levels < 2:
         raise ValueError(f"--levels: got {levels}: at least 2 levels are needed (3 to measure an order)")
     source = scenario.source if not scenario.source.startswith("<") else copy.deepcopy(scenario.raw)
     out = [scenario]
     for k in range(1, levels):
-        out.append(load_scenario(source, overrides=[*overrides, f"timestep={scenario.timestep / 2 ** k!r}"]))
+        # the rate pinned: a default one would follow a step longer than its period
+        pinned = [f"timestep={scenario.timestep / 2 ** k!r}", f"inner_loop.rate={scenario.inner_rate!r}"]
+        extra = per_level(scenario, k) if per_level is not None else []
+        out.append(load_scenario(source, overrides=[*overrides, *pinned, *extra]))
     return out
 
 
 def converge(scenarios: Sequence[Scenario], *, levels: int = 3, overrides: Sequence[str] = (), workers: int = 1,
-             floors: dict[str, float] | None = None,
-             progress: Callable[[int, int], None] | None = None) -> list[ScenarioConvergence]:
-    """Run every scenario at ``levels`` steps (all cases, on ``workers`` processes) and study each."""
+             floors: dict[str, float] | None = None, progress: Callable[[int, int], None] | None = None,
+             per_level: Callable[[Scenario, int], list[str]] | None = None) -> list[ScenarioConvergence]:
+    """Run every scenario at ``levels`` steps (all cases, on ``workers`` processes) and study each
+    (``per_level``: see :func:`refine`)."""
     from wmrsim.bench import run_cases
 
-    ladders = {s.name: refine(s, levels, overrides) for s in scenarios}
+    ladders = {s.name: refine(s, levels, overrides, per_level) for s in scenarios}
     tagged = {}
     jobs = []
     for name, ladder in ladders.items():

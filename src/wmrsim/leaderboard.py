@@ -34,6 +34,7 @@ HTML page are rendered from it without rerunning anything. Wall times depend on 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import html
 import json
@@ -73,6 +74,8 @@ RUN_COMMAND = "wmrsim leaderboard --workers 2 --output benchmarks/leaderboard.js
 README_COMMAND = ("wmrsim leaderboard --markdown --leaderboard benchmarks/leaderboard.json "
                   "--baseline benchmarks/baseline.json --readme README.md")
 PLANTS = ("kinematic", "mujoco")
+#: each MuJoCo entry also runs at half the step, for the numerical error of its main metric
+REFINED = "mujoco_half_step"
 #: scenario keys that do not change the job (a row's scenarios may differ in these)
 _NOT_THE_JOB = ("name", "description", "tags", "controller", "score", "force")
 
@@ -410,9 +413,12 @@ def run(
     jobs, where = [], []
     for r, row in enumerate(rows):
         for e, entry in enumerate(row.entries):
-            for plant in PLANTS:
+            for plant in (*PLANTS, REFINED):
+                run_at = entry.runs["mujoco"] if plant == REFINED else entry.runs[plant]
+                if plant == REFINED:  # the same entry at half the physics step: its numerical error
+                    run_at = dataclasses.replace(run_at, timestep=run_at.timestep / 2)
                 for i in entry.cases:
-                    jobs.append((entry.runs[plant], i))
+                    jobs.append((run_at, i))
                     where.append((r, e, plant))
     began = time.perf_counter()
     results = _execute(jobs, workers=workers, backend=backend, address=address)
@@ -427,6 +433,8 @@ def run(
         for e, entry in enumerate(row.entries):
             item = {**entry.key(), "task": entry.task, "robot": entry.robot}
             item.update({plant: _summary(row.main_metric, collected[(r, e, plant)]) for plant in PLANTS})
+            refined = _summary(row.main_metric, collected[(r, e, REFINED)])
+            item["mujoco"]["main_error"] = numerical_error(item["mujoco"]["main"], refined["main"])
             entries.append(item)
         out_rows.append({"name": row.name, "description": row.description, "declared": row.declared,
                          "scenarios": list(row.scenarios), "main_metric": row.main_metric, "unit": metric.unit,
@@ -439,6 +447,14 @@ def run(
     from wmrsim.recorded import json_safe
 
     return json_safe(data)
+
+
+def numerical_error(value: float | None, refined: float | None) -> float | None:
+    """The numerical error of a main metric [its unit] from its value at h and at h/2, bounded as
+    first order (Richardson with p = 1: 2 |v(h) - v(h/2)|; a higher order gives less); None without both."""
+    if value is None or refined is None:
+        return None
+    return 2.0 * abs(value - refined)
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:
@@ -532,17 +548,22 @@ def _best(row: dict[str, Any], plant: str) -> dict[str, Any] | None:
 
 def ranks(row: dict[str, Any], ranked: list[int], plant: str = "mujoco") -> list[str]:
     """Competition ranks of the entries in the order ``ranked`` ("1", "2", ...), a tie marked "=": an entry
-    whose main value lies within the unit's resolution (``RESOLUTION``: 0.1 mm for a length) of the
-    entry ranked before it shares that entry's rank; an entry with no value (diverged, never) ranks last."""
+    whose main value lies within the unit's resolution (``RESOLUTION``: 0.1 mm for a length), or within
+    the numerical error of either value (``main_error``, MuJoCo), of the entry ranked before it shares
+    that entry's rank; an entry with no value (diverged, never) ranks last."""
     resolution = RESOLUTION.get(row.get("unit", ""), FLOOR)
     out: list[str] = []
     previous: float | None = None
+    previous_error = 0.0
     for n, i in enumerate(ranked):
-        value = row["entries"][i][plant]["main"]
-        value = None if value is None or row["entries"][i][plant]["status"] != "ok" else _floor(row, value)
-        tied = value is not None and previous is not None and abs(value - previous) < resolution
+        entry = row["entries"][i][plant]
+        value = entry["main"]
+        value = None if value is None or entry["status"] != "ok" else _floor(row, value)
+        error = entry.get("main_error") or 0.0
+        tied = value is not None and previous is not None and abs(value - previous) < max(resolution, error,
+                                                                                          previous_error)
         out.append("=" + out[-1].lstrip("=") if tied else str(n + 1))
-        previous = value
+        previous, previous_error = value, error
     return out
 
 
@@ -648,9 +669,15 @@ def _num(value: Any, unit: str = "") -> str:
 
 
 def _cell(plant: dict[str, Any], unit: str) -> str:
+    """The main value; with its numerical error (``main_error``) where that is over 1% of it."""
     if plant["status"] != "ok":
         return plant["status"]
-    return _num(plant["main"], unit) if plant["main"] is not None else "never"
+    if plant["main"] is None:
+        return "never"
+    error = plant.get("main_error")
+    if error and error > 0.01 * abs(plant["main"]):
+        return f"{_num(plant['main'], unit)} ± {error:.1g}"
+    return _num(plant["main"], unit)
 
 
 def _verdict(plant: dict[str, Any]) -> str:

@@ -145,7 +145,8 @@ class Integrator(str, Enum):
         return int(getattr(mujoco.mjtIntegrator, f"mjINT_{self.name.upper()}"))
 
 
-#: [Hz] the inner loop's default rate (``inner_loop.rate``)
+#: [Hz] the inner loop's default rate (``inner_loop.rate``); a physics step longer than its period
+#: makes the default the physics rate (the inner loop at every step)
 INNER_RATE = 1000.0
 
 
@@ -504,9 +505,13 @@ def _rate_problem(rate: Any, timestep: float, control_period: float) -> str | No
         return f"got {_describe(rate)}: expected a rate in Hz, a number > 0"
     steps = 1.0 / (rate * timestep)
     if not _whole(steps):
-        below = 1.0 / (max(1, math.floor(steps)) * timestep)
+        slower = 1.0 / (math.ceil(steps) * timestep)
+        if steps < 1.0:
+            return (f"got {rate:g} Hz: its period {1.0 / rate:g} s is shorter than the physics step (timestep "
+                    f"{timestep:g} s); the fastest rate is {slower:.4g} Hz, or refine timestep")
+        faster = 1.0 / (math.floor(steps) * timestep)
         return (f"got {rate:g} Hz: its period {1.0 / rate:g} s must be a whole number of physics steps "
-                f"(timestep {timestep:g} s, {steps:.4g} steps); the nearest rate at or below is {below:g} Hz")
+                f"(timestep {timestep:g} s, {steps:.4g} steps); the nearest rates are {slower:.4g} Hz and {faster:.4g} Hz")
     if not _whole(control_period * rate):
         return (f"got {rate:g} Hz: control_period ({control_period:g} s) must be a whole number of inner-loop "
                 f"periods ({1.0 / rate:g} s)")
@@ -537,13 +542,15 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
     if top.duration < top.control_period:
         problems.append(("duration", f"got {top.duration}: must be at least one control_period ({top.control_period} s)"))
     inner_section = dict(top.inner_loop) if isinstance(top.inner_loop, dict) else top.inner_loop
-    inner_rate = INNER_RATE
+    if isinstance(inner_section, dict) and "type" not in inner_section:  # e.g. --set inner_loop.rate=500 alone
+        inner_section["type"] = "computed_torque"
+    # the default: 1000 Hz, or every physics step where the step is longer than 1 ms
+    inner_rate = min(INNER_RATE, 1.0 / top.timestep)
     if isinstance(inner_section, dict) and "rate" in inner_section:
         inner_rate = inner_section.pop("rate")
         problem = _rate_problem(inner_rate, top.timestep, top.control_period)
         if problem:
             problems.append(("inner_loop.rate", problem))
-            inner_rate = INNER_RATE
     elif not any(key == "control_period" for key, _ in problems):
         problem = _rate_problem(inner_rate, top.timestep, top.control_period)
         if problem:
