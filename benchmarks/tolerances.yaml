@@ -110,24 +110,35 @@ floors:
   "-": 1.0e-4        # one step of a 10 s run at 1 ms (a fraction)
 cross_version:
   # every metric: 1e-3 relative, as within one environment. Measured (benchmarks/cross_version.json,
-  # NOISE.md): MuJoCo 4.0.1 -> 4.1.0 moved every value above its floor outside the goalkeeper by 1.2e-9
-  # relative at most (goalkeeper_shots by 2.5e-7), so the band is far above the measured change and a
-  # 1.5x worse value still fails
+  # NOISE.md; RK4 at 1 ms): MuJoCo 4.0.1 -> 4.1.0 moved every value above its floor outside the goalkeeper
+  # by 7.4e-6 relative at most (open_loop_exercise's 1.06e-6 rad final heading; the rest by 1.3e-8), so
+  # the band is far above the measured change and a 1.5x worse value still fails
   rel: 1.0e-3
   # Chaotic metrics (benchmarks/chaos.json, `python scripts/bench_chaos.py`): a 1e-9 m or 1e-9 rad
   # change of the start moves them by more than 1e-6 relative, through the ball's contacts. Each is
   # compared across environments within 4x its measured relative spread (rounded up), or, where that
   # band would reach 0.5 (a 1.5x change could not be told from chaos), on pass/fail only.
   chaotic:
+    # measured with RK4 at 1 ms (docs/numerics.md): each band is the larger of 4x the measured spread and
+    # the measured 4.0.1 -> 4.1.0 change (benchmarks/cross_version.json), rounded up
     goalkeeper_noisy_bearings:
-      alpha_error_rms: {rel: 5.0e-3}            # spread 1.1e-3
-      effort: {rel: 1.0e-3}                     # spread 3.7e-5 (the default band covers it)
-      energy: {rel: 2.0e-2}                     # spread 2.6e-3
-      kinematic_deviation: {compare: outcome}   # spread 0.5
-      max_lateral_slip: {rel: 8.0e-3}           # spread 2.0e-3
-      path_length: {rel: 1.0e-3}                # spread 1.6e-4
-      radial_error_rms: {rel: 3.0e-3}           # spread 7.5e-4
-      rms_omega_tracking_error: {rel: 4.0e-2}   # spread 9.7e-3
-      rms_v_tracking_error: {rel: 7.0e-3}       # spread 1.6e-3
+      alpha_error_rms: {rel: 2.0e-2}            # spread 2.5e-3, release change 9.0e-4
+      effort: {rel: 1.0e-3}                     # spread 8.8e-6, release change 3.0e-4 (the default band covers it)
+      energy: {rel: 2.0e-2}                     # spread 4.1e-3, release change 5.4e-4
+      kinematic_deviation: {compare: outcome}   # spread 0.37
+      max_lateral_slip: {rel: 2.0e-2}           # spread 9.5e-4, release change 1.4e-2
+      path_length: {rel: 2.0e-2}                # spread 2.5e-3, release change 1.9e-3
+      radial_error_rms: {rel: 2.0e-2}           # spread 3.4e-3, release change 3.2e-3
+      rms_omega_tracking_error: {rel: 4.0e-2}   # spread 7.9e-3, release change 3.4e-2
+      rms_v_tracking_error: {rel: 7.0e-2}       # spread 1.6e-2, release change 1.4e-2
+      saturation_fraction: {rel: 2.0e-2}        # spread below 1e-6 (not chaotic to a 1e-9 start), release change 5.3e-3
     goalkeeper_shots:
-      kinematic_deviation: {compare: outcome}   # spread 0.87
+      alpha_error_rms: {rel: 3.0e-2}            # spread 6.2e-3
+      effort: {rel: 1.0e-2}                     # spread 2.4e-3
+      energy: {rel: 2.0e-2}                     # spread 4.0e-3
+      kinematic_deviation: {compare: outcome}   # spread 0.7, release change 2.2
+      path_length: {rel: 5.0e-3}                # spread 1.1e-3
+      radial_error_rms: {rel: 3.0e-2}           # spread 5.0e-3
+      rms_omega_tracking_error: {rel: 1.0e-2}   # spread 2.5e-3
+      rms_v_tracking_error: {rel: 2.0e-2}       # spread 3.4e-3
+      saturation_fraction: {rel: 2.0e-2}        # spread 3.8e-3

@@ -256,3 +256,31 @@ def test_entries_within_the_resolution_are_marked_as_ties() -> None:
     row["unit"] = "s"  # 0.01 s resolution: 1 ms apart is a tie, 1 s apart is not
     row["entries"] = [entry(4.0), entry(4.001), entry(5.0)]
     assert lb.ranks(row, [0, 1, 2]) == ["1", "=1", "3"]
+
+
+def test_entries_within_their_numerical_error_are_ties() -> None:
+    """2.0 and 2.3 mm are 0.3 mm apart, beyond the 0.1 mm resolution: ranked apart, unless either
+    value's numerical error (from the entry's run at half the step) exceeds the gap."""
+    def entry(value, error=None):  # noqa: ANN001, ANN202
+        return {"mujoco": {"main": value, "status": "ok", "main_error": error}}
+
+    row = {"unit": "m", "entries": [entry(2.0e-3), entry(2.3e-3)]}
+    assert lb.ranks(row, [0, 1]) == ["1", "2"]
+    row["entries"][1]["mujoco"]["main_error"] = 4e-4
+    assert lb.ranks(row, [0, 1]) == ["1", "=1"]
+    row["entries"][0]["mujoco"]["main_error"], row["entries"][1]["mujoco"]["main_error"] = 4e-4, None
+    assert lb.ranks(row, [0, 1]) == ["1", "=1"]
+    assert lb.numerical_error(2.0e-3, 2.1e-3) == pytest.approx(2e-4) and lb.numerical_error(None, 1.0) is None
+    assert lb._cell({"status": "ok", "main": 2.0e-3, "main_error": 4e-4}, "m") == "0.002 m ± 0.0004"
+    assert lb._cell({"status": "ok", "main": 2.0e-3, "main_error": 1e-8}, "m") == "0.002 m"
+
+
+def test_each_mujoco_entry_carries_the_error_of_its_main_metric(small: dict) -> None:
+    """The entry's main metric at half the step, through lb.numerical_error."""
+    (parking,) = [r for r in small["rows"] if r["name"] == "parking"]
+    entry = next(e for e in parking["entries"] if e["controller"] == "go_to_point")
+    scenario = wmrsim.load_scenario("parking", overrides=[*FAST, "task.transient=0.5", "controller={type: go_to_point}",
+                                                          "timestep=0.001", "inner_loop.rate=500"])
+    half = run_case(scenario, scenario.starts[0]).metrics["final_position_error"]
+    assert entry["mujoco"]["main_error"] == lb.numerical_error(entry["mujoco"]["main"], half)
+    assert "main_error" not in entry["kinematic"]

@@ -33,6 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from wmrsim.io import atomic_write_text
 from wmrsim.metrics import METRICS
+from wmrsim.resources import scenario_dir
 from wmrsim.runner import CaseResult, aggregate, run_case
 from wmrsim.scenario import Scenario, bundled_scenarios, load_scenario, load_yaml
 from wmrsim.scenario import pydantic_problems  # the same error wording as scenario files
@@ -640,7 +641,7 @@ def bench(
 def numerics_findings(scenario: Scenario, entry: dict[str, Any], *, overridden: bool = False,
                       record: Path | None = None) -> list[Finding]:
     """The scenario's clocks against the baseline's (a regression, or ``changed`` under ``--set``), and
-    its ``wmrsim converge`` study (benchmarks/convergence.json): a study of another version of the
+    its ``wmrsim converge`` study (benchmarks/convergence.json): a study of another version of a bundled
     scenario no longer says how much of its scores is numerics (a regression)."""
     from wmrsim import convergence
 
@@ -651,7 +652,8 @@ def numerics_findings(scenario: Scenario, entry: dict[str, Any], *, overridden: 
                            scenario.rates, "the physics step, the inner loop's rate, the control period or the "
                            "integrator changed" + ("" if overridden else "; run --update-baseline")))
     study = convergence.recorded_study(scenario.name, record)
-    if not overridden and study is not None and study.get("fingerprint") != convergence.fingerprint(scenario):
+    bundled = not scenario.source.startswith("<") and Path(scenario.source).resolve().parent == scenario_dir().resolve()
+    if bundled and not overridden and study is not None and study.get("fingerprint") != convergence.fingerprint(scenario):
         out.append(Finding("regression", scenario.name, None, "convergence", study.get("fingerprint"),
                            convergence.fingerprint(scenario), "the scenario changed since its convergence study; "
                            f"run {convergence.UPDATE_COMMAND}"))

@@ -148,6 +148,10 @@ def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
         f"{result['scenario']}: robot {result['robot']}, plant {result['plant']}, controller {result['controller']}, "
         f"{len(result['cases'])} case(s), {result['sim_steps']} {steps} in {timing}",
     ]
+    errors = result.get("numerical_error")
+    if errors:  # from the shipped study of this very scenario (docs/numerics.md)
+        lines.append("numerical error at this step (wmrsim converge): "
+                     + ", ".join(f"{m} ±{errors[m]:.2g} {_unit(m)}".rstrip() for m in errors))
     for i, case in enumerate(result["cases"]):
         failures = "; ".join(_failure(m, case["metrics"].get(m), score.get(m)) for m in case["failed"])
         if case["status"] != "ok":
