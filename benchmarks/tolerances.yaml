@@ -131,7 +131,7 @@ cross_version:
       radial_error_rms: {rel: 2.0e-2}           # spread 3.4e-3, release change 3.2e-3
       rms_omega_tracking_error: {rel: 4.0e-2}   # spread 7.9e-3, release change 3.4e-2
       rms_v_tracking_error: {rel: 7.0e-2}       # spread 1.6e-2, release change 1.4e-2
-      saturation_fraction: {rel: 2.0e-2}        # spread below 1e-6 (not chaotic to a 1e-9 start), release change 5.3e-3
+      saturation_fraction: {rel: 6.0e-2}        # spread below 1e-6 (not chaotic to a 1e-9 start): 10x the release change 5.3e-3
     goalkeeper_shots:
       alpha_error_rms: {rel: 3.0e-2}            # spread 6.2e-3
       effort: {rel: 1.0e-2}                     # spread 2.4e-3

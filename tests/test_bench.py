@@ -193,8 +193,21 @@ def _entries() -> list[tuple[str, int, str, object]]:
 
 
 NOISE = json.loads((REPO / "benchmarks" / "noise.json").read_text())
-#: (scenario, case, metric) whose value the noise measurement saw move by 0.1 % or more: round-off
-ROUND_OFF = {(e["scenario"], e["case"], e["metric"]) for e in NOISE["entries"] if e["max_rel"] >= 1e-3}
+_CHAOS = json.loads((REPO / "benchmarks" / "chaos.json").read_text())
+_RELEASE = json.loads((REPO / "benchmarks" / "cross_version.json").read_text())
+#: (scenario, case, metric) whose value a measurement saw move by 0.1 % or more: round-off. The
+#: measurements: the noise of reruns and workers (noise.json), another MuJoCo release
+#: (cross_version.json), and a 1e-9 perturbation of the start (chaos.json, which keeps each
+#: (scenario, metric)'s worst case: every case of the pair counts, where its value lies under the
+#: floor, see _worse_step). Within one environment RK4 reruns are bit-identical, so the sub-floor
+#: values (1e-16..1e-10 of a parked robot's omega error, a turn in place's slip) show only there.
+ROUND_OFF = ({(e["scenario"], e["case"], e["metric"]) for e in NOISE["entries"] if e["max_rel"] >= 1e-3}
+             | {(b["scenario"], b["case"], b["metric"]) for b in _RELEASE["beyond"] if b["rel"] >= 1e-3})
+ROUND_OFF_PAIRS = {(e["scenario"], e["metric"]) for e in _CHAOS["entries"] if e["max_rel"] >= 1e-3}
+
+
+def _round_off(scenario: str, case: int, metric: str) -> bool:
+    return (scenario, case, metric) in ROUND_OFF or (scenario, metric) in ROUND_OFF_PAIRS
 
 
 def _worse_step(scenario: str, metric: str, value: float, case: int) -> float:
@@ -204,8 +217,10 @@ def _worse_step(scenario: str, metric: str, value: float, case: int) -> float:
     twice the floor instead: 1.5 x 1e-13 m is still round-off."""
     tol = INSTALLED_TOLERANCES.get(scenario, metric)
     below = abs(value) < tol.abs
-    if below and ((scenario, case, metric) in ROUND_OFF
-                  or INSTALLED_TOLERANCES.basis(scenario, metric) in ("resolution", "quantum")):
+    # a value measured to be round-off counts as under its floor up to 10x above it (1.4e-12 m of a turn
+    # in place's deviation against a 1e-12 m floor moves by 80 % under a 1e-9 perturbation)
+    if (_round_off(scenario, case, metric) and abs(value) < 10 * tol.abs) or (
+            below and INSTALLED_TOLERANCES.basis(scenario, metric) in ("resolution", "quantum")):
         return max(0.5 * abs(value), 2.0 * tol.abs)
     return 0.5 * abs(value)
 
@@ -299,14 +314,12 @@ def test_round_off_floors_sit_below_every_physical_value() -> None:
     to round-off may lie above a baseline value only where that value is round-off itself: the noise
     measurement saw it move by 0.1 % or more. (A floor that is a stated physical resolution or the
     metric's quantum is explained in tolerances.yaml and bounded by the 1.5x property above.)"""
-    measured = {(e["scenario"], e["case"], e["metric"]): e for e in NOISE["entries"]}
-    below = []  # today: omega and slip of parking's straight drives (cases 0 and 4)
+    below = []  # today: omega and slip of parking's straight drives (cases 0 and 4), turns in place
     for scenario, case, metric, value in _entries():
         if value is None or INSTALLED_TOLERANCES.basis(scenario, metric) != "round-off":
             continue
         if abs(value) < INSTALLED_TOLERANCES.get(scenario, metric).abs:
-            e = measured.get((scenario, case, metric))
-            assert e is not None and e["max_rel"] >= 1e-3, (
+            assert _round_off(scenario, case, metric), (
                 f"{scenario} case {case} {metric}: baseline {value!r} is under its round-off floor "
                 f"{INSTALLED_TOLERANCES.get(scenario, metric).abs:g} but was not measured to be round-off "
                 "(lower the floor, or measure the noise again: python scripts/bench_noise.py)")
@@ -548,10 +561,10 @@ def test_the_measured_release_change_passes_and_is_reported_apart(monkeypatch: p
     assert f"changed with {change}" in out and "REGRESSION" not in out and "IMPROVEMENT" not in out
     assert f"cross-version comparison: {change}" in out
     # a chaotic metric is named as such; a sub-micron one as within the band
-    assert "CHANGED: goalkeeper_shots case 0: kinematic_deviation" in out and "chaotic" in out
+    assert "CHANGED: goalkeeper_shots case 3: kinematic_deviation" in out and "chaotic" in out
     # --strict keeps the exact comparison: the same replay regresses
     assert main(["bench", "--baseline", str(baseline), "--workers", "1", "--strict"]) == 1
-    assert "REGRESSION: goalkeeper_shots case 0: kinematic_deviation" in capsys.readouterr().out
+    assert "REGRESSION: goalkeeper_shots case 5: kinematic_deviation" in capsys.readouterr().out  # 4.0.1 gives 3.5 % more
 
 
 def _across_worsened(scenario: str, case: int, metric: str, value, side: int = 1):  # noqa: ANN001, ANN202

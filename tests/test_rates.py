@@ -53,9 +53,10 @@ def test_refining_the_step_keeps_the_commands_and_their_instants(plant):
     path = np.hypot(coarse.x[:both] - fine.x[::4][:both], coarse.y[:both] - fine.y[::4][:both])
     if plant == "kinematic":
         assert command.max() < 1e-9 and path.max() < 1e-9
-    else:  # measured: 0.17 mm of path and 1.5 mm/s of command between 1 ms and 0.25 ms (implicitfast)
-        assert 1e-6 < path.max() < 1e-3
-        assert command.max() < 5e-3
+    else:  # measured (RK4): 5.2 um of path and 8e-8 of command between 1 ms and 0.25 ms over 3 s;
+        # implicitfast: 0.18 mm and 3e-4 (tests/test_rates.py::test_rk4_is_stepped_whole_on_both_paths)
+        assert 1e-7 < path.max() < 2e-5
+        assert command.max() < 1e-6
 
 
 def test_the_controllers_run_at_their_own_rate_not_the_steps():
