@@ -89,11 +89,12 @@ def test_the_pid_integrates_over_its_own_period():
 
 @pytest.mark.parametrize("changes, words", [
     ({"timestep": 0.0004}, ["inner_loop.rate", "1000 Hz", "whole number of physics steps", "2.5 steps",
-                             "the nearest rates are 833.3 Hz and 1250 Hz"]),
-    ({"timestep": 0.002, "inner_loop": {"type": "computed_torque", "rate": 1000}}, ["inner_loop.rate", "shorter than the physics step", "the fastest rate is 500 Hz"]),
+                             "the nearest admissible rates are 2500 Hz and 500 Hz"]),
+    ({"timestep": 0.002, "inner_loop": {"type": "computed_torque", "rate": 1000}}, ["inner_loop.rate", "shorter than the physics step", "the nearest admissible rates are 500 Hz"]),
     ({"timestep": 0.0004}, ["(the default; set inner_loop.rate)"]),
     ({"inner_loop": {"type": "computed_torque", "rate": 300}}, ["inner_loop.rate", "300 Hz", "3.333"]),
-    ({"inner_loop": {"type": "computed_torque", "rate": 1000 / 3}}, ["control_period (0.01 s) must be a whole number of"]),
+    ({"inner_loop": {"type": "computed_torque", "rate": 1000 / 3}}, ["control_period (0.01 s) must be a whole number of",
+                                                                     "the nearest admissible rates are 500 Hz and 200 Hz"]),
     ({"inner_loop": {"type": "computed_torque", "rate": "fast"}}, ["inner_loop.rate", "expected a rate in Hz"]),
     ({"integrator": "rk45"}, ["integrator", "implicitfast", "rk4"]),
 ])

@@ -669,13 +669,14 @@ def _num(value: Any, unit: str = "") -> str:
 
 
 def _cell(plant: dict[str, Any], unit: str) -> str:
-    """The main value; with its numerical error (``main_error``) where that is over 1% of it."""
+    """The main value; with its numerical error (``main_error``) where that is over 1% of it, or of the
+    unit's resolution for a value below it (a parked robot's 1e-13 m carries no error worth a digit)."""
     if plant["status"] != "ok":
         return plant["status"]
     if plant["main"] is None:
         return "never"
     error = plant.get("main_error")
-    if error and error > 0.01 * abs(plant["main"]):
+    if error and error > 0.01 * max(abs(plant["main"]), RESOLUTION.get(unit, FLOOR)):
         return f"{_num(plant['main'], unit)} ± {error:.1g}"
     return _num(plant["main"], unit)
 

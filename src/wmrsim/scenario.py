@@ -500,22 +500,28 @@ def _whole(ratio: float) -> bool:
 
 def _rate_problem(rate: Any, timestep: float, control_period: float) -> str | None:
     """Why ``rate`` [Hz] cannot be the inner loop's (its period a whole number of physics steps,
-    the control period a whole number of its periods); None if it can."""
+    the control period a whole number of its periods); None if it can. The message names the
+    admissible rates nearest to it."""
     if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:
         return f"got {_describe(rate)}: expected a rate in Hz, a number > 0"
     steps = 1.0 / (rate * timestep)
-    if not _whole(steps):
-        slower = 1.0 / (math.ceil(steps) * timestep)
-        if steps < 1.0:
-            return (f"got {rate:g} Hz: its period {1.0 / rate:g} s is shorter than the physics step (timestep "
-                    f"{timestep:g} s); the fastest rate is {slower:.4g} Hz, or refine timestep")
-        faster = 1.0 / (math.floor(steps) * timestep)
+    whole_steps, whole_control = _whole(steps), _whole(control_period * rate)
+    if whole_steps and whole_control:
+        return None
+    per_control = control_period / timestep
+    divisors = [d for d in range(1, round(per_control) + 1) if round(per_control) % d == 0] if _whole(per_control) else []
+    slower = [d for d in divisors if d > steps]
+    faster = [d for d in divisors if d < steps]
+    near = [f"{1.0 / (d * timestep):.4g} Hz" for d in (faster[-1:] + slower[:1])]
+    hint = f"; the nearest admissible rates are {' and '.join(near)}" if near else ""
+    if steps < 1.0:
+        return (f"got {rate:g} Hz: its period {1.0 / rate:g} s is shorter than the physics step (timestep "
+                f"{timestep:g} s){hint}, or refine timestep")
+    if not whole_steps:
         return (f"got {rate:g} Hz: its period {1.0 / rate:g} s must be a whole number of physics steps "
-                f"(timestep {timestep:g} s, {steps:.4g} steps); the nearest rates are {slower:.4g} Hz and {faster:.4g} Hz")
-    if not _whole(control_period * rate):
-        return (f"got {rate:g} Hz: control_period ({control_period:g} s) must be a whole number of inner-loop "
-                f"periods ({1.0 / rate:g} s)")
-    return None
+                f"(timestep {timestep:g} s, {steps:.4g} steps){hint}")
+    return (f"got {rate:g} Hz: control_period ({control_period:g} s) must be a whole number of inner-loop "
+            f"periods ({1.0 / rate:g} s){hint}")
 
 
 def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_world: bool = True) -> Scenario:
