@@ -4,9 +4,6 @@ measures the numerical error of a score where the answer is known."""
 
 from __future__ import annotations
 
-import math
-import os
-
 import mujoco
 import numpy as np
 import pytest
@@ -15,7 +12,6 @@ import wmrsim
 from wmrsim import convergence
 from wmrsim.cli import main
 from wmrsim.runner import ClosedLoop, simulate
-from wmrsim.scenario import Plant
 
 LINE = {
     "name": "rates_line",
@@ -59,19 +55,21 @@ def test_refining_the_step_keeps_the_commands_and_their_instants(plant):
         assert command.max() < 1e-6
 
 
-def test_the_controllers_run_at_their_own_rate_not_the_steps():
+def _on_python_path(scenario, monkeypatch):
+    """The case on the Python path (the compiled kernel off)."""
+    with monkeypatch.context() as patch:
+        patch.setenv("WMRSIM_JIT", "0")
+        return simulate(scenario, scenario.starts[0])[0]
+
+
+def test_the_controllers_run_at_their_own_rate_not_the_steps(monkeypatch):
     """inner_loop.rate 200 at a 1 ms step: the command changes only every 5 steps; the kernel and
     the Python path record the same trajectory."""
     scenario = _at(0.001, inner_loop={"type": "computed_torque", "rate": 200})
     traj, _ = simulate(scenario, scenario.starts[0])
     changes = np.flatnonzero(np.diff(traj.inputs[:, 0]) != 0.0) + 1
     assert len(changes) > 100 and np.all(changes % 5 == 0)
-    saved = os.environ.get("WMRSIM_JIT")
-    os.environ["WMRSIM_JIT"] = "0"
-    try:
-        python, _ = simulate(scenario, scenario.starts[0])
-    finally:
-        os.environ.pop("WMRSIM_JIT") if saved is None else os.environ.__setitem__("WMRSIM_JIT", saved)
+    python = _on_python_path(scenario, monkeypatch)
     np.testing.assert_array_equal(python.x, traj.x)
     np.testing.assert_array_equal(python.inputs, traj.inputs)
 
@@ -119,17 +117,12 @@ def test_a_rate_at_a_coarser_step_is_accepted_and_the_integrator_applied():
     assert loop.model.opt.timestep == 0.002
 
 
-def test_rk4_is_stepped_whole_on_both_paths():
+def test_rk4_is_stepped_whole_on_both_paths(monkeypatch):
     """RK4 (mj_step2 alone would integrate with Euler): the kernel and the Python path agree bit
     for bit, and RK4 lands closer than implicitfast to the refined answer."""
     rk4 = _at(0.001, integrator="rk4")
     a, _ = simulate(rk4, rk4.starts[0])
-    saved = os.environ.get("WMRSIM_JIT")
-    os.environ["WMRSIM_JIT"] = "0"
-    try:
-        b, _ = simulate(rk4, rk4.starts[0])
-    finally:
-        os.environ.pop("WMRSIM_JIT") if saved is None else os.environ.__setitem__("WMRSIM_JIT", saved)
+    b = _on_python_path(rk4, monkeypatch)
     np.testing.assert_array_equal(a.x, b.x)
     fine_scenario = _at(0.000125, integrator="rk4")
     fine, _ = simulate(fine_scenario, fine_scenario.starts[0])

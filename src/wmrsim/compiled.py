@@ -445,99 +445,86 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             if status != OK:
                 return status, i, -1
         px, py, theta, v, omega, lateral = out[0], out[1], out[2], out[3], out[4], out[5]
-        if j % inner_every != 0:  # ---- MuJoCoPlant.hold: the inputs held between inner-loop updates
-            _record_jit(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
-                    lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof)
-            if i == n_steps:
-                return DONE, i, -1
-            before = clock[0]
-            if whole:
-                _step(m, d)
-            else:
-                _step2(m, d)
-            if clock[0] < before:
-                return RESET, i, -1
-            i += 1
-            t = i * dt
-            continue
-        c, s = math.cos(theta), math.sin(theta)
-        # ---- CommandShaper.advance (first-order hold, rate limit)
-        shaper[6] += 1.0
-        fraction = shaper[6] / (every // inner_every)
-        v0, w0, v1, w1 = shaper[2], shaper[3], shaper[4], shaper[5]
-        if fraction < 1.0:
-            v1, w1 = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
-        pv, pw = shaper[0], shaper[1]
-        dv, dw = v1 - pv, w1 - pw
-        scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
-        v_c, omega_c = pv + dv / scale, pw + dw / scale
-        shaper[0], shaper[1] = v_c, omega_c
-        dv_c, domega_c = (v_c - pv) / inner_dt, (omega_c - pw) / inner_dt
-        # ---- ComputedTorque._sparse_terms: u = dnu_c/dt + K (nu_c - nu), S and S_dot nu on the map dofs
-        command_limited = limited
-        if kind == STEERED:
-            # CarLike.update_command, then nu_c = (v_c, phi_dot_c + k_position (phi_c - phi)), nu = (v, phi_dot)
-            command_limited = _steer_command_jit(sf, v_c, omega_c, inner_dt, steer) or limited
-            phi = qpos[steer_qpos]
-            n0, n1 = v, qvel[steer_dof]
-            t1 = steer[1] + k_position * (steer[0] - phi)
-            u0 = dv_c + k_v * (v_c - n0)
-            u1 = steer[2] + k_omega * (t1 - n1)
-            _steer_maps_jit(sf, sp, si, phi, c, s, n0, n1, powers, maps)
-        else:  # nu = (v, omega), the command its target
-            u0 = dv_c + k_v * (v_c - v)
-            u1 = domega_c + k_omega * (omega_c - omega)
-            vw, w2 = v * omega, omega * omega
+        if j % inner_every == 0:  # an inner-loop update; between updates the inputs are held (MuJoCoPlant.hold)
+            c, s = math.cos(theta), math.sin(theta)
+            # ---- CommandShaper.advance (first-order hold, rate limit)
+            shaper[6] += 1.0
+            fraction = shaper[6] / (every // inner_every)
+            v0, w0, v1, w1 = shaper[2], shaper[3], shaper[4], shaper[5]
+            if fraction < 1.0:
+                v1, w1 = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+            pv, pw = shaper[0], shaper[1]
+            dv, dw = v1 - pv, w1 - pw
+            scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
+            v_c, omega_c = pv + dv / scale, pw + dw / scale
+            shaper[0], shaper[1] = v_c, omega_c
+            dv_c, domega_c = (v_c - pv) / inner_dt, (omega_c - pw) / inner_dt
+            # ---- ComputedTorque._sparse_terms: u = dnu_c/dt + K (nu_c - nu), S and S_dot nu on the map dofs
+            command_limited = limited
+            if kind == STEERED:
+                # CarLike.update_command, then nu_c = (v_c, phi_dot_c + k_position (phi_c - phi)), nu = (v, phi_dot)
+                command_limited = _steer_command_jit(sf, v_c, omega_c, inner_dt, steer) or limited
+                phi = qpos[steer_qpos]
+                n0, n1 = v, qvel[steer_dof]
+                t1 = steer[1] + k_position * (steer[0] - phi)
+                u0 = dv_c + k_v * (v_c - n0)
+                u1 = steer[2] + k_omega * (t1 - n1)
+                _steer_maps_jit(sf, sp, si, phi, c, s, n0, n1, powers, maps)
+            else:  # nu = (v, omega), the command its target
+                u0 = dv_c + k_v * (v_c - v)
+                u1 = domega_c + k_omega * (omega_c - omega)
+                vw, w2 = v * omega, omega * omega
+                for k in range(nmap):
+                    maps[0, k] = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
+                    maps[1, k] = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
+                    maps[2, k] = (K[k, 6] * vw * c + K[k, 7] * vw * s) + (K[k, 8] * w2 * c + K[k, 9] * w2 * s)
             for k in range(nmap):
-                maps[0, k] = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
-                maps[1, k] = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
-                maps[2, k] = (K[k, 6] * vw * c + K[k, 7] * vw * s) + (K[k, 8] * w2 * c + K[k, 9] * w2 * s)
-        for k in range(nmap):
-            acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
-        _mul_m(m, d, Ma.ctypes.data, acc.ctypes.data)
-        f0 = f1 = 0.0
-        b00 = b01 = b10 = b11 = 0.0
-        for k in range(nmap):
-            dof = dofs[k]
-            g = Ma[dof] + bias[dof] - passive[dof]
-            f0 += maps[0, k] * g
-            f1 += maps[1, k] * g
-        for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
-            if bgain[0, k] != 0.0:
-                b00 += maps[0, k] * bgain[0, k]
-                b10 += maps[1, k] * bgain[0, k]
-        for k in range(nmap):
-            if bgain[1, k] != 0.0:
-                b01 += maps[0, k] * bgain[1, k]
-                b11 += maps[1, k] * bgain[1, k]
-        # ---- FrictionComputedTorque: minus the smoothed Coulomb friction Q_f
-        if friction:
-            a0, a1 = (v_c, omega_c) if at_command != 0.0 else (v, omega)
-            q0 = q1 = 0.0
-            for n in range(contacts.shape[0]):
-                j00, j01, j10, j11, load = contacts[n, 0], contacts[n, 1], contacts[n, 2], contacts[n, 3], contacts[n, 4]
-                s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
-                fs = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
-                g0, g1 = s0 * fs, s1 * fs
-                q0 += j00 * g0 + j10 * g1
-                q1 += j01 * g0 + j11 * g1
-            f0, f1 = f0 - k_f * q0, f1 - k_f * q1
-        # ---- ComputedTorque._solve (Cramer's rule; beside the steering servo, which gets its set
-        # point phi_c, the drive torque from its own row), MuJoCoPlant.actuate
-        if servo:
-            raw0, raw1 = f0 / b00, steer[0]
-        else:
-            det = b00 * b11 - b01 * b10
-            raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
-        out[6], out[7] = raw0, raw1
-        if not math.isfinite(raw0 + raw1):
-            return BAD_INPUTS, i, -1
-        tau0 = lo0 if lo0 > raw0 else raw0
-        tau0 = hi0 if hi0 < tau0 else tau0
-        tau1 = lo1 if lo1 > raw1 else raw1
-        tau1 = hi1 if hi1 < tau1 else tau1
-        ctrl[0], ctrl[1] = tau0, tau1
-        held = command_limited or tau0 != raw0 or tau1 != raw1
+                acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
+            _mul_m(m, d, Ma.ctypes.data, acc.ctypes.data)
+            f0 = f1 = 0.0
+            b00 = b01 = b10 = b11 = 0.0
+            for k in range(nmap):
+                dof = dofs[k]
+                g = Ma[dof] + bias[dof] - passive[dof]
+                f0 += maps[0, k] * g
+                f1 += maps[1, k] * g
+            for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
+                if bgain[0, k] != 0.0:
+                    b00 += maps[0, k] * bgain[0, k]
+                    b10 += maps[1, k] * bgain[0, k]
+            for k in range(nmap):
+                if bgain[1, k] != 0.0:
+                    b01 += maps[0, k] * bgain[1, k]
+                    b11 += maps[1, k] * bgain[1, k]
+            # ---- FrictionComputedTorque: minus the smoothed Coulomb friction Q_f
+            if friction:
+                a0, a1 = (v_c, omega_c) if at_command != 0.0 else (v, omega)
+                q0 = q1 = 0.0
+                for n in range(contacts.shape[0]):
+                    j00, j01, j10, j11 = contacts[n, 0], contacts[n, 1], contacts[n, 2], contacts[n, 3]
+                    load = contacts[n, 4]
+                    s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
+                    fs = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
+                    g0, g1 = s0 * fs, s1 * fs
+                    q0 += j00 * g0 + j10 * g1
+                    q1 += j01 * g0 + j11 * g1
+                f0, f1 = f0 - k_f * q0, f1 - k_f * q1
+            # ---- ComputedTorque._solve (Cramer's rule; beside the steering servo, which gets its set
+            # point phi_c, the drive torque from its own row), MuJoCoPlant.actuate
+            if servo:
+                raw0, raw1 = f0 / b00, steer[0]
+            else:
+                det = b00 * b11 - b01 * b10
+                raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
+            out[6], out[7] = raw0, raw1
+            if not math.isfinite(raw0 + raw1):
+                return BAD_INPUTS, i, -1
+            tau0 = lo0 if lo0 > raw0 else raw0
+            tau0 = hi0 if hi0 < tau0 else tau0
+            tau1 = lo1 if lo1 > raw1 else raw1
+            tau1 = hi1 if hi1 < tau1 else tau1
+            ctrl[0], ctrl[1] = tau0, tau1
+            held = command_limited or tau0 != raw0 or tau1 != raw1
         _record_jit(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
                 lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof)
         if i == n_steps:

@@ -22,6 +22,7 @@ the step that would converge it is estimated from the order (1 where none was ob
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 import hashlib
 import json
@@ -240,8 +241,7 @@ def converge(scenarios: Sequence[Scenario], *, levels: int = 3, overrides: Seque
 
 
 def _renamed(scenario: Scenario, name: str) -> Scenario:
-    import dataclasses
-
+    """The scenario under another name (each level's cases are keyed by scenario name)."""
     return dataclasses.replace(scenario, name=name)
 
 
