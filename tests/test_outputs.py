@@ -159,3 +159,66 @@ def test_the_folder_probe_leaves_nothing_behind(tmp_path):
     assert folder_problem(target) is None and not (tmp_path / "a").exists()
     (tmp_path / "file").write_text("x")
     assert folder_problem(tmp_path / "file" / "sub") is not None
+
+
+def test_two_runs_into_one_output_folder_never_mix(tmp_path, capsys, monkeypatch):
+    """While a run holds --output DIR (its lock, from before the run until its files are written), a
+    second run into DIR exits 2 at once, before running, and the first run's files are its own."""
+    import fcntl
+
+    import wmrsim
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    handle = os.open(folder, os.O_RDONLY)
+    fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as the first run holds it
+    try:
+        monkeypatch.setattr(wmrsim, "run", lambda scenario: pytest.fail("the second run ran"))
+        assert main(["run", "parking", *SHORT, "--output", str(folder)]) == 2
+        err = capsys.readouterr().err
+        assert f"--output {folder}: another wmrsim run is writing to this folder now" in err and "Traceback" not in err
+        assert list(folder.iterdir()) == []
+    finally:
+        os.close(handle)
+    monkeypatch.undo()
+    assert main(["run", "parking", *SHORT, "--output", str(folder)]) == 1  # the lock is free: it runs (and fails its score in 0.1 s)
+    assert (folder / "result.json").exists()
+
+
+def _interrupt(command: list[str], *, after: float) -> subprocess.CompletedProcess:
+    """Run ``command`` and send it SIGINT (Ctrl-C) after ``after`` seconds, with SIGINT's default
+    disposition (a background shell, such as CI's, would have the child ignore it)."""
+    import signal
+    import time
+
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(after)
+    process.send_signal(signal.SIGINT)
+    began = time.monotonic()
+    out, err = process.communicate(timeout=60)
+    return subprocess.CompletedProcess(command, process.returncode, out, err + f"\n[stopped in {time.monotonic() - began:.1f} s]")
+
+
+def test_ctrl_c_stops_the_bench_at_once_without_a_traceback():
+    """Measured: before, the pool ran every queued case first (37-76 s) and printed a traceback."""
+    done = _interrupt([sys.executable, "-m", "wmrsim.cli", "bench", "--workers", "2"], after=6.0)
+    assert done.returncode == 130, done.stderr
+    assert "wmrsim: interrupted" in done.stderr and "Traceback" not in done.stderr
+    seconds = float(done.stderr.rsplit("[stopped in ", 1)[1].split(" s]")[0])
+    assert seconds < 10.0
+
+
+def test_a_sweep_stopped_before_its_first_row_leaves_no_file(tmp_path, monkeypatch):
+    from wmrsim import sweep
+
+    spec = sweep.make_sweep("parking", axes={"controller.k_rho": [2.0, 3.0]}, overrides=["duration=0.2"])
+
+    def interrupted(*args, **kwargs):  # Ctrl-C while the first cases run
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "_run_local", interrupted)
+    out = tmp_path / "r.jsonl"
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep(spec, out, workers=1, progress=False)
+    assert not out.exists()  # a 0-byte file would demand --resume next time

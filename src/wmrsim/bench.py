@@ -267,14 +267,18 @@ def run_cases(
         return out
     from concurrent.futures import as_completed
 
-    from wmrsim.parallel import process_pool
+    from wmrsim.parallel import process_pool, stop
 
     with process_pool(min(workers, max(len(jobs), 1))) as pool:
-        futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories, (s.name, i) in measure_raw)
-                   for s, i in jobs}
-        for n, _ in enumerate(as_completed(futures.values()), 1):
-            report(n, len(jobs))
-        return {key: future.result() for key, future in futures.items()}
+        try:
+            futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories, (s.name, i) in measure_raw)
+                       for s, i in jobs}
+            for n, _ in enumerate(as_completed(futures.values()), 1):
+                report(n, len(jobs))
+            return {key: future.result() for key, future in futures.items()}
+        except KeyboardInterrupt:  # Ctrl-C: stop at once, not after the queued cases
+            stop(pool)
+            raise
 
 
 class ProgressLines:

@@ -6,6 +6,7 @@ Exit codes (DESIGN.md): 0 ran and passed, 1 ran and failed its score, 2 bad inpu
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import json
 import math
@@ -19,6 +20,8 @@ from typing import Any
 from wmrsim import cli_media
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
+#: exit status after Ctrl-C, as a shell reports a process ended by SIGINT (128 + 2)
+EXIT_INTERRUPTED = 130
 
 #: metrics shown in the default table after the scored ones (all of them go to --json and result.json)
 TABLE_METRICS = (
@@ -195,7 +198,7 @@ def write_output(result, directory: Path, *, scenario=None, overwrite: bool = Fa
 def cmd_run(args: argparse.Namespace) -> int:
     import wmrsim
 
-    from wmrsim.recorded import check_output_dir, json_safe
+    from wmrsim.recorded import check_output_dir, json_safe, output_lock
 
     if args.overwrite and not args.output:
         raise UsageError("--overwrite replaces the run in --output DIR: give --output DIR too")
@@ -203,10 +206,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.output:  # refused before the run, so a bad path costs no run and mixes no runs
         check_output_dir(Path(args.output), overwrite=args.overwrite)
     media = cli_media.check_run_options(args, scenario)
-    result = wmrsim.run(scenario)
-    data = json_safe(result.to_dict())
-    if args.output:
-        write_output(result, Path(args.output), scenario=scenario, overwrite=args.overwrite)
+    with output_lock(args.output) if args.output else contextlib.nullcontext():
+        if args.output:  # again under the lock: a run that finished meanwhile left its files there
+            check_output_dir(Path(args.output), overwrite=args.overwrite)
+        result = wmrsim.run(scenario)
+        data = json_safe(result.to_dict())
+        if args.output:
+            write_output(result, Path(args.output), scenario=scenario, overwrite=args.overwrite)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
@@ -723,6 +729,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings():
             warnings.showwarning = _plugin_warnings(warnings.showwarning)
             return handler(args)
+    except KeyboardInterrupt:  # Ctrl-C (SIGINT): no traceback; what was written stays as it was
+        print("wmrsim: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `wmrsim list | head`: the reader left, nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_PASS

@@ -360,13 +360,17 @@ def _execute(jobs: list[tuple[Scenario, int]], *, workers: int, backend: str, ad
             return ray.get([task.remote(s, i) for s, i in jobs])
     if workers == 1 or len(jobs) <= 1:
         return [run_entry_case(s, i) for s, i in jobs]
-    from wmrsim.parallel import process_pool
+    from wmrsim.parallel import process_pool, stop
 
     # longest first (MuJoCo before kinematic), so that no worker is left with a long case at the end
     order = sorted(range(len(jobs)), key=lambda k: (-jobs[k][0].duration, jobs[k][0].plant.value != "mujoco", k))
     with process_pool(min(workers, len(jobs))) as pool:  # the pool `bench` uses
-        futures = {k: pool.submit(run_entry_case, *jobs[k]) for k in order}
-        return [_result(futures[k]) for k in range(len(jobs))]
+        try:
+            futures = {k: pool.submit(run_entry_case, *jobs[k]) for k in order}
+            return [_result(futures[k]) for k in range(len(jobs))]
+        except KeyboardInterrupt:
+            stop(pool)
+            raise
 
 
 def _result(future: Any) -> dict[str, Any]:

@@ -35,6 +35,19 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
+def stop(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now (on Ctrl-C): cancel the cases not started and end the workers running one,
+    instead of waiting for the rest of the suite (``shutdown(wait=True)`` runs every queued case)."""
+    workers = list((getattr(pool, "_processes", None) or {}).values())  # not public: the executor keeps no other handle
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in workers:
+        with contextlib.suppress(Exception):
+            process.terminate()
+    for process in workers:
+        with contextlib.suppress(Exception):
+            process.join(timeout=5)
+
+
 @contextlib.contextmanager
 def ray_session(*, address: str | None, workers: int | None, error: type[Exception]) -> Iterator[Any]:
     """The ``ray`` module, initialized: ``ray.init()`` starts a local instance with ``workers`` CPUs

@@ -15,10 +15,12 @@ asked (:func:`check_output_dir`, ``--overwrite``), and then only wmrsim's own fi
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -80,6 +82,31 @@ def run_files(directory: Path) -> list[Path]:
     if not directory.is_dir():
         return []
     return sorted(p for p in directory.iterdir() if _RUN_FILE.match(p.name) and p.is_file())
+
+
+@contextlib.contextmanager
+def output_lock(directory: str | Path, *, option: str = "--output") -> Iterator[None]:
+    """Hold ``directory`` for one run, from before it starts until its files are written: a second
+    run into the same folder meanwhile exits 2 at once instead of mixing its files with this one's.
+    (An advisory ``flock`` on the folder itself, released when the process ends, however it ends;
+    where ``fcntl`` is missing, no lock.) The folder is made if missing."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX
+        yield
+        return
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    handle = os.open(directory, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputError(f"{option} {directory}: another wmrsim run is writing to this folder now; wait for "
+                              "it to finish, or give another folder") from None
+        yield
+    finally:
+        os.close(handle)
 
 
 def check_output_dir(directory: str | Path, *, overwrite: bool = False, option: str = "--output") -> None:

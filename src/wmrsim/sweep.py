@@ -422,7 +422,7 @@ def _run_local(todo: list[Case], writer: _Writer, workers: int) -> None:
     from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    from wmrsim.parallel import process_pool
+    from wmrsim.parallel import process_pool, stop
 
     queue: Iterator[Case] = iter(todo)
     pool = process_pool(workers)
@@ -448,6 +448,9 @@ def _run_local(todo: list[Case], writer: _Writer, workers: int) -> None:
                 for case in broken:
                     writer.write(case, _run_isolated(case))
                 pool = process_pool(workers)
+    except KeyboardInterrupt:  # Ctrl-C: the rows written stay (--resume continues them); stop the rest now
+        stop(pool)
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -511,6 +514,7 @@ def run_sweep(
     if all(c.scenario is None for c in all_cases):
         raise SweepError(f"every case of the sweep is invalid; the first: {all_cases[0].error}")
     done = _prepare(path, sweep.fingerprint, resume)
+    existed = path.exists()
     todo = [c for c in all_cases if c.index not in done]
     base = validate(copy.deepcopy(sweep.base_raw), sweep.origin, force=sweep.force)
     writer = _Writer(path, sweep, TASKS.get(base.task.type).metrics, _progress(len(all_cases), len(done), progress))
@@ -525,6 +529,8 @@ def run_sweep(
             _run_local(runnable, writer, min(workers or default_workers(), len(runnable)))
     finally:
         writer.close()
+        if not existed and path.exists() and path.stat().st_size == 0:  # stopped before its first row
+            path.unlink()
     return SweepRun(len(all_cases), len(done), writer.counts)
 
 
