@@ -55,9 +55,17 @@ def measure(name: str, repeat: int) -> dict:
     out = {"scenario": name, "robot": reference_scenario.robot, "metric": metric,
            "reference": {"integrator": REFERENCE[0], "timestep": REFERENCE[1], "value": reference.metrics[metric]},
            "inner_rate": RATE, "runs": []}
+    from wmrsim.scenario import ScenarioError
+
     for integrator in INTEGRATORS:
         for h in STEPS:
-            scenario, case = _run(name, integrator, h, repeat)
+            try:
+                scenario, case = _run(name, integrator, h, repeat)
+            except ScenarioError as exc:  # a step the robot's stiffest constraint does not allow
+                reason = exc.problems[0][1] if exc.problems else str(exc)
+                out["runs"].append({"integrator": integrator, "timestep": h, "status": "refused", "reason": reason})
+                print(f"  {name} {integrator} {h * 1e3:g} ms: refused: {reason}", file=sys.stderr)
+                continue
             traj = case.trajectory
             stride, ref_stride = round(0.002 / h), round(0.002 / REFERENCE[1])
             a, b = traj.x[::stride], ref_traj.x[::ref_stride]
@@ -72,7 +80,8 @@ def measure(name: str, repeat: int) -> dict:
                   file=sys.stderr)
     base = next(r for r in out["runs"] if r["integrator"] == "implicitfast" and r["timestep"] == 0.001)
     for r in out["runs"]:
-        r["wall_time_ratio"] = r["loop_wall_time_s"] / base["loop_wall_time_s"]
+        if r["status"] != "refused":
+            r["wall_time_ratio"] = r["loop_wall_time_s"] / base["loop_wall_time_s"]
     return out
 
 
@@ -85,6 +94,10 @@ def markdown(results: list[dict]) -> str:
                   "| integrator | step | path error [m] | metric error | wall time (x implicitfast at 1 ms) |",
                   "|---|---|---|---|---|"]
         for r in res["runs"]:
+            if r["status"] == "refused":
+                lines.append(f"| {r['integrator']} | {r['timestep'] * 1e3:g} ms | refused: the step is over half "
+                             "the robot's stiffest constraint time constant | - | - |")
+                continue
             metric = "-" if r["metric_error"] is None else f"{r['metric_error']:.2g}"
             status = "" if r["status"] == "ok" else f" ({r['status']})"
             lines.append(f"| {r['integrator']} | {r['timestep'] * 1e3:g} ms | {r['path_error']:.2g}{status} | {metric} "

@@ -195,3 +195,17 @@ def test_converge_cli_reports_every_scored_metric_and_exits_on_clearance(capsys)
     assert code == (0 if study["clear"] else 1)
     assert main(["converge", "line_tracking", "--levels", "1"]) == 2
     assert "--levels" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("scenario, step, limit, what", [
+    ("parking", 0.005, "0.0025 s", "contact of geom 'diffdrive/wheel_left'"),
+    ("car_line_tracking", 0.002, "0.001 s", "limit of joint 'carlike/steering'"),
+    ("skid_parking", 0.005, "0.0025 s", "contact of geom 'skidsteer/wheel_front_left'"),
+])
+def test_a_step_too_coarse_for_the_robot_is_refused_with_the_reason(scenario, step, limit, what, capsys):
+    """MuJoCo needs two steps per constraint time constant and silently stiffens any stiffer one
+    (refsafe), which would change the robot; the kinematic plant has no contacts and may step coarsely."""
+    assert main(["validate", scenario, "--set", f"timestep={step}"]) == 2
+    err = capsys.readouterr().err
+    assert f"timestep: got {step:g} s: the robot's {what}" in err and f"use a timestep of at most {limit}" in err
+    assert main(["validate", scenario, "--set", f"timestep={step}", "--set", "plant=kinematic"]) == 0

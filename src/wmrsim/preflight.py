@@ -3,6 +3,9 @@
 - The recording fits in memory: a case keeps one row per physics step (``Trajectory``), and a
   MuJoCo case also runs its kinematic twin, so a case needs about
   ``rows x (columns x 8 B + 1 B) x plants`` bytes. Above :data:`MAX_RECORDING_BYTES` it is refused.
+- The physics step resolves the robot's stiffest soft constraint (a tyre contact, a joint limit, an
+  equality): MuJoCo needs at least two steps per ``solref`` time constant and otherwise stiffens it
+  without a word, so a coarser step is refused on the MuJoCo plant with the limit.
 - No start pose puts the robot inside an obstacle: the robot is placed at each start in the
   compiled world, ``mj_forward`` runs collision detection, and a contact between a robot geom and
   a world geom deeper than :data:`PENETRATION_TOLERANCE` is refused. The wheels (and a caster)
@@ -73,6 +76,24 @@ def _size(n_bytes: float) -> str:
     return f"{n_bytes:.0f} B"
 
 
+def _stiffest_constraint(probe: _Probe) -> tuple[float, str] | None:
+    """(time constant [s], what) of the robot's stiffest soft constraint: its geoms' contacts, its
+    joints' limits and the equality constraints (``solref`` time constants; MuJoCo's ``refsafe``
+    raises any below two physics steps to two steps)."""
+    model = probe.model
+    found: list[tuple[float, str]] = []
+    for g in range(model.ngeom):
+        if model.body_rootid[model.geom_bodyid[g]] == probe.robot_root and (model.geom_contype[g] or model.geom_conaffinity[g]):
+            found.append((float(model.geom_solref[g, 0]), f"contact of geom {model.geom(g).name!r}"))
+    for j in range(model.njnt):
+        if model.body_rootid[model.jnt_bodyid[j]] == probe.robot_root and model.jnt_limited[j]:
+            found.append((float(model.jnt_solref[j, 0]), f"limit of joint {model.joint(j).name!r}"))
+    for e in range(model.neq):
+        found.append((float(model.eq_solref[e, 0]), f"equality constraint {model.equality(e).name or e!r}"))
+    found = [f for f in found if f[0] > 0.0]  # a negative solref[0] is a stiffness, not a time constant
+    return min(found) if found else None
+
+
 def recording_bytes(*, duration: float, timestep: float, nq: int, nu: int, mujoco_plant: bool) -> float:
     """Estimated memory [bytes] of one case's recording (``Trajectory.allocate``), twin included."""
     rows = duration / timestep + 1
@@ -95,6 +116,14 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
         problems.append(("duration", f"got {duration} s at timestep {timestep} s: the recording of one case "
                          f"({rows:.3g} steps) would need {_size(need)} of memory, more than the limit of "
                          f"{_size(MAX_RECORDING_BYTES)}; shorten duration or lengthen timestep"))
+    if mujoco_plant:
+        stiffest = _stiffest_constraint(probe)
+        if stiffest is not None and timestep > stiffest[0] / 2.0:
+            timeconst, what = stiffest
+            problems.append(("timestep", f"got {timestep:g} s: the robot's {what} has a time constant of "
+                             f"{timeconst:g} s, and MuJoCo needs at least two physics steps of it (above "
+                             f"{timeconst / 2:g} s it stiffens the constraint to 2 steps, which changes the robot's "
+                             f"physics); use a timestep of at most {timeconst / 2:g} s"))
     data = mujoco.MjData(model)
     for i, start in enumerate(starts):
         key = f"start.{i}" if len(starts) > 1 else "start"
