@@ -282,3 +282,16 @@ def test_a_ball_that_starts_in_the_goal_is_refused(start, where, capsys):
     err = capsys.readouterr().err
     assert f"shots.1.from: the ball starts at {start.replace(' ', ' ')}, {where}" in err
     assert "more than the ball's radius (0.11 m) in front of the line" in err and "Traceback" not in err
+
+
+def test_a_ball_that_starts_on_the_robot_blames_its_shot(capsys):
+    """Each shot's ball is checked at that case's robot start, and the shot is named, not the start
+    pose: before, only the first shot's ball was checked, and the message blamed every start."""
+    shots = "task.shots=[{from: [6.5, 0.0], speed: 3, aim: 0}, {label: on-robot, from: [1.0, 0.1], speed: 3, aim: 0}]"
+    assert main(["validate", "goalkeeper_shots", "--set", shots]) == 2
+    err = capsys.readouterr().err
+    assert "task.shots.1.from: shot 1 ('on-robot'): the ball starts at [1.0, 0.1], inside the robot at its start" in err
+    assert "start" not in err.split("task.shots.1.from")[0].split(": ", 1)[1]  # no start pose blamed first
+    assert "task.shots.0" not in err and "Traceback" not in err
+    # the same shot from a start elsewhere on the arc is fine
+    assert main(["validate", "goalkeeper_shots", "--set", shots, "--set", "start=[1.05, 0.58, 2.07]"]) == 0

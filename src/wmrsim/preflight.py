@@ -48,6 +48,9 @@ class _Probe:
     model: mujoco.MjModel
     robot: Any
     robot_root: int
+    #: body ids of the task's free bodies (a ball), and a task instance to ask where each case's start
+    free_bodies: tuple[int, ...] = ()
+    task: Any = None
 
 
 def _probe(robot_name: str, task: Any) -> _Probe:
@@ -62,7 +65,8 @@ def _probe(robot_name: str, task: Any) -> _Probe:
     robot = ROBOTS.get(robot_name)()
     task_obj = TASKS.get(task.type)(task.params)
     world = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001, decorate=task_obj.decorate)
-    probe = _Probe(world.model, robot, int(world.model.body_rootid[robot.base_body_id]))
+    probe = _Probe(world.model, robot, int(world.model.body_rootid[robot.base_body_id]),
+                   tuple(world.model.body(name).id for name in task_obj.free_bodies), task_obj)
     _worlds[key] = probe
     if len(_worlds) > _CACHE_SIZE:
         _worlds.popitem(last=False)
@@ -74,6 +78,38 @@ def _size(n_bytes: float) -> str:
         if n_bytes >= scale:
             return f"{n_bytes / scale:.3g} {unit}"
     return f"{n_bytes:.0f} B"
+
+
+def _free_bodies_on_the_robot(probe: _Probe, task: Any, starts: Sequence[Pose], data: mujoco.MjData
+                              ) -> list[tuple[str, str]]:
+    """A case whose free body (a shot's ball) starts inside the robot at that case's start pose,
+    blamed on the case's key (``Task.free_body_start_key``), once per case."""
+    model, task_obj = probe.model, probe.task
+    if not probe.free_bodies or task_obj is None or task_obj.free_body_start_key is None:
+        return []
+    problems = []
+    for i, start in enumerate(starts):
+        case = task_obj.for_case(i)
+        mujoco.mj_resetData(model, data)
+        probe.robot.set_pose(data, start)
+        for name, (x, y) in case.free_body_starts().items():
+            adr = model.jnt_qposadr[model.body_jntadr[model.body(name).id]]
+            data.qpos[adr : adr + 2] = (x, y)
+        mujoco.mj_forward(model, data)
+        deepest = 0.0
+        for contact in data.contact[: data.ncon]:
+            bodies = {int(model.geom_bodyid[contact.geom1]), int(model.geom_bodyid[contact.geom2])}
+            roots = {int(model.body_rootid[b]) for b in bodies}
+            if bodies & set(probe.free_bodies) and probe.robot_root in roots:
+                deepest = max(deepest, -float(contact.dist))
+        if deepest > PENETRATION_TOLERANCE:
+            label = case.case_label
+            where = dict(case.free_body_starts())
+            problems.append((task_obj.free_body_start_key.format(case=i),
+                             f"{task_obj.case_noun or 'case'} {i}{f' ({label!r})' if label else ''}: the "
+                             f"{' and '.join(where)} starts at {[list(v) for v in where.values()][0]}, inside the "
+                             f"robot at its start {list(start)} (by {1000 * deepest:.0f} mm); move the shot or the start"))
+    return problems
 
 
 def _stiffest_constraint(probe: _Probe) -> tuple[float, str] | None:
@@ -125,6 +161,7 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
                              f"{timeconst / 2:g} s it stiffens the constraint to 2 steps, which changes the robot's "
                              f"physics); use a timestep of at most {timeconst / 2:g} s"))
     data = mujoco.MjData(model)
+    problems += _free_bodies_on_the_robot(probe, task, starts, data)
     for i, start in enumerate(starts):
         key = f"start.{i}" if len(starts) > 1 else "start"
         if max(abs(start.x), abs(start.y)) > MAX_START_COORDINATE:
@@ -142,6 +179,8 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
             robot_geom, other = (pair[0], pair[1]) if mine[0] else (pair[1], pair[0])
             if model.geom_type[other] == mujoco.mjtGeom.mjGEOM_PLANE:
                 continue  # wheels and caster on the floor
+            if model.geom_bodyid[other] in probe.free_bodies:
+                continue  # a ball: checked case by case, blaming the shot (_free_bodies_on_the_robot)
             depth = -float(contact.dist)
             other_name = model.geom(other).name or f"geom {other}"
             if depth > PENETRATION_TOLERANCE and depth > worst.get(other_name, (0.0, ""))[0]:

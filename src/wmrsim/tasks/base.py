@@ -80,6 +80,15 @@ class Task(ABC):
     def initialize(self, model: Any, data: Any) -> None:
         """Set the initial state of the task's own bodies (called once, at build time, before mj_forward)."""
 
+    #: the scenario key of a case's free-body start (``{case}``: the case index), for messages that
+    #: blame it; None where the free bodies start where the task's MJCF puts them
+    free_body_start_key: ClassVar[str | None] = None
+
+    def free_body_starts(self) -> dict[str, tuple[float, float]]:
+        """Where this case's free bodies start, (x, y) [m] by body name (checked against the robot's
+        start before any case runs); empty: where the task's MJCF puts them."""
+        return {}
+
     #: whether ``observe`` reads the robot's own bodies or joints from the world (views kept by
     #: ``bind``); the kinematic twin then keeps them up to date, else it integrates the pose alone.
     #: None: whenever the task overrides ``bind``. A task's free bodies (a ball) always stay physical.

@@ -233,6 +233,10 @@ class GoalkeeperShotsTask(GoalkeeperTask):
         return self.params.shots[self.case_index]
 
     case_noun = "shot"
+    free_body_start_key = "task.shots.{case}.from"
+
+    def free_body_starts(self) -> dict[str, tuple[float, float]]:
+        return {"ball": (float(self.shot.start[0]), float(self.shot.start[1]))}
 
     @property
     def case_label(self) -> str:
