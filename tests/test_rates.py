@@ -192,7 +192,8 @@ def test_converge_cli_reports_every_scored_metric_and_exits_on_clearance(capsys)
     assert study["timesteps"] == [0.001, 0.0005, 0.00025]
     assert study["rates"] == {"timestep": 0.001, "inner_rate": 1000.0, "control_period": 0.01,
                               "integrator": wmrsim.load_scenario("line_tracking").integrator.value}
-    assert code == (0 if study["clear"] else 1)
+    assert study["clear"] and code == 0  # line_tracking is clear of numerics (its smallest margin is 1e3x its error)
+    assert all(m["converged"] for m in study["metrics"].values())
     assert main(["converge", "line_tracking", "--levels", "1"]) == 2
     assert "--levels" in capsys.readouterr().err
 

@@ -540,8 +540,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
 
     if top.robot not in ROBOTS:
         problems.append(("robot", str(UnknownNameError("robot", top.robot, ROBOTS.names()))))
-    ratio = top.control_period / top.timestep
-    if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
+    if not _whole(top.control_period / top.timestep):
         problems.append(
             ("control_period", f"got {top.control_period}: must be a whole multiple of timestep ({top.timestep})")
         )
