@@ -46,6 +46,10 @@ def stop(pool: ProcessPoolExecutor) -> None:
     for process in workers:
         with contextlib.suppress(Exception):
             process.join(timeout=5)
+    # join the executor's manager thread now that its workers are gone, so that it does not write to
+    # its closed wake-up pipe at interpreter exit ("Exception ignored ... Bad file descriptor")
+    with contextlib.suppress(Exception):
+        pool.shutdown(wait=True)
 
 
 @contextlib.contextmanager
