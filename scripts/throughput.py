@@ -65,8 +65,8 @@ def case_steps_per_second(scenario: wmrsim.Scenario) -> float:
     return case.sim_steps / (time.perf_counter() - began)
 
 
-def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool) -> dict:
-    overrides = [f"inner_loop.type={inner_loop}"] if inner_loop else []
+def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool, overrides: tuple[str, ...] = ()) -> dict:
+    overrides = [*([f"inner_loop.type={inner_loop}"] if inner_loop else []), *overrides]
     scenario = wmrsim.load_scenario(name, overrides=overrides)
     torque_only = all(kind == WHEEL_TORQUE for kind in ROBOTS.get(scenario.robot).input_kinds)
     loop, python, case, raw, ref = [], [], [], [], []
@@ -98,6 +98,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", default=list(DEFAULT_SCENARIOS))
     parser.add_argument("--inner-loop", default=None, help="override inner_loop.type")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scenario key, as `wmrsim run --set` (e.g. tyres.model=linear)")
     parser.add_argument("--repeat", type=int, default=5, help="repetitions; the median is reported")
     parser.add_argument("--output", type=Path, default=Path("benchmarks/throughput.json"))
     parser.add_argument("--jit", action=argparse.BooleanOptionalAction, default=None,
@@ -106,7 +108,8 @@ def main() -> None:
     jit = args.jit if args.jit is not None else (os.environ.get("WMRSIM_JIT", "1") != "0"
                                                   and importlib.util.find_spec("numba") is not None)
     load_before = os.getloadavg()
-    rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop, jit=jit) for name in args.scenarios]
+    rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop, jit=jit, overrides=tuple(args.set))
+            for name in args.scenarios]
     load_after = os.getloadavg()
     print(f"mujoco {mujoco.__version__}, wmrsim {wmrsim.__version__}, median of {args.repeat}, "
           f"load average {load_before[0]:.2f} before, {load_after[0]:.2f} after, {os.cpu_count()} cpus, "
@@ -121,7 +124,7 @@ def main() -> None:
     args.output.write_text(json.dumps({
         "mujoco": mujoco.__version__, "wmrsim": wmrsim.__version__, "python": platform.python_version(),
         "machine": platform.machine(), "cpus": os.cpu_count(), "repeat": args.repeat,
-        "jit": jit,
+        "jit": jit, "overrides": args.set,
         "load_average": {"before": load_before, "after": load_after}, "results": rows,
     }, indent=2) + "\n")
     print(f"wrote {args.output}")

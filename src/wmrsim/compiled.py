@@ -272,11 +272,15 @@ def _build() -> Any:
     _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
     _sense_jit = jit(_sense)
     _record_jit = jit(_record)
+    global _tyre_jit
+    from wmrsim.tyres import compiled_step
+
+    _tyre_jit = compiled_step()
     return _sense_jit, jit(_period)
 
 
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
-_step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = None
+_step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -414,7 +418,7 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out):
 
 
 def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si, steer, maps, powers, shaper, qpos,
-            qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, i, limited):
+            qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, tyres, i, limited):
     """Physics steps from step ``i`` to the next control instant; (status, step reached, sensed).
 
     At the next control instant it also senses the state there (``MuJoCoPlant.sense``: mj_step1,
@@ -427,7 +431,8 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     ``sp``, ``si``: the steered robot's tables (``Robot.steering_coefficients``), ``steer``: its
     command state (phi_c, rate, acceleration), updated; ``maps``, ``powers``: scratch; ``shaper``:
     (v_c, omega_c, from, target, step), updated; qpos ... xmat, ``clock`` (mjData.time): views of
-    MjData; ``cols``, ``saturated``, ``inputs``, ``rates``, ``qrows``: the trajectory, row i on.
+    MjData; ``cols``, ``saturated``, ``inputs``, ``rates``, ``qrows``: the trajectory, row i on;
+    ``tyres``: the arguments of ``wmrsim.tyres.tyre_step`` but the step (no rows: MuJoCo's friction).
     """
     every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
     dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
@@ -529,7 +534,10 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
                 lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof)
         if i == n_steps:
             return DONE, i, -1
-        # ---- MuJoCoPlant.advance (RK4 whole: mj_step2 would integrate with Euler)
+        # ---- MuJoCoPlant.advance: the tyres' slip forces, then the step (RK4 whole: mj_step2 would
+        # integrate with Euler)
+        if tyres[0].shape[0] > 0:
+            _tyre_jit(tyres[0], tyres[1], tyres[2], tyres[3], tyres[4], tyres[5], tyres[6], tyres[7], tyres[8], dt)
         before = clock[0]
         if whole:
             _step(m, d)
@@ -623,6 +631,10 @@ class Kernel:
         if not found:
             raise RuntimeError("cannot locate mjData.time (the layout of mjData changed)")
         self.acc, self.Ma = np.zeros(model.nv), np.zeros(model.nv)
+        layer = sim.tyres  # the tyre tables, or none (the same views either way: one compiled signature)
+        table, state = (layer.P, layer.S) if layer is not None else (np.zeros((0, 20)), np.zeros((0, 7)))
+        self.tyres = (table, state, data.xipos, data.xaxis, data.cvel, data.subtree_com, data.sensordata,
+                      model.geom_friction, data.xfrc_applied)
         self.out = np.zeros(8)
         self.shaper = np.zeros(7)
         traj = loop._trajectory
@@ -638,7 +650,7 @@ class Kernel:
                           self.rcount, self.contacts, self.sf, self.sp, self.si, self.steer, self.maps, self.powers,
                           self.shaper, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
                           self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
-                          traj.joint_rates, traj.qpos)
+                          traj.joint_rates, traj.qpos, self.tyres)
         _ready(self.period, (*self.arguments, 0, False))
         _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock, self.out))
 

@@ -25,6 +25,7 @@ from wmrsim.dynamics.base import InnerLoop
 from wmrsim.kinematics import Pose, Twist
 from wmrsim.limits import CommandLimits
 from wmrsim.robots.base import Robot
+from wmrsim.tyres import TyreLayer
 
 #: a case diverges when |v| or |omega| exceed this multiple of their command limits
 RUNAWAY_FACTOR = 5.0
@@ -102,12 +103,14 @@ class MuJoCoPlant(SimPlant):
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, start: Pose, *,
                  inner: InnerLoop, input_limits: np.ndarray, limits: CommandLimits,
                  motor: MotorModel | None = None, friction: FrictionPatches | None = None,
-                 pushes: Pushes | None = None) -> None:
+                 pushes: Pushes | None = None, tyres: TyreLayer | None = None) -> None:
         super().__init__(model, data, robot, start)
         self.inner, self.limits = inner, limits
         self.low, self.high = input_limits[:, 0].tolist(), input_limits[:, 1].tolist()
         #: optional realism (docs/robustness.md): motor dynamics, floor friction per region, pushes
         self.motor, self.friction, self.pushes = motor, friction, pushes
+        #: the tyres' slip forces (wmrsim.tyres; None: MuJoCo's contact friction)
+        self.tyres = tyres
         self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
         self._base_xmat = data.xmat[robot.base_body_id]
         self._free_qpos, self._free_dof = robot.free_qpos, robot.free_dof
@@ -182,6 +185,8 @@ class MuJoCoPlant(SimPlant):
         t = data.time
         if self.pushes is not None:
             self.pushes.apply(data, t)
+        if self.tyres is not None:  # the slip forces of the state now, held over the step
+            self.tyres.step(dt)
         if self._whole_step:  # RK4 over the step with ctrl held (its first stage redoes step1's work)
             mujoco.mj_step(self.model, data)
         else:

@@ -34,6 +34,7 @@ from wmrsim.scenario import Plant, Scenario
 from wmrsim.sensing import DelayLine, Odometer
 from wmrsim.tasks import TASKS, Task
 from wmrsim.trajectory import Trajectory
+from wmrsim.tyres import TyreLayer
 from wmrsim.plants import RUNAWAY_FACTOR, KinematicPlant, MuJoCoPlant, PlantDiverged, SimPlant  # noqa: F401
 from wmrsim.world import WorldView, build_world
 
@@ -187,7 +188,8 @@ class ClosedLoop:
                 decorate_patches(arena, scenario.surface)
         world = build_world(robot, start, timestep=scenario.timestep, decorate=decorate,
                             initialize=task.initialize, surface=scenario.surface, compiled=compiled,
-                            integrator=scenario.integrator.mujoco)
+                            integrator=scenario.integrator.mujoco,
+                            tyres=None if plant is Plant.kinematic else scenario.tyres)
         self.model, self.data = model, data = world.model, world.data
         task.bind(WorldView(model, data))
         self.controller = CONTROLLERS.get(scenario.controller.type)(scenario.controller.params)
@@ -215,7 +217,7 @@ class ClosedLoop:
         self.sim: SimPlant = (
             KinematicPlant(model, data, robot, start, pose_only=pose_only and self._pose_only_suffices()) if kinematic else
             MuJoCoPlant(model, data, robot, start, inner=inner, input_limits=input_limits, limits=limits,
-                        **self._realism(scenario, model, robot, input_limits)))
+                        **self._realism(scenario, model, data, robot, input_limits)))
         if kinematic:
             self.sim.world_q, self.sim.world_v = _free_body_addresses(model, task.free_bodies)
 
@@ -261,14 +263,16 @@ class ClosedLoop:
         return not reads and not self.scenario.sensing.enabled
 
     @staticmethod
-    def _realism(scenario: Scenario, model: mujoco.MjModel, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
-        """The MuJoCo plant's optional motor model, friction patches and pushes (None where off)."""
+    def _realism(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
+        """The MuJoCo plant's optional motor model, friction patches, pushes and tyre layer (None where off)."""
         wheels = np.array([kind == WHEEL_TORQUE for kind in robot.input_kinds])
         return {
             "motor": MotorModel(scenario.actuators, wheels=wheels, stall=input_limits[:, 1], dt=scenario.timestep)
             if scenario.actuators.enabled else None,
             "friction": FrictionPatches(scenario.surface, model, robot) if scenario.surface.patches else None,
             "pushes": Pushes(scenario.disturbances, robot.base_body_id) if scenario.disturbances.enabled else None,
+            "tyres": TyreLayer(model, data, robot, scenario.tyres) if scenario.tyres is not None and scenario.tyres.slip
+            else None,
         }
 
     @property

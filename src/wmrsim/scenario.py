@@ -26,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from wmrsim.actuators import ActuatorSpec
 from wmrsim.controllers import CONTROLLERS
 from wmrsim.disturbances import Disturbances, Surface
+from wmrsim.tyres import TyreSpec, Tyres, resolve as resolve_tyres, problems as tyre_problems
 from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose
 from wmrsim.limits import CommandLimits
@@ -198,6 +199,8 @@ class Scenario:
     delay: DelaySpec = DelaySpec()
     surface: Surface = Surface()
     disturbances: Disturbances = Disturbances()
+    #: the resolved tyre model (None: MuJoCo's contact friction)
+    tyres: Tyres | None = None
     #: [Hz] the inner loop's rate (``inner_loop.rate``); its period is a whole number of physics steps
     inner_rate: float = INNER_RATE
     integrator: Integrator = Integrator.rk4
@@ -247,6 +250,7 @@ class _Top(BaseModel):
     delay: dict[str, Any] = {}
     surface: dict[str, Any] = {}
     disturbances: dict[str, Any] = {}
+    tyres: dict[str, Any] = {}
     force: bool = Field(False, description="run gains that break the controller's conditions")
 
     @field_validator("start", mode="before")
@@ -638,6 +642,14 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
             realism[key] = spec_cls.model_validate(section)
         except ValidationError as exc:
             problems.extend(pydantic_problems(exc, key, spec_cls))
+    tyres = None
+    try:
+        tyre_spec = TyreSpec.model_validate(top.tyres)
+        if top.robot in ROBOTS:
+            tyres = resolve_tyres(tyre_spec, ROBOTS.get(top.robot).tyre_defaults)
+            problems.extend(tyre_problems(tyres))
+    except ValidationError as exc:
+        problems.extend(pydantic_problems(exc, "tyres", TyreSpec))
     sensing = realism.get("sensing")
     if sensing is not None and sensing.enabled and top.robot in ROBOTS:
         robot_cls = ROBOTS.get(top.robot)
@@ -703,5 +715,6 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         raw=raw,
         inner_rate=float(inner_rate),
         integrator=top.integrator,
+        tyres=tyres,
         **realism,
     )

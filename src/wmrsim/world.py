@@ -22,6 +22,7 @@ import numpy as np
 from wmrsim.kinematics import Pose
 from wmrsim.resources import model_path
 from wmrsim.robots.base import Robot
+from wmrsim.tyres import prepare_spec
 
 
 @dataclass
@@ -128,6 +129,7 @@ def build_world(
     surface: Any = None,
     compiled: mujoco.MjModel | None = None,
     integrator: int | None = None,
+    tyres: Any = None,
 ) -> World:
     """Compile the arena with ``robot`` standing at ``start``.
 
@@ -138,7 +140,8 @@ def build_world(
     sets the floor's friction for the robot's tyres: :func:`apply_surface`. ``compiled``: this very
     world compiled before (the kinematic twin reuses its run's): a copy of it is used and no MJCF
     is assembled (``spec`` is then None). ``integrator``: a ``mujoco.mjtIntegrator`` value (None:
-    the arena's, implicitfast).
+    the arena's, implicitfast). ``tyres`` (a ``tyres.Tyres`` with a slip model, or None): the
+    robot's tyres lose their contact friction and get load sensors (``tyres.prepare_spec``).
     """
     if compiled is not None:
         arena, model = None, copy.copy(compiled)
@@ -149,7 +152,10 @@ def build_world(
             decorate(arena)
         base = arena.worldbody.add_body(name=robot.prefix)
         base.add_freejoint(name=robot.prefix)
-        arena.attach(robot.mjcf_model(), prefix=robot.prefix, frame=base.add_frame())
+        robot_spec = robot.mjcf_model()
+        if tyres is not None and tyres.slip:
+            prepare_spec(robot_spec, robot, tyres)
+        arena.attach(robot_spec, prefix=robot.prefix, frame=base.add_frame())
         model = arena.compile()
     if integrator is not None:
         model.opt.integrator = integrator

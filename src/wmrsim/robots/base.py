@@ -78,6 +78,10 @@ class Robot(ABC):
     #: the geoms that touch the floor as tyres, priority 1 over the floor (a scenario's ``surface``
     #: sets their sliding friction: world.apply_surface; its patches: disturbances.FrictionPatches)
     tyres: ClassVar[tuple[str, ...]] = ()
+    #: the axle ("front" or "rear") of each tyre, in ``tyres`` order: per-axle tyre parameters
+    tyre_axles: ClassVar[tuple[str, ...]] = ()
+    #: the robot's tyre model and its parameters (``wmrsim.tyres.TyreSpec`` fields; docs/tyres.md)
+    tyre_defaults: ClassVar[dict] = {}
     #: the pseudo-velocities are (v, omega) themselves, with no angle target (the inner loops' fast
     #: path then skips nu_target, measured_nu and angle_target)
     nu_is_twist: ClassVar[bool] = False

@@ -68,6 +68,10 @@ class DiffDrive(Robot):
     default_limits: ClassVar[CommandLimits] = CommandLimits(v_max=1.2, omega_max=3.0, a_max=0.8, alpha_max=3.0)
     wheels = ("wheel_left", "wheel_right")
     tyres = wheels
+    tyre_axles = ("rear", "rear")
+    #: a rubber-tyred wheel of the class (no identified values: docs/tyres.md); MuJoCo's friction by default
+    tyre_defaults = dict(model="coulomb", mu=1.0, cornering_stiffness=8.0, longitudinal_stiffness=10.0,
+                         relaxation_length=0.05, longitudinal_relaxation_length=0.025)
     abilities = frozenset({TURN_IN_PLACE, WHEEL_PAIR})
     input_kinds = (WHEEL_TORQUE, WHEEL_TORQUE)
 

@@ -92,6 +92,10 @@ class SkidSteer(Robot):
     abilities = frozenset({TURN_IN_PLACE, WHEEL_PAIR, SLIP_MODEL})
     input_kinds = (WHEEL_TORQUE, WHEEL_TORQUE)
     tyres = (*wheels_left, *wheels_right)
+    tyre_axles = ("front", "rear", "front", "rear")
+    #: a rubber-tyred wheel of the class (no identified values: docs/tyres.md); MuJoCo's friction by default
+    tyre_defaults = dict(model="coulomb", mu=1.0, cornering_stiffness=8.0, longitudinal_stiffness=10.0,
+                         relaxation_length=0.05, longitudinal_relaxation_length=0.025)
     #: the ICR model's track expansion factor chi [-] and longitudinal ICR offset x_ICR [m]
     chi: ClassVar[float] = MEASURED_CHI
     x_icr: ClassVar[float] = 0.0

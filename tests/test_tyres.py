@@ -1,0 +1,260 @@
+"""The tyre layer (wmrsim.tyres, docs/tyres.md): its force curves, and the car on it against a
+single-track oracle written here from the published equations.
+
+The oracle is the steady-state single-track ("bicycle") model with linear tyres: F_y = mu C_S F_z alpha
+per axle (Althoff et al., "CommonRoad: Vehicle Models", 2020, the ST model's tyre and its loads
+F_zf = m (g l_r - a_x h) / l, F_zr = m (g l_f + a_x h) / l), solved with the exact slip angles and the
+front axle's rolling drag along the steered wheel (Rajamani, "Vehicle Dynamics and Control", 2012,
+ch. 2: the bicycle model with longitudinal tyre forces): the car's wheel joints have viscous damping
+c, so each front wheel drags with F_x = -c V / r^2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import wmrsim
+from wmrsim import tyres as tyre_lib
+from wmrsim.kinematics import Pose, Twist
+from wmrsim.runner import ClosedLoop
+
+# the bundled car (models/carlike.xml)
+MASS, G, WHEELBASE, COM_AHEAD, COM_HEIGHT = 3.74, 9.81, 0.33, 0.171, 0.074
+WHEEL_DAMPING, WHEEL_RADIUS = 0.0005, 0.05
+F1TENTH = dict(mu=1.0489, front=4.718, rear=5.4562)  # f1tenth_gym's identified tyres
+
+
+def single_track(speed: float, delta: float, mu: float = F1TENTH["mu"], c_front: float = F1TENTH["front"],
+                 c_rear: float = F1TENTH["rear"]) -> dict[str, float]:
+    """Steady cornering of the single-track model at centre-of-mass speed ``speed`` [m/s] and front
+    angle ``delta`` [rad]: the CoM's radius R [m], yaw rate r [rad/s], lateral acceleration a_y [g]."""
+    l_f, l_r = WHEELBASE - COM_AHEAD, COM_AHEAD  # CoM to front and to rear axle [m]
+
+    def residual(z: np.ndarray) -> np.ndarray:
+        beta, r = z
+        vx, vy = speed * math.cos(beta), speed * math.sin(beta)
+        alpha_f = delta - math.atan2(vy + l_f * r, vx)
+        alpha_r = -math.atan2(vy - l_r * r, vx)
+        a_x = -vy * r  # the CoM's acceleration along the body in steady cornering
+        fz_f = MASS * (G * l_r - a_x * COM_HEIGHT) / WHEELBASE
+        fz_r = MASS * (G * l_f + a_x * COM_HEIGHT) / WHEELBASE
+        fy_f, fy_r = mu * c_front * fz_f * alpha_f, mu * c_rear * fz_r * alpha_r
+        fx_f = -2.0 * WHEEL_DAMPING * math.hypot(vx, vy + l_f * r) / WHEEL_RADIUS ** 2
+        lateral_f = fy_f * math.cos(delta) + fx_f * math.sin(delta)
+        return np.array([MASS * vx * r - (lateral_f + fy_r), l_f * lateral_f - l_r * fy_r])
+
+    z = np.array([0.0, speed * math.tan(delta) / WHEELBASE])
+    for _ in range(30):  # Newton with a finite-difference Jacobian
+        f = residual(z)
+        jac = np.column_stack([(residual(z + dz) - f) / 1e-7 for dz in np.eye(2) * 1e-7])
+        z = z - np.linalg.solve(jac, f)
+    assert np.abs(residual(z)).max() < 1e-9
+    return {"R": speed / z[1], "r": z[1], "a_y": speed * z[1] / G}
+
+
+def _car(tyres: dict, duration: float, timestep: float = 0.001, **extra):
+    return wmrsim.load_scenario({
+        "name": "tyre_test", "robot": "carlike", "duration": duration, "timestep": timestep,
+        "control_period": 0.01, "start": [0, 0, 0], "task": {"type": "pose", "goal": [5, 0, 0]},
+        "controller": {"type": "open_loop", "ramp": 0.0, "segments": [{"kind": "line", "length": 1.0, "duration": 1.0}]},
+        "limits": {"v_max": 6.0, "a_max": 3.0}, "tyres": tyres, **extra})
+
+
+def drive(scenario, command) -> ClosedLoop:
+    """Run ``scenario`` with the twist ``command(t)`` [m/s, rad/s] in place of its controller."""
+    loop = ClosedLoop(scenario, Pose(0.0, 0.0, 0.0))
+    while not loop.done:
+        obs = loop.observe()
+        if obs is not None:
+            loop.apply(command(obs.t))
+    return loop
+
+
+def steady_circle(speed: float, phi: float, tyres: dict, *, timestep: float = 0.001, duration: float = 8.0):
+    """The CoM's circle over the last 2 s at steering angle ``phi`` and P's speed ``speed``: (R [m],
+    CoM speed [m/s], the fit's rms residual [m])."""
+    omega = speed * math.tan(phi) / WHEELBASE
+    loop = drive(_car(tyres, duration, timestep), lambda t: Twist(speed, omega))
+    assert loop.diverged is None, loop.diverged
+    tr = loop.trajectory
+    k = tr.t > duration - 2.0
+    x, y = tr.x[k] + COM_AHEAD * np.cos(tr.theta[k]), tr.y[k] + COM_AHEAD * np.sin(tr.theta[k])
+    cx, cy, c = np.linalg.lstsq(np.c_[2 * x, 2 * y, np.ones_like(x)], x * x + y * y, rcond=None)[0]
+    radius = math.sqrt(c + cx * cx + cy * cy)
+    com_speed = float(np.mean(np.hypot(np.diff(x), np.diff(y)) / np.diff(tr.t[k])))
+    return radius, com_speed, float(np.sqrt(np.mean((np.hypot(x - cx, y - cy) - radius) ** 2)))
+
+
+# ---- the force curves --------------------------------------------------------------------------------
+def _one_tyre(model: str, kappa: float, alpha: float, fz: float = 10.0, **params):
+    """The force [N] (F_x, F_y) of one tyre in steady slip (kappa, alpha), through tyre_step itself."""
+    spec = tyre_lib.resolve(tyre_lib.TyreSpec(model=model, **params), {
+        "mu": 1.0, "cornering_stiffness": 5.0, "longitudinal_stiffness": 10.0, "relaxation_length": 0.05,
+        "longitudinal_relaxation_length": 0.025})
+    P = np.zeros((1, 20))
+    P[0, tyre_lib.P_BODY], P[0, tyre_lib.P_ROOT], P[0, tyre_lib.P_RADIUS] = 1, 1, 0.05  # load: sensordata[0]
+    P[0, [tyre_lib.P_MU, tyre_lib.P_C_ALPHA, tyre_lib.P_C_KAPPA, tyre_lib.P_SIGMA_ALPHA, tyre_lib.P_SIGMA_KAPPA]] = (
+        spec.mu, spec.cornering_stiffness.front, spec.longitudinal_stiffness, spec.relaxation_length,
+        spec.longitudinal_relaxation_length)
+    P[0, tyre_lib.P_MODEL] = 1.0 if model == "linear" else 2.0
+    P[0, [tyre_lib.P_SHAPE_X, tyre_lib.P_SHAPE_Y]] = spec.shape
+    P[0, [tyre_lib.P_CURVE_X, tyre_lib.P_CURVE_Y]] = spec.curvature
+    P[0, tyre_lib.P_LOAD_SENS], P[0, tyre_lib.P_NOMINAL_LOAD] = spec.load_sensitivity, 10.0
+    P[0, tyre_lib.P_LOW_SPEED], P[0, tyre_lib.P_LOW_DAMPING] = spec.low_speed, spec.low_speed_damping
+    # a wheel rolling along +x at V = 3 m/s with its spin axis +y; its material slips by (V_sx, V_sy)
+    speed = 3.0
+    spin = speed * (1.0 + kappa) / 0.05  # kappa = -V_sx / V, V_sx = V - r Omega
+    xipos, xaxis = np.zeros((2, 3)), np.array([[0.0, 1.0, 0.0]])
+    xipos[1] = (0, 0, 0.05)
+    cvel = np.zeros((2, 6))
+    cvel[1, 1] = spin
+    cvel[1, 3], cvel[1, 4] = speed, -speed * math.tan(alpha)
+    S, xfrc = np.zeros((1, 7)), np.zeros((2, 6))
+    for _ in range(400):  # relax to the steady slip (0.4 s: 50x sigma / V)
+        tyre_lib.tyre_step(P, S, xipos, xaxis, cvel, xipos, np.array([fz]), np.ones((1, 3)), xfrc, 0.001)
+    return xfrc[1, 0], xfrc[1, 1], S[0]
+
+
+@pytest.mark.parametrize("model", ["linear", "pacejka"])
+def test_the_slopes_at_zero_slip_are_the_stiffnesses_and_the_curves_odd(model):
+    fx, fy, state = _one_tyre(model, 0.0, 0.002)
+    assert fy == pytest.approx(1.0 * 5.0 * 10.0 * 0.002, rel=1e-2)  # mu C_S F_z alpha
+    assert state[tyre_lib.S_ALPHA] == pytest.approx(0.002, rel=1e-6)  # the transient slip reached the slip
+    fx, _, state = _one_tyre(model, 0.003, 0.0)
+    assert fx == pytest.approx(1.0 * 10.0 * 10.0 * 0.003, rel=1e-2)  # mu C_x F_z kappa
+    for kappa, alpha in ((0.05, 0.03), (0.2, 0.1)):
+        a, b = _one_tyre(model, kappa, alpha)[:2], _one_tyre(model, -kappa, -alpha)[:2]
+        assert a[0] > 0 and a[1] > 0  # the force opposes the slip: driving forward, pushed left
+        np.testing.assert_allclose(a, [-b[0], -b[1]], rtol=1e-9)
+
+
+def test_the_linear_tyre_saturates_on_the_friction_circle():
+    assert math.hypot(*_one_tyre("linear", 0.05, 0.2)[:2]) == pytest.approx(10.0, rel=1e-9)  # mu F_z
+    fx, fy, _ = _one_tyre("linear", 0.02, 0.01)  # inside: no interaction
+    assert (fx, fy) == pytest.approx((2.0, 0.5), rel=1e-2)
+
+
+def test_the_magic_formula_peaks_at_mu_fz_where_its_shape_says_then_falls():
+    slips = np.linspace(0.02, 0.9, 45)
+    fy = np.array([_one_tyre("pacejka", 0.0, a)[1] for a in slips])
+    peak = int(np.argmax(fy))
+    assert fy[peak] == pytest.approx(10.0, rel=0.01)  # D = mu F_z at the nominal load
+    # the peak of D sin(C atan(B a - E (B a - atan(B a)))): B a - E (B a - atan(B a)) = tan(pi / 2C), B = C_S / C
+    c, e = tyre_lib.COMMON["shape"][1], tyre_lib.COMMON["curvature"][1]
+    lo, hi = 0.0, 50.0
+    for _ in range(100):
+        x = 0.5 * (lo + hi)
+        lo, hi = (x, hi) if x - e * (x - math.atan(x)) < math.tan(math.pi / (2 * c)) else (lo, x)
+    assert math.tan(slips[peak]) == pytest.approx(x / (5.0 / c), abs=0.02)
+    assert fy[-1] < 0.97 * fy[peak]  # and falls past the peak
+    # load sensitivity: twice the load gives less than twice the peak (p_D = -0.1)
+    assert _one_tyre("pacejka", 0.0, slips[peak], fz=20.0)[1] == pytest.approx(20.0 * 0.9, rel=0.02)
+
+
+# ---- the car against the oracle ---------------------------------------------------------------------
+@pytest.mark.parametrize("phi, speed", [(0.1, 1.0), (0.1, 3.0), (0.1, 4.0), (0.2, 1.0), (0.2, 2.0), (0.2, 3.0),
+                                        (0.3, 1.0), (0.3, 2.0)])
+def test_steady_cornering_matches_the_single_track_oracle(phi, speed):
+    radius, com_speed, residual = steady_circle(speed, phi, {"model": "linear"})
+    oracle = single_track(com_speed, phi)
+    assert residual < 1e-6  # a steady circle
+    assert oracle["a_y"] < 0.55
+    assert radius == pytest.approx(oracle["R"], rel=0.03)
+
+
+def test_the_car_understeers_like_the_oracle():
+    """The understeer gradient dR/d(a_y) between 1 and 3 m/s at phi = 0.2 against the oracle's:
+    within 25 % (the double track's load transfer and Ackermann geometry add understeer)."""
+    low, high = (steady_circle(v, 0.2, {"model": "linear"}) for v in (1.0, 3.0))
+    oracle_low, oracle_high = single_track(low[1], 0.2), single_track(high[1], 0.2)
+    ours = (high[0] - low[0]) / (high[1] ** 2 / high[0] - low[1] ** 2 / low[0])
+    theirs = (oracle_high["R"] - oracle_low["R"]) / (oracle_high["r"] * high[1] - oracle_low["r"] * low[1])
+    assert theirs > 0 and ours == pytest.approx(theirs, rel=0.25)
+    # MuJoCo's friction corners like a kinematic car: the radius does not grow with the speed
+    coulomb = [steady_circle(v, 0.2, {"model": "coulomb"})[0] for v in (1.0, 3.0)]
+    assert abs(coulomb[1] - coulomb[0]) < 0.1 * (high[0] - low[0])
+
+
+def test_the_steady_circle_is_converged_in_the_physics_step():
+    """Halving the step moves the radius by 1.1e-4 of it (the forces are held over a step, the load is
+    the last step's): 30x inside the oracle's 3 %."""
+    radii = [steady_circle(3.0, 0.2, {"model": "linear"}, timestep=h)[0] for h in (0.001, 0.0005)]
+    assert abs(radii[0] - radii[1]) < 1e-3 * radii[1]
+
+
+# ---- low speed, standstill, reversal ----------------------------------------------------------------
+def test_a_car_parked_across_a_10_percent_slope_does_not_creep():
+    """Gravity tilted by atan(0.1) across the car (the floor then slopes sideways): only the tyres'
+    lateral forces hold it; the slip model's tread is a spring at rest, so it stands (< 1 mm/s)."""
+    scenario = _car({"model": "linear"}, 3.0)
+    loop = ClosedLoop(scenario, Pose(0.0, 0.0, 0.0))
+    slope = math.atan(0.1)
+    loop.model.opt.gravity[:] = (0.0, -G * math.sin(slope), -G * math.cos(slope))
+    while not loop.done:
+        if loop.observe() is not None:
+            loop.apply(Twist(0.0, 0.0))
+    tr = loop.trajectory
+    late = tr.t > 2.0
+    creep = np.abs(np.diff(tr.y[late]) / np.diff(tr.t[late])).max()
+    assert creep < 1e-3
+    assert abs(tr.y[-1]) < 2e-3  # it settled on the tread's deflection [m]
+
+
+def test_reversing_through_standstill_is_smooth():
+    """0.3 m/s forward, then backward, through v = 0 at 1 m/s^2: the speed follows and the slips stay small."""
+    scenario = _car({"model": "linear"}, 4.0)
+
+    def command(t):
+        return Twist(0.3 if t < 1.5 else max(-0.3, 0.3 - 1.0 * (t - 1.5)), 0.0)
+
+    loop = drive(scenario, command)
+    assert loop.diverged is None
+    tr = loop.trajectory
+    assert tr.v[-1] == pytest.approx(-0.3, abs=0.01)
+    assert np.abs(tr.v - tr.v_cmd).max() < 0.05
+    assert np.abs(loop.sim.tyres.slips).max() < 0.05
+
+
+def test_car_parking_still_parks_on_slip_tyres():
+    result = wmrsim.run(wmrsim.load_scenario("car_parking", overrides=["tyres.model=linear"]))
+    assert result.passed, [c.failed for c in result.cases]
+
+
+# ---- the scenario's field --------------------------------------------------------------------------
+def test_the_tyres_field_resolves_over_the_robots_defaults():
+    scenario = wmrsim.load_scenario("car_line_tracking", overrides=["tyres.model=linear",
+                                                                     "tyres.cornering_stiffness.front=6"])
+    assert scenario.tyres.model is tyre_lib.TyreModel.linear and scenario.tyres.mu == F1TENTH["mu"]
+    assert (scenario.tyres.cornering_stiffness.front, scenario.tyres.cornering_stiffness.rear) == (6.0, F1TENTH["rear"])
+    assert not wmrsim.load_scenario("car_line_tracking").tyres.slip  # MuJoCo's friction by default
+
+
+@pytest.mark.parametrize("override, key", [("tyres.model=rubber", "tyres.model"), ("tyres.mu=-1", "tyres.mu"),
+                                           ("tyres.grip=2", "tyres.grip"), ("tyres.curvature=[0, 2]", "tyres.curvature")])
+def test_impossible_tyres_are_refused_naming_the_key(override, key):
+    with pytest.raises(wmrsim.ScenarioError) as info:
+        wmrsim.load_scenario("car_line_tracking", overrides=[override])
+    assert key in str(info.value)
+
+
+# ---- one law, two paths -----------------------------------------------------------------------------
+@pytest.mark.parametrize("model", ["linear", "pacejka"])
+def test_the_kernel_steps_the_same_tyres_as_the_python_path(monkeypatch, model):
+    """The compiled kernel calls the same tyre_step (numba-compiled): the trajectories agree bit for bit."""
+    pytest.importorskip("numba", reason="numba is not installed: the kernel is off")
+    from wmrsim import compiled
+    from wmrsim.runner import simulate
+
+    scenario = wmrsim.load_scenario("car_lap_stanley", overrides=["duration=4.0", f"tyres.model={model}"])
+    monkeypatch.setenv(compiled.JIT_ENV, "1")
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    assert loop._kernel is not None, compiled._why_not(loop)
+    fast = simulate(scenario, scenario.starts[0])[0]
+    monkeypatch.setenv(compiled.JIT_ENV, "0")
+    slow = simulate(scenario, scenario.starts[0])[0]
+    for name in ("x", "y", "theta", "v", "omega", "lateral_velocity", "inputs", "qpos"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+    assert np.abs(slow.lateral_velocity).max() > 0.01  # the tyres slipped sideways [m/s]
