@@ -82,6 +82,11 @@ families:
     scenarios: [car_circle_tracking]
     params:
       kanayama: scenario
+  car_circle_fast:
+    description: The car on the 2 m circle at 3.5 m/s (0.62 g), where its slip tyres make it understeer.
+    scenarios: [car_circle_fast]
+    params:
+      kanayama: scenario
   car_figure8:
     description: The car on a lemniscate of half-width 4.5 m.
     scenarios: [car_figure8_tracking]

@@ -3,8 +3,9 @@ description: >
   The car-like robot tracks a reference unicycle running counter-clockwise around a 2 m circle
   about the origin (2.7 times the minimum turning radius), accelerating from rest at 1 m/s^2 to
   2 m/s (omega_r = 1 rad/s, lateral acceleration 2 m/s^2); the car starts 0.3 m outside it.
-  Kanayama's law through computed torque. At this speed the tyres slip measurably: P's sideslip
-  velocity shows in max_lateral_slip (about 5 mm/s, a sideslip angle of 0.14 degree).
+  Kanayama's law through computed torque. At this speed the slip tyres (docs/tyres.md) slip
+  measurably: P's sideslip velocity reaches 72 mm/s (max_lateral_slip, a sideslip angle of 2 degrees;
+  5 mm/s on MuJoCo's friction), and the lateral gain k2 is doubled to hold the circle.
 tags: [benchmark, tracking, car]
 robot: carlike
 plant: mujoco
@@ -27,7 +28,7 @@ task:
 controller:
   type: kanayama
   k1: 1.5
-  k2: 4.0
+  k2: 8.0   # on the slip tyres (docs/tyres.md): 4.0 leaves 33 mm cross-track; on MuJoCo's friction 4.0 gave 1.8 mm
   k3: 4.0
 inner_loop:
   type: computed_torque

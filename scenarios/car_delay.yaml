@@ -24,7 +24,7 @@ task:
 controller:
   type: kanayama
   k1: 1.5
-  k2: 4.0
+  k2: 8.0   # on the slip tyres (docs/tyres.md): 4.0 leaves 7.7 mm rms cross-track
   k3: 4.0
 inner_loop:
   type: computed_torque

@@ -5,8 +5,9 @@ description: >
   torque believes the car 30% lighter in mass and yaw inertia, its wheels 10% larger and its
   centre of mass at the rear axle, while the plant stays true. With a soft velocity loop
   (k_v = 5 1/s) plain computed torque lags the speed command while it turns onto the line and
-  leaves the kinematic car's path by about 17 cm (the true model: 3 mm); the robust term (Fierro &
-  Lewis 1997; Slotine & Li 1991, boundary layer) keeps it within 5 mm. Compare with
+  leaves the kinematic car's path by 23 cm; on the car's slip tyres even the true model leaves it by
+  78 mm (the slip angles of the turn onto the line), and the robust term (Fierro & Lewis 1997;
+  Slotine & Li 1991, boundary layer) keeps it at 81 mm. Compare with
   `wmrsim run car_model_error --set inner_loop.type=computed_torque`.
 tags: [benchmark, tracking, car, robustness]
 robot: carlike
@@ -48,4 +49,6 @@ score:
   rms_position_error: {max: 0.03}
   rms_cross_track_error: {max: 0.03}
   max_cross_track_error: {max: 0.03}
-  kinematic_deviation: {max: 0.02}   # robust 5.0 mm, plain computed torque 170 mm, true model 3.2 mm
+  # on the slip tyres the true model leaves the kinematic path by 78 mm (the slip angles of the turn onto
+  # the line), robust 81 mm, plain computed torque 232 mm (MuJoCo's friction: 3.2, 5.2 and 170 mm)
+  kinematic_deviation: {max: 0.15}

@@ -4,9 +4,10 @@ description: >
   model 30% light in mass and yaw inertia, its wheels 10% too large and its centre of mass at the
   rear axle) with latency on top: the controller sees the pose measured one control period (10 ms)
   earlier, and its command (speed and steering) reaches the inner loop three periods (30 ms) after
-  it was computed. The robust term (Fierro & Lewis 1997; Slotine & Li 1991, boundary layer) keeps
-  the car within 6 mm of the kinematic car's path (true model 4.4 mm); plain computed torque with
-  the same wrong model leaves it by 164 mm. Compare with
+  it was computed. On the car's slip tyres even the true model leaves the kinematic car's path by
+  81 mm (the slip angles of the turn onto the line); the robust term (Fierro & Lewis 1997; Slotine
+  & Li 1991, boundary layer) keeps it at 84 mm, and plain computed torque with the same wrong model
+  leaves it by 231 mm. Compare with
   `wmrsim run car_model_error_delay --set inner_loop.type=computed_torque`.
 tags: [benchmark, tracking, car, robustness, delay]
 robot: carlike
@@ -51,4 +52,6 @@ score:
   rms_position_error: {max: 0.03}
   rms_cross_track_error: {max: 0.03}
   max_cross_track_error: {max: 0.03}
-  kinematic_deviation: {max: 0.02}   # robust 5.9 mm, plain computed torque 164 mm, true model 4.4 mm
+  # on the slip tyres: true model 81 mm, robust 84 mm, plain computed torque 231 mm (MuJoCo's friction:
+  # 4.4, 6.8 and 164 mm)
+  kinematic_deviation: {max: 0.15}

@@ -2,7 +2,8 @@
 
 Prints, per speed: kinematic_deviation [m], max_lateral_slip [m/s], the largest sideslip angle of P
 after the transient beta = atan(v_lateral / v) [deg], rms cross-track error [m], lateral acceleration
-v^2 / R [m/s^2]. Usage: python scripts/car_fidelity.py [SPEED ...]
+v^2 / R [m/s^2]. Usage: python scripts/car_fidelity.py [SPEED ...] [--set KEY=VALUE ...]
+(e.g. --set tyres.model=coulomb: MuJoCo's friction in place of the car's slip tyres)
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import wmrsim
 from wmrsim.runner import run_case
 
 
-def main(speeds: list[float]) -> None:
+def main(speeds: list[float], overrides: list[str] = ()) -> None:
     print("| v [m/s] | v^2/R [m/s^2] | kinematic_deviation [m] | max_lateral_slip [m/s] | sideslip [deg] "
           "| rms_cross_track_error [m] |")
     print("|---|---|---|---|---|---|")
@@ -24,7 +25,7 @@ def main(speeds: list[float]) -> None:
         # the scenario's reference: from rest at 1 m/s^2 to v, a move that would end at 40 s
         scenario = wmrsim.load_scenario("car_circle_tracking", overrides=[
             f"task.reference.timing.cruise_speed={v}", f"task.reference.timing.distance={v * (40.0 - v)}",
-            f"limits.v_max={max(3.0, 1.5 * v)}"])
+            f"limits.v_max={max(3.0, 1.5 * v)}", *overrides])
         case = run_case(scenario, scenario.starts[0])
         traj = case.trajectory
         after = traj.t >= scenario.task.params.transient
@@ -36,4 +37,7 @@ def main(speeds: list[float]) -> None:
 
 
 if __name__ == "__main__":
-    main([float(a) for a in sys.argv[1:]] or [1.0, 2.0, 3.0])
+    args = sys.argv[1:]
+    sets = [args[i + 1] for i, a in enumerate(args) if a == "--set"]
+    speeds = [float(a) for i, a in enumerate(args) if a != "--set" and (i == 0 or args[i - 1] != "--set")]
+    main(speeds or [1.0, 2.0, 3.0], sets)

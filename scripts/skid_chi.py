@@ -10,6 +10,8 @@ wheelbase, b the half track; docs/skidsteer.md) and against chi_Coulomb = 1 + (a
 
     MUJOCO_GL=egl python scripts/skid_chi.py            # the table (about 1 min)
     MUJOCO_GL=egl python scripts/skid_chi.py --quick    # two frictions, the turn in place only
+    MUJOCO_GL=egl python scripts/skid_chi.py --tyres linear   # on slip tyres (docs/tyres.md): chi
+                                                              # against the radius and the speed
 """
 
 from __future__ import annotations
@@ -23,18 +25,22 @@ import numpy as np
 from wmrsim.kinematics import Pose
 from wmrsim.robots.skidsteer import GRAVITY, SkidSteerDiffDriveModel
 from wmrsim.disturbances import Surface
+from wmrsim.tyres import TyreLayer, TyreSpec, resolve
 from wmrsim.world import build_world
 
 
 def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, settle: float = 2.0,
-            k_p: float = 4.0, k_i: float = 40.0) -> dict[str, float]:
+            k_p: float = 4.0, k_i: float = 40.0, tyres: str | None = None) -> dict[str, float]:
     """Drive the side rates (w_left, w_right) [rad/s] on a floor of friction mu; means after ``settle`` [s].
+    ``tyres``: a slip model (``wmrsim.tyres``) in place of MuJoCo's contact friction, or None.
 
     Returns chi, x_icr [m], omega [rad/s], v [m/s], the mean |side torque| [N m] and the largest one.
     """
     robot = SkidSteerDiffDriveModel()  # chi = 1: its params are the geometry alone
-    world = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001, surface=Surface(friction=mu))
+    spec = None if tyres is None else resolve(TyreSpec(model=tyres), robot.tyre_defaults)
+    world = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001, surface=Surface(friction=mu), tyres=spec)
     model, data = world.model, world.data
+    layer = TyreLayer(model, data, robot, spec) if spec is not None and spec.slip else None
     target = np.array([w_left, w_right])
     integral = np.zeros(2)
     low, high = robot.input_limits[:, 0], robot.input_limits[:, 1]
@@ -50,6 +56,8 @@ def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, 
         if i * model.opt.timestep >= settle:
             v, lateral, omega = robot.body_velocity(data)
             rows.append((v, lateral, omega, *robot.actuator_rates(data.qvel), *np.abs(tau)))
+        if layer is not None:
+            layer.step(model.opt.timestep)
         mujoco.mj_step2(model, data)
     v, lateral, omega, wl, wr, tl, tr = np.mean(rows, axis=0)
     p = robot.params
@@ -75,7 +83,10 @@ def coulomb_prediction(mu: float) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="mu 0.3 and 1.0, turn in place only")
+    parser.add_argument("--tyres", choices=("linear", "pacejka"), help="slip tyres: chi against radius and speed")
     args = parser.parse_args()
+    if args.tyres:
+        return tyre_table(args.tyres)
     mus = (0.3, 1.0) if args.quick else (0.2, 0.3, 0.5, 0.7, 1.0)
     robot = SkidSteerDiffDriveModel()
     q = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001).robot.params
@@ -95,6 +106,24 @@ def main() -> None:
             m = measure(mu, (v - q.b * omega) / q.r, (v + q.b * omega) / q.r)
             print(f"{mu:5.2f} {f'arc R={radius:g} m v={v:g} m/s':>22} {m['chi']:6.3f} {m['x_icr']:9.4f} "
                   f"{m['omega']:7.3f} {m['torque']:11.3f}")
+
+
+def tyre_table(model: str) -> None:
+    """chi on slip tyres (mu 1) for a turn in place and arcs of radius R at speed v, beside Coulomb friction's."""
+    robot = SkidSteerDiffDriveModel()
+    q = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001).robot.params
+    print(f"skid-steer chi on {model} tyres (mu 1) and on MuJoCo's friction; chi_Coulomb = 1 + (a/b)^2 = "
+          f"{1.0 + (q.a / q.b) ** 2:.3f}")
+    print(f"{'motion':>26} {'chi ' + model:>12} {'chi coulomb':>12} {'x_ICR [m]':>10}")
+    spin = 1.5 * q.b / q.r
+    motions = [("turn in place 1.5 rad/s", -spin, spin)]
+    for v in (0.3, 0.6, 1.0):
+        for radius in (0.5, 1.0, 2.0):
+            omega = v / radius
+            motions.append((f"arc R={radius:g} m v={v:g} m/s", (v - q.b * omega) / q.r, (v + q.b * omega) / q.r))
+    for name, wl, wr in motions:
+        m, c = measure(1.0, wl, wr, tyres=model), measure(1.0, wl, wr)
+        print(f"{name:>26} {m['chi']:12.3f} {c['chi']:12.3f} {m['x_icr']:10.4f}", flush=True)
 
 
 if __name__ == "__main__":

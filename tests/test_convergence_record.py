@@ -77,3 +77,15 @@ def test_converge_compare_reports_a_verdict_that_changed(tmp_path, capsys):
     bad.write_text("[1, 2]")
     assert main(["converge", "open_loop_exercise", "--compare", str(bad)]) == 2
     assert "not a convergence study" in capsys.readouterr().err
+
+
+def test_the_docs_suite_table_is_the_records():
+    """docs/numerics.md's suite table is what scripts/convergence_table.py makes of the record."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("convergence_table", REPO / "scripts" / "convergence_table.py")
+    table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(table)
+    doc = (REPO / "docs" / "numerics.md").read_text()
+    for row in table.rows(RECORD):
+        assert row in doc, row

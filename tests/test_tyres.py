@@ -229,10 +229,13 @@ def test_the_tyres_field_resolves_over_the_robots_defaults():
                                                                      "tyres.cornering_stiffness.front=6"])
     assert scenario.tyres.model is tyre_lib.TyreModel.linear and scenario.tyres.mu == F1TENTH["mu"]
     assert (scenario.tyres.cornering_stiffness.front, scenario.tyres.cornering_stiffness.rear) == (6.0, F1TENTH["rear"])
-    assert not wmrsim.load_scenario("car_line_tracking").tyres.slip  # MuJoCo's friction by default
+    assert wmrsim.load_scenario("car_line_tracking").tyres.slip  # the car corners on slip by default
+    assert not wmrsim.load_scenario("car_line_tracking", overrides=["tyres.model=coulomb"]).tyres.slip
+    assert not wmrsim.load_scenario("line_tracking").tyres.slip  # the differential drive on MuJoCo's friction
 
 
 @pytest.mark.parametrize("override, key", [("tyres.model=rubber", "tyres.model"), ("tyres.mu=-1", "tyres.mu"),
+                                           ("tyres.cornering_stiffness.side=3", "tyres.cornering_stiffness.side"),
                                            ("tyres.grip=2", "tyres.grip"), ("tyres.curvature=[0, 2]", "tyres.curvature")])
 def test_impossible_tyres_are_refused_naming_the_key(override, key):
     with pytest.raises(wmrsim.ScenarioError) as info:
@@ -258,3 +261,130 @@ def test_the_kernel_steps_the_same_tyres_as_the_python_path(monkeypatch, model):
     for name in ("x", "y", "theta", "v", "omega", "lateral_velocity", "inputs", "qpos"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
     assert np.abs(slow.lateral_velocity).max() > 0.01  # the tyres slipped sideways [m/s]
+
+
+# ---- straight-line traction, step steer, the limit ----------------------------------------------------
+def _open_loop_car(tyres: dict, duration: float, drive: float, steer: float = 0.0, drive_limit: float = 3.0):
+    """The car under constant actuator inputs (drive torque [N m], steering torque [N m]), its drive's
+    limit raised to ``drive_limit`` [N m]; the recorded trajectory of P and the loop (its tyre layer)."""
+    loop = ClosedLoop(_car(tyres, duration), Pose(0.0, 0.0, 0.0))
+    loop.model.actuator_ctrlrange[0] = (-drive_limit, drive_limit)
+    sim, rows = loop.sim, []
+    for _ in range(loop.n_steps):
+        assert sim.sense() is None
+        loop.data.ctrl[:] = (drive, steer)
+        rows.append((loop.data.time, sim.x, sim.v, *sim.tyres.slips[:2, 0], sim.tyres.forces[:2, 2].sum()))
+        sim.advance(loop.dt)
+    return np.array(rows), loop
+
+
+def test_traction_is_friction_limited_at_mu_g_times_the_driven_load():
+    """Full drive torque (3 N m, more than the rear tyres can pass): the rear tyres slide on the
+    friction circle and pass mu F_zr, the rear axle's load (from the contacts) with what the
+    acceleration transfers to it, at least m a h / L: m a = mu F_zr less the front wheels' drag
+    2 c v / r^2, with their spin inertia 2 I_w / r^2 added to the mass."""
+    rows, loop = _open_loop_car({"model": "linear"}, 1.0, drive=3.0)
+    t, v, kappa, rear_load = rows[:, 0], rows[:, 2], rows[:, 3], rows[:, 5]
+    window = (t > 0.3) & (t < 0.9)
+    accel = np.polyfit(t[window], v[window], 1)[0]
+    mu = F1TENTH["mu"]
+    l_f = WHEELBASE - COM_AHEAD
+    assert rear_load[window].mean() > MASS * (G * l_f + accel * COM_HEIGHT) / WHEELBASE  # the load transfer
+    inertia = loop.model.body_inertia[loop.model.body("carlike/front_left").id][1]  # about the axle [kg m^2]
+    drag = 2.0 * WHEEL_DAMPING * v[window].mean() / WHEEL_RADIUS ** 2
+    expected = (mu * rear_load[window].mean() - drag) / (MASS + 2.0 * inertia / WHEEL_RADIUS ** 2)
+    assert accel == pytest.approx(expected, rel=0.02)
+    assert accel > 0.9 * mu * G * l_f / (WHEELBASE - mu * COM_HEIGHT)  # the single-track estimate, 6.5 m/s^2
+    assert kappa[window].min() > 0.1  # past the linear tyre's peak slip 1 / C_x: the wheels spin up
+    # a torque the tyres can pass rolls them at small slip: 0.5 N m gives kappa near F / (mu C_x F_z)
+    rows, _ = _open_loop_car({"model": "linear"}, 0.5, drive=0.5)
+    fz_rear = MASS * G * l_f / WHEELBASE / 2.0
+    assert rows[-1, 3] == pytest.approx(0.25 / WHEEL_RADIUS / (mu * 10.0 * fz_rear), rel=0.25)
+    assert rows[-1, 3] < 0.1
+
+
+def test_past_the_limit_the_outcome_is_converged_in_the_step():
+    """phi = 0.2 at 5 m/s is past the friction limit (no steady circle: docs/tyres.md). After 4 s and
+    about 19 m the car stands within 2 cm of where it stands at half the step, and the differences
+    halve with the step (first order: the forces are held over a step, the load is the last step's)."""
+    finals = []
+    for h in (0.001, 0.0005, 0.00025):
+        loop = drive(_car({"model": "linear"}, 4.0, timestep=h), lambda t: Twist(5.0, 5.0 * math.tan(0.2) / WHEELBASE))
+        assert loop.diverged is None
+        tr = loop.trajectory
+        finals.append((tr.x[-1], tr.y[-1]))
+    coarse, fine = math.dist(finals[0], finals[1]), math.dist(finals[1], finals[2])
+    assert coarse < 0.02 and fine < 0.65 * coarse
+
+
+def single_track_yaw_rate(t: np.ndarray, phi: np.ndarray, speed: np.ndarray, yaw_inertia: float,
+                          relaxation: float = 0.05, h: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+    """The single-track model's yaw rate [rad/s] under the front angle phi(t) at CoM speed speed(t):
+    the CommonRoad ST equations of motion with linear tyres, whose slip angles lag their steady values
+    by the relaxation length (Pacejka 2012, ch. 7: sigma d(alpha')/dt + V alpha' = V alpha), RK4 at h."""
+    l_f, l_r = WHEELBASE - COM_AHEAD, COM_AHEAD
+    fz_f, fz_r = MASS * G * l_r / WHEELBASE, MASS * G * l_f / WHEELBASE
+
+    def deriv(x: np.ndarray, delta: float, v: float) -> np.ndarray:
+        beta, r, alpha_f, alpha_r = x
+        vx, vy = v * math.cos(beta), v * math.sin(beta)
+        fy_f = F1TENTH["mu"] * F1TENTH["front"] * fz_f * alpha_f
+        fy_r = F1TENTH["mu"] * F1TENTH["rear"] * fz_r * alpha_r
+        fx_f = -2.0 * WHEEL_DAMPING * math.hypot(vx, vy + l_f * r) / WHEEL_RADIUS ** 2
+        lateral_f = fy_f * math.cos(delta) + fx_f * math.sin(delta)
+        return np.array([(lateral_f + fy_r) / (MASS * v) - r, (l_f * lateral_f - l_r * fy_r) / yaw_inertia,
+                         v / relaxation * (delta - math.atan2(vy + l_f * r, vx) - alpha_f),
+                         v / relaxation * (-math.atan2(vy - l_r * r, vx) - alpha_r)])
+
+    times = np.arange(0.0, t[-1], h)
+    x, out = np.zeros(4), np.empty(len(times))
+    for k, tk in enumerate(times):
+        d, v = float(np.interp(tk, t, phi)), max(float(np.interp(tk, t, speed)), 0.5)
+        k1 = deriv(x, d, v)
+        k2 = deriv(x + 0.5 * h * k1, d, v)
+        k3 = deriv(x + 0.5 * h * k2, d, v)
+        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + deriv(x + h * k3, d, v))
+        out[k] = x[1]
+    return times, out
+
+
+def _step_response(t: np.ndarray, r: np.ndarray, start: float) -> tuple[float, float, float]:
+    """(steady yaw rate [rad/s], 10-90 % rise time [s], overshoot [-]) of a step at ``start``."""
+    after = t > start
+    steady = r[t > t[-1] - 0.3].mean()
+    t10, t90 = t[after][np.argmax(r[after] > 0.1 * steady)], t[after][np.argmax(r[after] > 0.9 * steady)]
+    return steady, t90 - t10, r[after].max() / steady - 1.0
+
+
+def test_step_steer_yaw_rate_rises_and_overshoots_as_the_single_track_model():
+    """ISO 7401-style step steer: 3 m/s straight, then phi = 0.1 rad (the steering turns in at its
+    3.2 rad/s rate limit). The oracle is driven by the car's measured phi(t) and speed; its yaw rate's
+    rise time (0.118 s) and overshoot (3.3 %) are the car's within 10 % and 1 percentage point."""
+    speed, phi, start = 3.0, 0.1, 1.0
+    loop = drive(_car({"model": "linear"}, 3.0),
+                 lambda t: Twist(speed, 0.0 if t < start else speed * math.tan(phi) / WHEELBASE))
+    tr = loop.trajectory
+    steer = tr.qpos[:, loop.robot.steer_qpos]
+    com_speed = np.hypot(tr.v, tr.lateral_velocity + COM_AHEAD * tr.omega)
+    mass, ahead, about_p = loop.robot._yaw_inertia_about_p(loop.model)
+    times, oracle = single_track_yaw_rate(tr.t, steer, com_speed, about_p - mass * ahead ** 2)
+    ours, theirs = _step_response(tr.t, tr.omega, start), _step_response(times, oracle, start)
+    assert ours[0] == pytest.approx(theirs[0], rel=0.02)
+    assert ours[1] == pytest.approx(theirs[1], rel=0.10)
+    assert abs(ours[2] - theirs[2]) < 0.01 and ours[2] > 0.01  # it does overshoot, as the oracle
+
+
+def test_the_bench_flags_a_changed_tyre_model():
+    """The baseline records each scenario's resolved tyres: a change of model or parameter is a
+    regression of the bench (changed under --set), as a changed clock is."""
+    from wmrsim import bench
+
+    scenario = wmrsim.load_scenario("car_line_tracking")
+    entry = {"rates": scenario.rates, "tyres": bench.tyre_record(scenario)}
+    assert bench.numerics_findings(scenario, entry) == []
+    for override in ("tyres.model=coulomb", "tyres.mu=0.8"):
+        moved = wmrsim.load_scenario("car_line_tracking", overrides=[override])
+        kinds = {f.metric: f.kind for f in bench.numerics_findings(moved, entry, overridden=True)}
+        assert kinds == {"tyres": "changed"}
+    installed = bench.read_baseline(bench.installed_baseline())["scenarios"]["car_line_tracking"]
+    assert installed["tyres"]["model"] == "linear" and installed["tyres"]["mu"] == F1TENTH["mu"]

@@ -642,9 +642,15 @@ def bench(
     )
 
 
+def tyre_record(scenario: Scenario) -> dict[str, Any] | None:
+    """The scenario's resolved tyre model as the baseline records it (None: not resolved)."""
+    return None if scenario.tyres is None else scenario.tyres.as_dict()
+
+
 def numerics_findings(scenario: Scenario, entry: dict[str, Any], *, overridden: bool = False,
                       record: Path | None = None) -> list[Finding]:
-    """The scenario's clocks against the baseline's (a regression, or ``changed`` under ``--set``), and
+    """The scenario's clocks and tyre model against the baseline's (a regression, or ``changed`` under
+    ``--set``), and
     its ``wmrsim converge`` study (benchmarks/convergence.json): a study of another version of a bundled
     scenario no longer says how much of its scores is numerics (a regression)."""
     from wmrsim import convergence
@@ -655,6 +661,11 @@ def numerics_findings(scenario: Scenario, entry: dict[str, Any], *, overridden: 
         out.append(Finding("changed" if overridden else "regression", scenario.name, None, "rates", recorded,
                            scenario.rates, "the physics step, the inner loop's rate, the control period or the "
                            "integrator changed" + ("" if overridden else "; run --update-baseline")))
+    tyres = entry.get("tyres")
+    if tyres is not None and tyres != tyre_record(scenario):
+        out.append(Finding("changed" if overridden else "regression", scenario.name, None, "tyres", tyres,
+                           tyre_record(scenario), "the tyre model or its parameters changed (docs/tyres.md)"
+                           + ("" if overridden else "; run --update-baseline")))
     study = convergence.recorded_study(scenario.name, record)
     bundled = not scenario.source.startswith("<") and Path(scenario.source).resolve().parent == scenario_dir().resolve()
     if bundled and not overridden and study is not None and study.get("fingerprint") != convergence.fingerprint(scenario):
@@ -690,6 +701,7 @@ def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: 
         entries[s.name] = {
             "source": Path(s.source).name,
             "rates": s.rates,
+            "tyres": tyre_record(s),
             "cases": [done[(s.name, i)].to_dict() for i in range(len(s.starts))],
         }
     data = {"format": BASELINE_FORMAT, "environment": environment(),

@@ -47,7 +47,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 #: the arena's gravity [m/s^2]: the nominal load of a tyre is its share of m g
 GRAVITY = 9.81
@@ -78,7 +78,7 @@ class TyreSpec(_Spec):
 
     model: TyreModel | None = Field(None, description="coulomb, linear or pacejka")
     mu: float | None = Field(None, gt=0, description="peak friction coefficient [-] on a grip-1 floor")
-    cornering_stiffness: float | Axles | None = Field(
+    cornering_stiffness: Axles | None = Field(
         None, description="C_S [1/rad], normalised by mu F_z: one value, or {front, rear}")
     longitudinal_stiffness: float | None = Field(None, gt=0, description="C_x [-], normalised by mu F_z")
     relaxation_length: float | None = Field(None, gt=0, description="lateral sigma_alpha [m]")
@@ -88,6 +88,14 @@ class TyreSpec(_Spec):
     shape: tuple[float, float] | None = Field(None, description="pacejka C_x, C_y [-]")
     curvature: tuple[float, float] | None = Field(None, description="pacejka E_x, E_y [-], each <= 1")
     load_sensitivity: float | None = Field(None, le=0.0, gt=-1.0, description="pacejka p_D [-]")
+
+    @field_validator("cornering_stiffness", mode="before")
+    @classmethod
+    def _one_for_both(cls, value: Any) -> Any:
+        """One number is both axles' value."""
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return {"front": value, "rear": value}
+        return value
 
 
 @dataclass(frozen=True)

@@ -99,8 +99,7 @@ class CarLike(Robot):
     tyre_axles = ("rear", "rear", "front", "front")
     #: f1tenth_gym's identified single-track tyres (mu, C_S per axle); C_x puts the peak at a slip ratio
     #: of 0.1, where rubber tyres peak; relaxation lengths of the order of the radius (docs/tyres.md).
-    #: MuJoCo's friction stays the default until the car scenarios are retuned for slip (docs/tyres.md)
-    tyre_defaults = dict(model="coulomb", mu=1.0489, cornering_stiffness={"front": 4.718, "rear": 5.4562},
+    tyre_defaults = dict(model="linear", mu=1.0489, cornering_stiffness={"front": 4.718, "rear": 5.4562},
                          longitudinal_stiffness=10.0, relaxation_length=0.05, longitudinal_relaxation_length=0.025)
     steering_limit: ClassVar[float] = STEERING_LIMIT
     steering_rate_limit: ClassVar[float] = STEERING_RATE_LIMIT
