@@ -198,11 +198,18 @@ def test_an_unusable_numba_falls_back_with_a_warning(monkeypatch):
 
 
 def test_numba_loads_only_for_a_loop_that_uses_it():
-    code = ("import sys, wmrsim; from wmrsim.runner import ClosedLoop; "
-            "s = wmrsim.load_scenario('car_delay'); ClosedLoop(s, s.starts[0]); print('numba' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env={**os.environ, compiled.JIT_ENV: "1"})
-    assert out.stdout.strip() == "False"
+    """A loop off the kernel (a delay) loads no numba, unless it steps slip tyres, whose law the Python
+    path calls compiled too (wmrsim.tyres.compiled_step)."""
+    def loads(overrides: str) -> bool:
+        code = ("import sys, wmrsim; from wmrsim.runner import ClosedLoop; "
+                f"s = wmrsim.load_scenario('car_delay', overrides={overrides}); ClosedLoop(s, s.starts[0]); "
+                "print('numba' in sys.modules)")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={**os.environ, compiled.JIT_ENV: "1"})
+        return out.stdout.strip() == "True"
+
+    assert not loads("['tyres.model=coulomb']")
+    assert loads("[]")
 
 
 @pytest.mark.parametrize("name", ["parking", "car_line_tracking"])
