@@ -388,3 +388,32 @@ def test_the_bench_flags_a_changed_tyre_model():
         assert kinds == {"tyres": "changed"}
     installed = bench.read_baseline(bench.installed_baseline())["scenarios"]["car_line_tracking"]
     assert installed["tyres"]["model"] == "linear" and installed["tyres"]["mu"] == F1TENTH["mu"]
+
+
+def test_braking_is_friction_limited_at_the_rear_axles_load():
+    """From 3 m/s, the full negative drive torque (3 N m) locks the rear tyres' slip past the peak: the
+    car decelerates at mu F_zr / m, the rear axle's load lightened by the transfer to the front,
+    less the front wheels' drag (which brakes too) and with their spin inertia."""
+    loop = ClosedLoop(_car({"model": "linear"}, 2.5), Pose(0.0, 0.0, 0.0))
+    loop.model.actuator_ctrlrange[0] = (-3.0, 3.0)
+    sim, rows = loop.sim, []
+    for i in range(loop.n_steps):
+        assert sim.sense() is None
+        if i == 0:
+            loop.data.qvel[loop.robot.free_dof] = 3.0  # rolling at 3 m/s: every wheel spins at v / r
+            for name in loop.robot.tyres:
+                loop.data.qvel[loop.model.joint("carlike/" + name).dofadr[0]] = 3.0 / WHEEL_RADIUS
+            assert sim.sense() is None
+        loop.data.ctrl[:] = (-3.0 if loop.data.time > 0.5 else 0.0, 0.0)
+        rows.append((loop.data.time, sim.v, sim.tyres.forces[:2, 2].sum(), sim.tyres.slips[0, 0]))
+        sim.advance(loop.dt)
+    t, v, rear_load, kappa = np.array(rows).T
+    window = (t > 0.6) & (v > 0.6)
+    decel = -np.polyfit(t[window], v[window], 1)[0]
+    mu = F1TENTH["mu"]
+    inertia = loop.model.body_inertia[loop.model.body("carlike/front_left").id][1]
+    drag = 2.0 * WHEEL_DAMPING * v[window].mean() / WHEEL_RADIUS ** 2
+    expected = (mu * rear_load[window].mean() + drag) / (MASS + 2.0 * inertia / WHEEL_RADIUS ** 2)
+    assert rear_load[window].mean() < MASS * G * (WHEELBASE - COM_AHEAD) / WHEELBASE  # lighter than at rest
+    assert decel == pytest.approx(expected, rel=0.03)
+    assert kappa[window].max() < -0.1  # the rear wheels slide backward past the peak
