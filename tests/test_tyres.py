@@ -417,3 +417,24 @@ def test_braking_is_friction_limited_at_the_rear_axles_load():
     assert rear_load[window].mean() < MASS * G * (WHEELBASE - COM_AHEAD) / WHEELBASE  # lighter than at rest
     assert decel == pytest.approx(expected, rel=0.03)
     assert kappa[window].max() < -0.1  # the rear wheels slide backward past the peak
+
+
+def test_the_friction_limit_is_reached_gradually():
+    """phi = 0.3 from 0.5 g to the limit (0.8 g, where the car can go no faster on the circle): the
+    steady radius grows with every speed step, each step at most twice the one before (no sudden
+    let-go), and at the limit the car holds a steady circle instead of spinning. MuJoCo's friction
+    keeps the kinematic radius below its limit."""
+    speeds = (2.5, 2.75, 3.0, 3.1, 3.2)
+    radii, accel = [], []
+    for v in speeds:
+        radius, com_speed, residual = steady_circle(v, 0.3, {"model": "linear"})
+        assert residual < 1e-6
+        radii.append(radius)
+        accel.append(com_speed ** 2 / radius / G)
+    assert accel[0] < 0.6 and accel[-1] > 0.75
+    steps = np.diff(radii) / np.diff(speeds)  # dR/dv [s]
+    assert (steps > 0).all() and (steps[1:] < 2.0 * steps[:-1]).all()
+    radius, _, residual = steady_circle(4.0, 0.3, {"model": "linear"})  # asked for more than it can do
+    assert residual < 1e-6 and radius == pytest.approx(radii[-1], rel=0.05)
+    coulomb = [steady_circle(v, 0.3, {"model": "coulomb"})[0] for v in speeds[:3]]
+    assert np.ptp(coulomb) < 0.002  # [m]: kinematic below its limit
