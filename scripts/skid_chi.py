@@ -34,7 +34,9 @@ def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, 
     """Drive the side rates (w_left, w_right) [rad/s] on a floor of friction mu; means after ``settle`` [s].
     ``tyres``: a slip model (``wmrsim.tyres``) in place of MuJoCo's contact friction, or None.
 
-    Returns chi, x_icr [m], omega [rad/s], v [m/s], the mean |side torque| [N m] and the largest one.
+    Returns chi, x_icr [m], omega [rad/s], v [m/s], the lateral velocity of P [m/s], the side rates
+    [rad/s], the mean |side torque| [N m] and the largest one; on tyres also each tyre's mean normal
+    load [N] (``Robot.tyres`` order).
     """
     robot = SkidSteerDiffDriveModel()  # chi = 1: its params are the geometry alone
     spec = None if tyres is None else resolve(TyreSpec(model=tyres), robot.tyre_defaults)
@@ -44,7 +46,7 @@ def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, 
     target = np.array([w_left, w_right])
     integral = np.zeros(2)
     low, high = robot.input_limits[:, 0], robot.input_limits[:, 1]
-    rows = []
+    rows, loads = [], []
     n = round(duration / model.opt.timestep)
     for i in range(n):
         mujoco.mj_step1(model, data)
@@ -56,6 +58,8 @@ def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, 
         if i * model.opt.timestep >= settle:
             v, lateral, omega = robot.body_velocity(data)
             rows.append((v, lateral, omega, *robot.actuator_rates(data.qvel), *np.abs(tau)))
+            if layer is not None:
+                loads.append(layer.forces[:, 2])
         if layer is not None:
             layer.step(model.opt.timestep)
         mujoco.mj_step2(model, data)
@@ -66,8 +70,11 @@ def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, 
         "x_icr": -lateral / omega,
         "omega": omega,
         "v": v,
+        "lateral": lateral,
+        "rates": (wl, wr),
         "torque": 0.5 * (tl + tr),
         "peak_torque": float(np.max(np.asarray(rows)[:, 5:])),
+        "loads": np.mean(loads, axis=0) if loads else None,
     }
 
 

@@ -12,6 +12,7 @@ c, so each front wheel drags with F_x = -c V / r^2.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from wmrsim.runner import ClosedLoop
 MASS, G, WHEELBASE, COM_AHEAD, COM_HEIGHT = 3.74, 9.81, 0.33, 0.171, 0.074
 WHEEL_DAMPING, WHEEL_RADIUS = 0.0005, 0.05
 F1TENTH = dict(mu=1.0489, front=4.718, rear=5.4562)  # f1tenth_gym's identified tyres
+REPO = Path(__file__).resolve().parents[1]
 
 
 def single_track(speed: float, delta: float, mu: float = F1TENTH["mu"], c_front: float = F1TENTH["front"],
@@ -438,3 +440,88 @@ def test_the_friction_limit_is_reached_gradually():
     assert residual < 1e-6 and radius == pytest.approx(radii[-1], rel=0.05)
     coulomb = [steady_circle(v, 0.3, {"model": "coulomb"})[0] for v in speeds[:3]]
     assert np.ptp(coulomb) < 0.002  # [m]: kinematic below its limit
+
+
+# ---- the skid-steer on slip tyres: its steady turns against the four tyres' force balance -------------
+def four_tyre_turn(rates: tuple[float, float], loads: np.ndarray, params, tyres) -> np.ndarray:
+    """Steady planar motion (u, w, r) [m/s, m/s, rad/s] of P on four unsteered wheels at (+-a, +-b) in
+    ``Robot.tyres`` order (front left, rear left, front right, rear right), spinning at the side rates
+    ``rates`` [rad/s] under the normal loads ``loads`` [N]: each tyre's force from its steady slip
+    (kappa = -V_sx / |V_cx|, tan(alpha) = -V_sy / |V_cx|; the linear tyre on the friction circle, with the
+    model's low-speed damping), balanced against the centripetal force at the centre of mass (x_c ahead
+    of P) with no yaw moment about it (Wong, "Theory of Ground Vehicles", ch. 7: steady skid-steering)."""
+    a, b, r_w, x_c, m = params.a, params.b, params.r, params.x_c, params.m
+    positions = ((a, b), (-a, b), (a, -b), (-a, -b))
+    spins = (rates[0], rates[0], rates[1], rates[1])
+    mu, c_x, c_y = tyres.mu, tyres.longitudinal_stiffness, tyres.cornering_stiffness.front
+
+    def forces(z: np.ndarray) -> list[tuple[float, float]]:
+        u, w, r = z
+        out = []
+        for (x, y), spin, fz in zip(positions, spins, loads):
+            v_cx, v_sy = u - r * y, w + r * x
+            v_sx = v_cx - r_w * spin
+            speed = abs(v_cx)
+            fx, fy = -mu * c_x * fz * v_sx / speed, mu * c_y * fz * math.atan(-v_sy / speed)
+            elastic = math.hypot(fx, fy)
+            if elastic > mu * fz:
+                fx, fy = fx * mu * fz / elastic, fy * mu * fz / elastic
+            if speed < tyres.low_speed:
+                k = tyres.low_speed_damping * fz * 0.5 * (1.0 + math.cos(math.pi * speed / tyres.low_speed))
+                fx, fy = fx - k * v_sx, fy - k * v_sy
+                total = math.hypot(fx, fy)
+                if total > mu * fz:
+                    fx, fy = fx * mu * fz / total, fy * mu * fz / total
+            out.append((fx, fy))
+        return out
+
+    def residual(z: np.ndarray) -> np.ndarray:
+        u, w, r = z
+        f = forces(z)
+        fx, fy = sum(e[0] for e in f), sum(e[1] for e in f)
+        moment = sum((x - x_c) * e[1] - y * e[0] for (x, y), e in zip(positions, f))
+        return np.array([fx + m * r * (w + r * x_c), fy - m * r * u, moment])
+
+    v_dd, w_dd = r_w * (rates[0] + rates[1]) / 2.0, r_w * (rates[1] - rates[0]) / (2.0 * b)
+    z = np.array([v_dd, 0.0, w_dd / 1.4])
+    for _ in range(60):
+        f = residual(z)
+        jac = np.column_stack([(residual(z + dz) - f) / 1e-8 for dz in np.eye(3) * 1e-8])
+        z = z - np.linalg.solve(jac, f)
+    assert np.abs(residual(z)).max() < 1e-6
+    return z
+
+
+#: where every tyre slides (the tread on the friction circle), the clipped deflections' fixed point
+#: leans toward the shorter relaxation length, away from the steady slip's direction: the yaw rate
+#: comes out 9 % high in a turn in place and 7 % on a tight fast arc (docs/tyres.md, "Known defect")
+_SLIDING = pytest.mark.xfail(strict=True, reason="the sliding tread's direction is biased by the two relaxation lengths")
+
+
+@pytest.mark.parametrize("v, radius", [pytest.param(0.0, 0.0, marks=_SLIDING), (0.3, 1.0),
+                                       pytest.param(1.0, 0.5, marks=_SLIDING), (1.0, 2.0)])
+def test_skid_steer_turns_as_its_four_tyres_balance(v, radius):
+    """The skid-steer on linear tyres, driven to constant side rates (scripts/skid_chi.py): its yaw
+    rate and speed are the steady four-tyre balance's at the side rates and loads it ran with, to 2 %.
+    Its chi then depends on the motion, where Coulomb friction pins it at 1 + (a/b)^2."""
+    import importlib.util
+
+    from wmrsim.robots.skidsteer import SkidSteerDiffDriveModel
+    from wmrsim.world import build_world
+
+    spec = importlib.util.spec_from_file_location("skid_chi", REPO / "scripts" / "skid_chi.py")
+    skid = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(skid)
+    robot = SkidSteerDiffDriveModel()
+    params = build_world(robot, Pose(0.0, 0.0, 0.0), timestep=0.001).robot.params
+    if radius == 0.0:  # a turn in place at 1.5 rad/s under the differential-drive model
+        rates = (-1.5 * params.b / params.r, 1.5 * params.b / params.r)
+    else:
+        omega = v / radius
+        rates = ((v - params.b * omega) / params.r, (v + params.b * omega) / params.r)
+    run = skid.measure(1.0, *rates, tyres="linear")
+    tyres = tyre_lib.resolve(tyre_lib.TyreSpec(model="linear"), robot.tyre_defaults)
+    u, w, r = four_tyre_turn(run["rates"], run["loads"], params, tyres)
+    assert run["omega"] == pytest.approx(r, rel=0.02)
+    assert run["v"] == pytest.approx(u, abs=0.02 * max(abs(u), params.b * abs(r)))
+    assert 1.1 < run["chi"] < 1.45  # not Coulomb's 1.486

@@ -26,7 +26,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from wmrsim.actuators import ActuatorSpec
 from wmrsim.controllers import CONTROLLERS
 from wmrsim.disturbances import Disturbances, Surface
-from wmrsim.tyres import TyreSpec, Tyres, resolve as resolve_tyres, problems as tyre_problems
 from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose
 from wmrsim.limits import CommandLimits
@@ -38,6 +37,7 @@ from wmrsim.robots import ROBOTS
 from wmrsim.robots.base import Robot
 from wmrsim.sensing import DelaySpec, SensingSpec
 from wmrsim.tasks import TASKS, parse_pose
+from wmrsim.tyres import TyreSpec, Tyres, resolve as resolve_tyres, problems as tyre_problems
 
 
 class ScenarioError(ValueError):
