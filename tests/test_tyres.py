@@ -266,16 +266,24 @@ def test_the_kernel_steps_the_same_tyres_as_the_python_path(monkeypatch, model):
 
 
 # ---- straight-line traction, step steer, the limit ----------------------------------------------------
+def _rear_slip(loop: ClosedLoop) -> float:
+    """The rear-left wheel's kinematic slip ratio (r Omega - v) / |v| [-] now."""
+    spin = loop.data.qvel[loop.model.joint("carlike/rear_left").dofadr[0]]
+    return (WHEEL_RADIUS * spin - loop.sim.v) / max(abs(loop.sim.v), 0.01)
+
+
 def _open_loop_car(tyres: dict, duration: float, drive: float, steer: float = 0.0, drive_limit: float = 3.0):
     """The car under constant actuator inputs (drive torque [N m], steering torque [N m]), its drive's
-    limit raised to ``drive_limit`` [N m]; the recorded trajectory of P and the loop (its tyre layer)."""
+    limit raised to ``drive_limit`` [N m]: rows (t, x, v, the rear tyres' transient slip ratios, the
+    rear wheel's kinematic slip ratio, the rear axle's load [N]), and the loop (its tyre layer)."""
     loop = ClosedLoop(_car(tyres, duration), Pose(0.0, 0.0, 0.0))
     loop.model.actuator_ctrlrange[0] = (-drive_limit, drive_limit)
     sim, rows = loop.sim, []
     for _ in range(loop.n_steps):
         assert sim.sense() is None
         loop.data.ctrl[:] = (drive, steer)
-        rows.append((loop.data.time, sim.x, sim.v, *sim.tyres.slips[:2, 0], sim.tyres.forces[:2, 2].sum()))
+        rows.append((loop.data.time, sim.x, sim.v, *sim.tyres.slips[:2, 0], _rear_slip(loop),
+                     sim.tyres.forces[:2, 2].sum()))
         sim.advance(loop.dt)
     return np.array(rows), loop
 
@@ -286,7 +294,7 @@ def test_traction_is_friction_limited_at_mu_g_times_the_driven_load():
     acceleration transfers to it, at least m a h / L: m a = mu F_zr less the front wheels' drag
     2 c v / r^2, with their spin inertia 2 I_w / r^2 added to the mass."""
     rows, loop = _open_loop_car({"model": "linear"}, 1.0, drive=3.0)
-    t, v, kappa, rear_load = rows[:, 0], rows[:, 2], rows[:, 3], rows[:, 5]
+    t, v, kappa, rear_load = rows[:, 0], rows[:, 2], rows[:, 5], rows[:, 6]
     window = (t > 0.3) & (t < 0.9)
     accel = np.polyfit(t[window], v[window], 1)[0]
     mu = F1TENTH["mu"]
@@ -407,7 +415,7 @@ def test_braking_is_friction_limited_at_the_rear_axles_load():
                 loop.data.qvel[loop.model.joint("carlike/" + name).dofadr[0]] = 3.0 / WHEEL_RADIUS
             assert sim.sense() is None
         loop.data.ctrl[:] = (-3.0 if loop.data.time > 0.5 else 0.0, 0.0)
-        rows.append((loop.data.time, sim.v, sim.tyres.forces[:2, 2].sum(), sim.tyres.slips[0, 0]))
+        rows.append((loop.data.time, sim.v, sim.tyres.forces[:2, 2].sum(), _rear_slip(loop)))
         sim.advance(loop.dt)
     t, v, rear_load, kappa = np.array(rows).T
     window = (t > 0.6) & (v > 0.6)
@@ -492,14 +500,7 @@ def four_tyre_turn(rates: tuple[float, float], loads: np.ndarray, params, tyres)
     return z
 
 
-#: where every tyre slides (the tread on the friction circle), the clipped deflections' fixed point
-#: leans toward the shorter relaxation length, away from the steady slip's direction: the yaw rate
-#: comes out 9 % high in a turn in place and 7 % on a tight fast arc (docs/tyres.md, "Known defect")
-_SLIDING = pytest.mark.xfail(strict=True, reason="the sliding tread's direction is biased by the two relaxation lengths")
-
-
-@pytest.mark.parametrize("v, radius", [pytest.param(0.0, 0.0, marks=_SLIDING), (0.3, 1.0),
-                                       pytest.param(1.0, 0.5, marks=_SLIDING), (1.0, 2.0)])
+@pytest.mark.parametrize("v, radius", [(0.0, 0.0), (0.3, 1.0), (1.0, 0.5), (1.0, 2.0)])
 def test_skid_steer_turns_as_its_four_tyres_balance(v, radius):
     """The skid-steer on linear tyres, driven to constant side rates (scripts/skid_chi.py): its yaw
     rate and speed are the steady four-tyre balance's at the side rates and loads it ran with, to 2 %.

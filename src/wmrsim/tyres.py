@@ -239,10 +239,18 @@ def _make_step(_magic, _relax):
                 kappa, alpha = u / sig_k, math.atan(v / sig_a)
                 fx, fy = mu * ck * fz * kappa, mu * ca * fz * alpha
                 elastic = math.sqrt(fx * fx + fy * fy)
-                if elastic > limit:  # the patch slides: the force on the friction circle, the tread with it
+                if elastic > limit:  # the patch slides: the force on the friction circle, the tread with it,
+                    # along the steady slip's force (C_x kappa, C_S alpha) where the tread slips at all (the
+                    # relaxed tread's own direction leans toward the shorter relaxation length)
+                    kt, at = -v_sx / max(speed, 1e-9), math.atan2(-v_sy, speed)
+                    steady = mu * fz * math.sqrt((ck * kt) ** 2 + (ca * at) ** 2)
+                    if steady > 0.0:
+                        kappa, alpha = kt, at
+                        elastic = steady
                     scale = limit / elastic
-                    fx, fy, u = fx * scale, fy * scale, u * scale
-                    v = sig_a * math.tan(alpha * scale)
+                    kappa, alpha = kappa * scale, alpha * scale
+                    fx, fy = mu * ck * fz * kappa, mu * ca * fz * alpha
+                    u, v = sig_k * kappa, sig_a * math.tan(alpha)
             else:  # Magic Formula, combined by the normalised slip vector
                 u = min(max(u, -sig_k), sig_k)  # |kappa'| <= 1 and |tan alpha'| <= 1.5: well past the peaks
                 v = min(max(v, -1.5 * sig_a), 1.5 * sig_a)
