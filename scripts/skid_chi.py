@@ -63,6 +63,8 @@ def measure(mu: float, w_left: float, w_right: float, *, duration: float = 4.0, 
         if layer is not None:
             layer.step(model.opt.timestep)
         mujoco.mj_step2(model, data)
+        if layer is not None:
+            layer.read_loads()
     v, lateral, omega, wl, wr, tl, tr = np.mean(rows, axis=0)
     p = robot.params
     return {

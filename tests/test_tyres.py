@@ -97,7 +97,7 @@ def _one_tyre(model: str, kappa: float, alpha: float, fz: float = 10.0, **params
         "mu": 1.0, "cornering_stiffness": 5.0, "longitudinal_stiffness": 10.0, "relaxation_length": 0.05,
         "longitudinal_relaxation_length": 0.025})
     P = np.zeros((1, 20))
-    P[0, tyre_lib.P_BODY], P[0, tyre_lib.P_ROOT], P[0, tyre_lib.P_RADIUS] = 1, 1, 0.05  # load: sensordata[0]
+    P[0, tyre_lib.P_BODY], P[0, tyre_lib.P_ROOT], P[0, tyre_lib.P_RADIUS] = 1, 1, 0.05  # load: -sensordata[0]
     P[0, [tyre_lib.P_MU, tyre_lib.P_C_ALPHA, tyre_lib.P_C_KAPPA, tyre_lib.P_SIGMA_ALPHA, tyre_lib.P_SIGMA_KAPPA]] = (
         spec.mu, spec.cornering_stiffness.front, spec.longitudinal_stiffness, spec.relaxation_length,
         spec.longitudinal_relaxation_length)
@@ -114,9 +114,10 @@ def _one_tyre(model: str, kappa: float, alpha: float, fz: float = 10.0, **params
     cvel = np.zeros((2, 6))
     cvel[1, 1] = spin
     cvel[1, 3], cvel[1, 4] = speed, -speed * math.tan(alpha)
-    S, xfrc = np.zeros((1, 7)), np.zeros((2, 6))
+    S, xfrc = np.zeros((1, 8)), np.zeros((2, 6))
     for _ in range(400):  # relax to the steady slip (0.4 s: 50x sigma / V)
-        tyre_lib.tyre_step(P, S, xipos, xaxis, cvel, xipos, np.array([fz]), np.ones((1, 3)), xfrc, 0.001)
+        tyre_lib.tyre_loads(P, S, np.array([-fz]))  # the floor-contact sensor: the floor's push, down
+        tyre_lib.tyre_step(P, S, xipos, xaxis, cvel, xipos, np.ones((1, 3)), xfrc, 0.001)
     return xfrc[1, 0], xfrc[1, 1], S[0]
 
 

@@ -272,15 +272,15 @@ def _build() -> Any:
     _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
     _sense_jit = jit(_sense)
     _record_jit = jit(_record)
-    global _tyre_jit
-    from wmrsim.tyres import compiled_step
+    global _tyre_jit, _tyre_loads_jit
+    from wmrsim.tyres import compiled_loads, compiled_step
 
-    _tyre_jit = compiled_step()
+    _tyre_jit, _tyre_loads_jit = compiled_step(), compiled_loads()
     return _sense_jit, jit(_period)
 
 
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
-_step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = None
+_step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -432,7 +432,8 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     command state (phi_c, rate, acceleration), updated; ``maps``, ``powers``: scratch; ``shaper``:
     (v_c, omega_c, from, target, step), updated; qpos ... xmat, ``clock`` (mjData.time): views of
     MjData; ``cols``, ``saturated``, ``inputs``, ``rates``, ``qrows``: the trajectory, row i on;
-    ``tyres``: the arguments of ``wmrsim.tyres.tyre_step`` but the step (no rows: MuJoCo's friction).
+    ``tyres``: the arguments of ``wmrsim.tyres.tyre_step`` but the step, then sensordata (for
+    ``tyre_loads`` after each step); no rows: MuJoCo's friction.
     """
     every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
     dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
@@ -537,7 +538,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
         # ---- MuJoCoPlant.advance: the tyres' slip forces, then the step (RK4 whole: mj_step2 would
         # integrate with Euler)
         if tyres[0].shape[0] > 0:
-            _tyre_jit(tyres[0], tyres[1], tyres[2], tyres[3], tyres[4], tyres[5], tyres[6], tyres[7], tyres[8], dt)
+            _tyre_jit(tyres[0], tyres[1], tyres[2], tyres[3], tyres[4], tyres[5], tyres[6], tyres[7], dt)
         before = clock[0]
         if whole:
             _step(m, d)
@@ -545,6 +546,8 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             _step2(m, d)
         if clock[0] < before:
             return RESET, i, -1
+        if tyres[0].shape[0] > 0:
+            _tyre_loads_jit(tyres[0], tyres[1], tyres[8])
         i += 1
         t = i * dt
     return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out)
@@ -632,9 +635,9 @@ class Kernel:
             raise RuntimeError("cannot locate mjData.time (the layout of mjData changed)")
         self.acc, self.Ma = np.zeros(model.nv), np.zeros(model.nv)
         layer = sim.tyres  # the tyre tables, or none (the same views either way: one compiled signature)
-        table, state = (layer.P, layer.S) if layer is not None else (np.zeros((0, 20)), np.zeros((0, 7)))
-        self.tyres = (table, state, data.xipos, data.xaxis, data.cvel, data.subtree_com, data.sensordata,
-                      model.geom_friction, data.xfrc_applied)
+        table, state = (layer.P, layer.S) if layer is not None else (np.zeros((0, 20)), np.zeros((0, 8)))
+        self.tyres = (table, state, data.xipos, data.xaxis, data.cvel, data.subtree_com, model.geom_friction,
+                      data.xfrc_applied, data.sensordata)
         self.out = np.zeros(8)
         self.shaper = np.zeros(7)
         traj = loop._trajectory

@@ -193,6 +193,8 @@ class MuJoCoPlant(SimPlant):
             mujoco.mj_step2(self.model, data)
         if data.time < t:  # MuJoCo resets the state (time included) when it goes unstable
             raise PlantDiverged(unstable_state(data), advanced=True)
+        if self.tyres is not None:  # the loads the step's floor contacts carried, for the next step
+            self.tyres.read_loads()
 
 
 class KinematicPlant(SimPlant):

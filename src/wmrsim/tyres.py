@@ -3,7 +3,7 @@
 MuJoCo's contact friction is a soft velocity constraint: below the friction cone it acts as a stiff
 damper, so a car on it corners like a kinematic model until a tyre suddenly lets go. With a slip
 model the tyre contacts carry no friction of their own (``condim 1``): MuJoCo keeps the normal
-force F_z [N] (a touch sensor per tyre reads it), and :func:`tyre_step` supplies the longitudinal
+force F_z [N] (a contact sensor per tyre reads its floor contacts'), and :func:`tyre_step` supplies the longitudinal
 and lateral forces at each contact point, applied to the wheel's body (``xfrc_applied``) before the
 physics step, so the wheel's spin feels the reaction torque F_x r.
 
@@ -169,8 +169,17 @@ def problems(tyres: Tyres) -> list[tuple[str, str]]:
 (P_BODY, P_AXIS_JOINT, P_LOAD_SENSOR, P_GEOM, P_RADIUS, P_MU, P_C_ALPHA, P_C_KAPPA, P_SIGMA_ALPHA, P_SIGMA_KAPPA,
  P_MODEL, P_SHAPE_X, P_SHAPE_Y, P_CURVE_X, P_CURVE_Y, P_LOAD_SENS, P_NOMINAL_LOAD, P_LOW_SPEED, P_LOW_DAMPING,
  P_ROOT) = range(20)
-# columns of the state table: the deflections, and the last step's forces, load and slips (read-only outside)
-S_U, S_V, S_FX, S_FY, S_FZ, S_KAPPA, S_ALPHA = range(7)
+# columns of the state table: the deflections, the last step's forces, load and slips (read-only outside),
+# and the normal load the floor contacts carried at the last step's start (:func:`tyre_loads`)
+S_U, S_V, S_FX, S_FY, S_FZ, S_KAPPA, S_ALPHA, S_LOAD = range(8)
+
+
+def tyre_loads(P, S, sensordata):
+    """After a physics step: each tyre's normal load [N] from its floor-contact sensor (the force of the
+    state the step started from), for the next step's :func:`tyre_step`. Read here because the next
+    ``mj_step1`` clears the sensor before the constraint forces exist."""
+    for i in range(P.shape[0]):
+        S[i, S_LOAD] = -sensordata[int(P[i, P_LOAD_SENSOR])]
 
 
 def _magic(b, c, d, e, s):
@@ -191,19 +200,18 @@ def _relax(x, rate, slip_velocity, dt):
 def _make_step(_magic, _relax):
     """:func:`tyre_step` over its two helpers (plain, or compiled for the kernel)."""
 
-    def tyre_step(P, S, xipos, xaxis, cvel, subtree_com, sensordata, geom_friction, xfrc, dt):
+    def tyre_step(P, S, xipos, xaxis, cvel, subtree_com, geom_friction, xfrc, dt):
         """One physics step of every tyre: update the deflections over [t, t + dt] from the state now,
         and write each wheel body's force and torque [N, N m] (world frame) into ``xfrc``.
 
         ``P``: the parameter table (``P_*`` columns), ``S``: the state table (``S_*``), updated; the rest
         are MjData's and MjModel's arrays: ``xipos``, ``xaxis``, ``cvel``, ``subtree_com`` (kinematics and
-        velocities of the state now, after ``mj_step1``), ``sensordata`` (the tyres' touch sensors: the
-        normal force of the last step), ``geom_friction`` (the floor's grip), ``xfrc`` (xfrc_applied).
+        velocities of the state now, after ``mj_step1``), ``geom_friction`` (the floor's grip), ``xfrc`` (xfrc_applied).
         The floor is horizontal (normal +z).
         """
         for i in range(P.shape[0]):
             b, j, root = int(P[i, P_BODY]), int(P[i, P_AXIS_JOINT]), int(P[i, P_ROOT])
-            fz = sensordata[int(P[i, P_LOAD_SENSOR])]
+            fz = S[i, S_LOAD]  # the floor's push on the tyre, up
             a0, a1, a2 = xaxis[j, 0], xaxis[j, 1], xaxis[j, 2]
             flat = math.sqrt(a0 * a0 + a1 * a1)
             for k in range(6):
@@ -294,6 +302,20 @@ def compiled_step():
     return _jitted_step() if compiled.available() else tyre_step
 
 
+def compiled_loads():
+    """:func:`tyre_loads`, compiled as :func:`compiled_step` is."""
+    from wmrsim import compiled
+
+    return _jitted_loads() if compiled.available() else tyre_loads
+
+
+@functools.cache
+def _jitted_loads():
+    import numba
+
+    return numba.njit(cache=True)(tyre_loads)
+
+
 @functools.cache
 def _jitted_step():
     import numba
@@ -309,16 +331,23 @@ def load_sensor(name: str) -> str:
 
 def prepare_spec(spec: mujoco.MjSpec, robot: Any, tyres: Tyres) -> None:
     """Edit the robot's MJCF for a slip model: its tyres lose their contact friction (``condim 1``:
-    MuJoCo keeps the normal force), and each tyre's body gets a touch sensor over a sphere around the
-    wheel, which reads the tyre's normal force."""
+    MuJoCo keeps the normal force)."""
     for name in robot.tyres:
-        geom = spec.geom(name)
-        geom.condim = 1
-        body = geom.parent
-        radius = float(max(geom.size[0], geom.size[2] if geom.type == mujoco.mjtGeom.mjGEOM_ELLIPSOID else 0.0))
-        site = body.add_site(name=f"tyre_{name}", pos=list(geom.pos), size=[1.5 * radius, 0, 0], group=4)
-        spec.add_sensor(name=load_sensor(name), type=mujoco.mjtSensor.mjSENS_TOUCH,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+        spec.geom(name).condim = 1
+
+
+#: MuJoCo's contact sensor fields: the force, summed over the pair's contacts in the world frame
+_FORCE, _NET_FORCE = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), 3
+
+
+def add_load_sensors(arena: mujoco.MjSpec, robot: Any, floor: str = "floor") -> None:
+    """A contact sensor per tyre on the composed world: the net force between the tyre and the floor
+    geom ``floor`` (world frame; its -z component is the tyre's normal load). Contacts with anything
+    else (a ball, an obstacle) are not the tyre's load."""
+    for name in robot.tyres:
+        arena.add_sensor(name=robot.prefix + load_sensor(name), type=mujoco.mjtSensor.mjSENS_CONTACT,
+                         objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=robot.prefix + name,
+                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=floor, intprm=[_FORCE, _NET_FORCE, 1])
 
 
 class TyreLayer:
@@ -335,9 +364,9 @@ class TyreLayer:
             joint = int(model.body_jntadr[body])
             if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_HINGE:
                 raise ValueError(f"tyre {name!r}: its body has no wheel hinge first")
-            sensor = model.sensor(robot.prefix + load_sensor(name))
+            sensor = model.sensor(robot.prefix + load_sensor(name))  # the net force's z: its third value
             radius = float(geom.size[0])
-            rows.append([body, joint, int(sensor.adr[0]), geom.id, radius, tyres.mu,
+            rows.append([body, joint, int(sensor.adr[0]) + 2, geom.id, radius, tyres.mu,
                          getattr(tyres.cornering_stiffness, axle), tyres.longitudinal_stiffness,
                          tyres.relaxation_length, tyres.longitudinal_relaxation_length,
                          _LINEAR if tyres.model is TyreModel.linear else _PACEJKA,
@@ -345,16 +374,21 @@ class TyreLayer:
                          tyres.load_sensitivity, nominal, tyres.low_speed, tyres.low_speed_damping,
                          int(model.body_rootid[body])])
         self.P = np.array(rows, dtype=float)
-        self.S = np.zeros((len(rows), 7))
+        self.S = np.zeros((len(rows), 8))
         self.names = tuple(robot.tyres)
         self._data, self._model = data, model
-        self.views = (data.xipos, data.xaxis, data.cvel, data.subtree_com, data.sensordata,
-                      model.geom_friction, data.xfrc_applied)
-        self._step = compiled_step()
+        self.views = (data.xipos, data.xaxis, data.cvel, data.subtree_com, model.geom_friction, data.xfrc_applied)
+        self._sensordata = data.sensordata
+        self._step, self._loads = compiled_step(), compiled_loads()
+        self.read_loads()  # the loads of the initial state (build_world's mj_forward)
 
     def step(self, dt: float) -> None:
         """Forces for the physics step from the state now (after ``mj_step1``): see :func:`tyre_step`."""
-        self._step(self.P, self.S, *self.views[:-1], self.views[-1], dt)
+        self._step(self.P, self.S, *self.views, dt)
+
+    def read_loads(self) -> None:
+        """After a physics step: the loads its start carried, for the next :meth:`step`."""
+        self._loads(self.P, self.S, self._sensordata)
 
     @property
     def forces(self) -> np.ndarray:

@@ -22,7 +22,7 @@ import numpy as np
 from wmrsim.kinematics import Pose
 from wmrsim.resources import model_path
 from wmrsim.robots.base import Robot
-from wmrsim.tyres import prepare_spec
+from wmrsim.tyres import add_load_sensors, prepare_spec
 
 
 @dataclass
@@ -141,7 +141,8 @@ def build_world(
     world compiled before (the kinematic twin reuses its run's): a copy of it is used and no MJCF
     is assembled (``spec`` is then None). ``integrator``: a ``mujoco.mjtIntegrator`` value (None:
     the arena's, implicitfast). ``tyres`` (a ``tyres.Tyres`` with a slip model, or None): the
-    robot's tyres lose their contact friction and get load sensors (``tyres.prepare_spec``).
+    robot's tyres lose their contact friction (``tyres.prepare_spec``) and get load sensors on their
+    floor contacts (``tyres.add_load_sensors``).
     """
     if compiled is not None:
         arena, model = None, copy.copy(compiled)
@@ -156,6 +157,8 @@ def build_world(
         if tyres is not None and tyres.slip:
             prepare_spec(robot_spec, robot, tyres)
         arena.attach(robot_spec, prefix=robot.prefix, frame=base.add_frame())
+        if tyres is not None and tyres.slip:
+            add_load_sensors(arena, robot)
         model = arena.compile()
     if integrator is not None:
         model.opt.integrator = integrator
