@@ -112,6 +112,20 @@ def test_numbers_are_the_runners_on_both_plants(small: dict) -> None:
     assert entry["kinematic"]["effort"] in (0.0, None) and entry["mujoco"]["effort"] > 0
 
 
+def _has_compute_time(plant: dict) -> bool:
+    """The three compute-time figures, as a worker measured them (wmrsim.compute_time)."""
+    return (0 < plant["controller_time_mean"] <= plant["controller_time_max"]
+            and isinstance(plant["deadline_misses"], int) and plant["deadline_misses"] >= 0)
+
+
+def test_entries_record_the_compute_time_from_the_pool(small: dict) -> None:
+    """Each entry, on each plant, carries the controller's compute time back from its pool worker;
+    the Markdown shows it beside the scores."""
+    entries = [e for row in small["rows"] for e in row["entries"]]
+    assert entries and all(_has_compute_time(e[plant]) for e in entries for plant in lb.PLANTS)
+    assert "ctrl ms MuJoCo (mean / max)" in lb.markdown(small)
+
+
 def _row(values: list[float | None], direction: str = "lower", status: str = "ok") -> dict:
     def plant(v):
         return {"main": v, "status": status if v is None else "ok", "passed": v is not None}
@@ -168,6 +182,7 @@ def test_ray_backend_gives_the_local_numbers(small: dict) -> None:
     remote = lb.run(_builtin_rows(rows), workers=1, backend="ray")
     local = next(r for r in small["rows"] if r["name"] == "wall_following")
     assert remote["rows"][0]["entries"][0]["mujoco"]["metrics"] == local["entries"][0]["mujoco"]["metrics"]
+    assert all(_has_compute_time(e[plant]) for e in remote["rows"][0]["entries"] for plant in lb.PLANTS)
 
 
 # ---------------------------------------------------------------------------------------------

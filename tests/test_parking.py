@@ -43,8 +43,8 @@ def test_computed_torque_tracks_better_than_speed_pi(parking):
 def test_result_dict_follows_the_contract(parking):
     data = parking.to_dict()
     assert list(data) == [
-        "scenario", "robot", "plant", "controller", "passed", "sim_steps", "wall_time_s", "twin_wall_time_s", "metrics",
-        "numerical_error",
+        "scenario", "robot", "plant", "controller", "passed", "sim_steps", "wall_time_s", "twin_wall_time_s",
+        "controller_time", "metrics", "numerical_error",
         "cases",
     ]
     assert data["sim_steps"] == 12000 * len(data["cases"])

@@ -8,7 +8,8 @@ round-off noise in ``benchmarks/NOISE.md``), where "worse" follows the metric's 
 higher, or none: then a change either way beyond the tolerance regresses) and None (never settled)
 is the worst value of all.
 A case that passed its score and now fails, or ran and now diverges, regresses too. Improvements
-are reported and never fail.
+are reported and never fail. The controller's compute time (``wmrsim.compute_time``: wall-clock
+figures of this machine) is recorded per scenario in the report and never compared.
 
 Quick mode runs, of each scenario, only the cases :func:`quick_cases` picks (the first and the last
 start pose). The baseline stores every case, so the quick suite compares against the same baseline.
@@ -31,6 +32,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from wmrsim import compute_time
 from wmrsim.io import atomic_write_text
 from wmrsim.metrics import METRICS
 from wmrsim.resources import scenario_dir
@@ -486,6 +488,12 @@ class ScenarioReport:
     def changes(self) -> list[Finding]:
         return [f for f in self.findings if f.kind == "changed"]
 
+    @property
+    def controller_time(self) -> dict[str, Any] | None:
+        """The controller's compute time over the cases run (``wmrsim.compute_time.combine``): recorded
+        in the report, never compared with the baseline and never a regression."""
+        return compute_time.combine(c.controller_time for c in self.results)
+
 
 @dataclass
 class BenchReport:
@@ -535,6 +543,7 @@ class BenchReport:
             "throughput_warning": throughput_warning(self.throughput),
             "scenarios": [
                 {"name": s.name, "cases": s.cases, "n_cases": s.n_cases, "score_passed": s.passed,
+                 "controller_time": s.controller_time,
                  "regressions": [asdict(f) for f in s.regressions],
                  "improvements": [asdict(f) for f in s.improvements],
                  "changes": [asdict(f) for f in s.changes]}
@@ -740,11 +749,23 @@ def check_output_dir(path: Path, option: str) -> None:
 # output
 
 
+def _compute_cells(figures: dict[str, Any] | None) -> list[str]:
+    """``mean/max`` [ms] and the deadline misses of a scenario's compute time (``-`` where not measured)."""
+    if figures is None:
+        return ["-", "-"]
+    return [f"{compute_time.milliseconds(figures['controller_time_mean'])}/"
+            f"{compute_time.milliseconds(figures['controller_time_max'])}", str(figures["deadline_misses"])]
+
+
 def format_report(report: BenchReport) -> str:
-    """A readable table (one row per scenario) followed by each regression and improvement."""
-    header = ["scenario", "cases", "score", "regressions", "improvements"]
+    """A readable table (one row per scenario) followed by each regression and improvement.
+
+    ``ctrl ms mean/max`` and ``misses`` are the controller's compute time (wall-clock, this machine):
+    recorded, never compared with the baseline."""
+    header = ["scenario", "cases", "score", "regressions", "improvements", "ctrl ms mean/max", "misses"]
     rows = [[s.name, f"{len(s.cases)}/{s.n_cases}", "pass" if s.passed else "FAIL",
-             str(len(s.regressions)), str(len(s.improvements))] for s in report.scenarios]
+             str(len(s.regressions)), str(len(s.improvements)), *_compute_cells(s.controller_time)]
+            for s in report.scenarios]
     widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
     line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()  # noqa: E731
     out = [line(header), line(["-" * w for w in widths]), *map(line, rows), ""]
@@ -794,9 +815,11 @@ def format_markdown(report: BenchReport) -> str:
             out += [">", f"> Compared with the cross-version band ({report.numerics_change}); `--strict` compares "
                          "exactly."]
         out += [""]
-    out += ["| scenario | cases | score | regressions | improvements |", "|---|---|---|---|---|"]
+    out += ["| scenario | cases | score | regressions | improvements | ctrl ms mean/max | misses |",
+            "|---|---|---|---|---|---|---|"]
     out += [f"| {s.name} | {len(s.cases)}/{s.n_cases} | {'pass' if s.passed else 'FAIL'} | "
-            f"{len(s.regressions)} | {len(s.improvements)} |" for s in report.scenarios]
+            f"{len(s.regressions)} | {len(s.improvements)} | {' | '.join(_compute_cells(s.controller_time))} |"
+            for s in report.scenarios]
     table = ["| kind | scenario | case | metric | baseline | now | note |", "|---|---|---|---|---|---|---|"]
     row = lambda f: (f"| {f.kind} | {f.scenario} | {'' if f.case is None else f.case} | {f.metric} | "  # noqa: E731
                      f"{_fmt(f.baseline)} | {_fmt(f.now)} | {f.detail} |")
@@ -807,7 +830,9 @@ def format_markdown(report: BenchReport) -> str:
     if changes:
         out += ["", f"### Changed with {report.numerics_change} (within the cross-version band; not regressions)",
                 "", *table, *map(row, changes)]
-    out += ["", f"{report.sim_steps} physics steps in {report.wall_time_s:.1f} s."]
+    out += ["", f"{report.sim_steps} physics steps in {report.wall_time_s:.1f} s. `ctrl ms`: the controller's "
+            "`command()` wall time on this machine (mean/max); `misses`: calls longer than the control period; "
+            "recorded, never compared with the baseline."]
     throughput_note = _throughput_lines(report, warn=True)
     if throughput_note:
         out += ["", *(f"> {line}" for line in throughput_note)]

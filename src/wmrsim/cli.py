@@ -77,7 +77,8 @@ def _flag(value: float | None) -> str:
     return "-" if value is None else ("yes" if value else "no")
 
 
-def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario: Any = None) -> str:
+def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario: Any = None,
+                 controller_times: Sequence[dict[str, Any] | None] | None = None) -> str:
     """A readable table: one row per case, then the worst case, then the scenario's aggregates.
 
     Columns: the case (and its label, the goalkeeper's shot), start, status, the case's verdict
@@ -87,6 +88,11 @@ def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario:
     A bound on an aggregate over the cases (``reachable_save_rate``) is the scenario's, never a
     case's: it is printed below the table, one line each, with its value and PASS/FAIL.
     ``scenario`` (optional) gives the case labels and outcomes; ``score`` defaults to its score.
+    Where the result has the controller's compute time (``controller_time``), two last columns show
+    it: ``ctrl ms`` (mean/max of the ``command()`` calls [ms]) and ``misses`` (calls longer than the
+    control period); each case's from ``controller_times`` (its ``wmrsim.compute_time.summary``; the
+    case JSON holds no timings, so without it the case rows show ``-``), the ``worst`` row the
+    scenario's (the mean over every call, the longest call, the misses summed). Reported, never scored.
     """
     from wmrsim import verdicts
 
@@ -98,6 +104,10 @@ def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario:
     names = [m for m in per_case if m in result["metrics"] and m not in flags]
     names += [m for m in TABLE_METRICS if m in result["metrics"] and m not in names and m not in flags]
     titles = [f"{m}{'*' if m in score else ''} [{_unit(m) or '-'}]" for m in names]
+    timed = result.get("controller_time") is not None
+    if timed:
+        titles += ["ctrl ms mean/max", "misses"]
+        per_case_times = list(controller_times or [])
     labels = verdicts.case_labels(scenario) if scenario is not None else None
     outcomes = ([None] * len(result["cases"]) if scenario is None
                 else verdicts.case_outcomes(scenario, result["cases"]))
@@ -111,23 +121,39 @@ def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario:
         rows.append([str(i), *([labels[1][i] if i < len(labels[1]) else ""] if labels else []), start, status,
                      verdicts.case_verdict(case, score, outcomes[i]),
                      *[_flag(case["metrics"].get(m)) for m in flags],
-                     *[_fmt(case["metrics"].get(m)) for m in names]])
+                     *[_fmt(case["metrics"].get(m)) for m in names],
+                     *(_compute_cells(per_case_times[i] if i < len(per_case_times) else None) if timed else [])])
     # the worst row's verdict: whether every case meets the per-case bounds (the aggregates come below)
     worst_verdict = (verdicts.PASS if all(c["passed"] for c in result["cases"]) else verdicts.FAIL) if per_case else ""
     rows.append(["worst", *([""] if labels else []), "", "", worst_verdict,
                  *["" if verdicts.has_own_aggregate(m) else _flag(result["metrics"].get(m)) for m in flags],
-                 *[_fmt(result["metrics"].get(m)) for m in names]])
+                 *[_fmt(result["metrics"].get(m)) for m in names],
+                 *(_compute_cells(result["controller_time"]) if timed else [])])
     widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
     line = lambda cells: "  ".join(  # noqa: E731
         c.rjust(w) if j >= left else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths))).rstrip()
     out = [line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
     if per_case:
         out.append("* scored per case: " + ", ".join(f"{m} {_bound(score[m])} {_unit(m)}".rstrip() for m in per_case))
+    if timed:
+        period = f" ({scenario.control_period * 1e3:g} ms)" if scenario is not None else ""
+        out.append(f"ctrl ms: wall time of the controller's command() calls on this machine, mean/max [ms]; misses: "
+                   f"calls longer than the control period{period}; reported, never scored")
     aggregates = verdicts.aggregate_lines(result, score)
     if aggregates:
         out.append(verdicts.aggregate_heading(result, aggregates))
         out += [f"  {a.text()}" for a in aggregates]
     return "\n".join(out)
+
+
+def _compute_cells(figures: dict[str, Any] | None) -> list[str]:
+    """The ``ctrl ms mean/max`` and ``misses`` cells of a ``wmrsim.compute_time`` summary (``-``: none)."""
+    from wmrsim.compute_time import milliseconds
+
+    if figures is None:
+        return ["-", "-"]
+    return [f"{milliseconds(figures['controller_time_mean'])}/{milliseconds(figures['controller_time_max'])}",
+            str(figures["deadline_misses"])]
 
 
 def _failure(name: str, value: float | None, threshold: Any | None) -> str:
@@ -216,7 +242,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
-        print(format_table(data, scenario=scenario))
+        print(format_table(data, scenario=scenario, controller_times=[c.controller_time for c in result.cases]))
         print(_summary(data, scenario.score))
         if args.output:
             print(f"wrote {Path(args.output) / 'result.json'}")

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from wmrsim import compute_time
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.compiled import plan as plan_kernel
@@ -44,8 +45,10 @@ class CaseResult:
     """One start pose: status ``ok`` or ``diverged`` (with ``reason`` and ``time``), metrics, pass/fail.
 
     ``wall_time_s`` [s] is the simulation of the scenario's plant and the scoring;
-    ``twin_wall_time_s`` [s] the kinematic twin's run (0 on the kinematic plant). No timing is in
-    ``to_dict()`` (the case JSON, which the baseline stores, holds no timings).
+    ``twin_wall_time_s`` [s] the kinematic twin's run (0 on the kinematic plant);
+    ``controller_time`` the controller's compute time (``wmrsim.compute_time.summary``; None where
+    no controller loop ran, as in ``wmrsim.env``). No timing is in ``to_dict()`` (the case JSON,
+    which the baseline stores, holds no timings).
     """
 
     start: Pose
@@ -64,6 +67,9 @@ class CaseResult:
     loop_wall_time_s: float = 0.0
     #: [physics steps/s] bare mj_step on this case's model, where ``wmrsim bench`` measured it
     raw_steps_per_second: float | None = None
+    #: the wall time of the controller's ``command()`` calls (``wmrsim.compute_time.summary``: mean
+    #: and max [s], deadline misses, calls); wall-clock figures of this machine, reported, never scored
+    controller_time: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -86,7 +92,9 @@ class Result:
     ``wall_time_s`` [s] is the run on the scenario's plant (with scoring); the kinematic twin
     that ``kinematic_deviation`` needs on the MuJoCo plant is timed apart, ``twin_wall_time_s``.
     ``sim_steps`` counts the plant's steps (physics steps on MuJoCo, integration steps on the
-    kinematic plant).
+    kinematic plant). ``controller_time`` is the cases' compute time combined
+    (``wmrsim.compute_time.combine``; None when no case measured it): wall-clock, like
+    ``wall_time_s``, so it sits beside it in the JSON, outside ``metrics``, and is never scored.
     """
 
     scenario: str
@@ -102,6 +110,8 @@ class Result:
     #: per metric, its numerical error [metric unit] at this step, from the shipped ``wmrsim
     #: converge`` study where it studied this very scenario (``wmrsim.convergence``); else None
     numerical_error: dict[str, float] | None = None
+    #: the controller's compute time over the cases (``wmrsim.compute_time.combine``)
+    controller_time: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -113,6 +123,7 @@ class Result:
             "sim_steps": self.sim_steps,
             "wall_time_s": self.wall_time_s,
             "twin_wall_time_s": self.twin_wall_time_s,
+            "controller_time": self.controller_time,
             "metrics": self.metrics,
             "numerical_error": self.numerical_error,
             "cases": [case.to_dict() for case in self.cases],
@@ -197,7 +208,9 @@ class ClosedLoop:
         limits = scenario.limits
         self.controller.reset(ControllerContext(limits=limits, start=start, goal=task.goal,
                                                 geometry=robot.capabilities, path=getattr(task, "path", None),
-                                                case=case))
+                                                trajectory=getattr(task, "trajectory", None),
+                                                single_track=robot.single_track(scenario.tyres),
+                                                control_period=scenario.control_period, case=case))
         robot.reset_command()
 
         kinematic = plant is Plant.kinematic
@@ -247,6 +260,8 @@ class ClosedLoop:
         delay = scenario.delay
         self.measurement_delay = DelayLine(delay.measurement) if delay.measurement else None
         self.command_delay = DelayLine(delay.command, Twist(0.0, 0.0)) if delay.command else None
+        #: [s] the wall time of each controller ``command()`` call (:meth:`run` fills it)
+        self.controller_times: list[float] = []
         #: index of the physics step the loop is at; its time is ``step * dt`` [s]
         self.step = 0
         self.done = False
@@ -326,12 +341,12 @@ class ClosedLoop:
         if problem is not None:
             self._diverge(problem, t, self.step)
             return None
-        pose, twist = sim.pose, sim.twist
+        pose, twist, lateral = sim.pose, sim.twist, sim.lateral
         if self.odometer is not None:  # the controller sees the estimate, not the truth
-            pose, twist = self.odometer.update(self.data)
+            (pose, twist), lateral = self.odometer.update(self.data), 0.0  # wheels cannot see sideslip
         if self.measurement_delay is not None:  # ... as it was measurement-delay periods ago
-            pose, twist = self.measurement_delay.push((pose, twist))
-        return Observation(t=t, pose=pose, twist=twist, **self.task.observe(t, pose))
+            pose, twist, lateral = self.measurement_delay.push((pose, twist, lateral))
+        return Observation(t=t, pose=pose, twist=twist, lateral_velocity=lateral, **self.task.observe(t, pose))
 
     def apply(self, raw_command: Twist) -> None:
         """Follow the controller's twist ``raw_command`` from this control instant to the next one
@@ -429,11 +444,19 @@ class ClosedLoop:
         sim.v, sim.omega = twist
 
     def run(self) -> tuple[Trajectory, Diverged | None]:
-        """Drive the loop with the scenario's controller to the end; :meth:`finish`'s result."""
+        """Drive the loop with the scenario's controller to the end; :meth:`finish`'s result.
+
+        Each ``command()`` call's wall time [s] is kept in ``controller_times`` (the compute-time
+        figures of ``wmrsim.compute_time``).
+        """
+        clock, times, command = time.perf_counter, self.controller_times, self.controller.command
         while not self.done:
             obs = self.observe()
             if obs is not None:
-                self.apply(self.controller.command(obs, obs.t))
+                began = clock()
+                twist = command(obs, obs.t)
+                times.append(clock() - began)
+                self.apply(twist)
         return self.finish()
 
     def finish(self) -> tuple[Trajectory, Diverged | None]:
@@ -460,6 +483,7 @@ def run_case(scenario: Scenario, start: Pose, *, case: int = 0) -> CaseResult:
     compiled = None if scenario.surface.patches else loop.model
     result = score_case(scenario, start, traj, diverged, case=case, began=began, compiled=compiled)
     result.loop_wall_time_s = loop_time
+    result.controller_time = compute_time.summary(loop.controller_times, scenario.control_period)
     return result
 
 
@@ -506,7 +530,8 @@ def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float
     """The scenario's Result from its cases: each metric the worst over cases, or its own aggregate.
 
     Passes if every case passes and the bounds on aggregate-scored metrics (``save_rate``) hold.
-    ``wall_time_s`` [s] is the plant's run; the twins' time is summed from the cases.
+    ``wall_time_s`` [s] is the plant's run; the twins' time is summed from the cases, and the
+    controller's compute time combined from theirs (``wmrsim.compute_time.combine``; never scored).
     """
     names = list(cases[0].metrics)
     worst = {name: metric_fns.combine(name, [c.metrics.get(name) for c in cases]) for name in names}
@@ -526,4 +551,5 @@ def aggregate(scenario: Scenario, cases: list[CaseResult], *, wall_time_s: float
         cases=cases,
         twin_wall_time_s=sum(c.twin_wall_time_s for c in cases),
         numerical_error=recorded_errors(scenario),
+        controller_time=compute_time.combine(c.controller_time for c in cases),
     )

@@ -23,6 +23,7 @@ import mujoco
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from wmrsim import compute_time
 from wmrsim.actuators import ActuatorSpec, DriveTrain, problems as drive_problems, resolve as resolve_drive
 from wmrsim.controllers import CONTROLLERS
 from wmrsim.disturbances import Disturbances, Surface
@@ -586,6 +587,8 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         problem = inner_loop.params.robot_problem(top.robot)
         if problem is not None:
             problems.append(("inner_loop", problem))
+    if controller is not None and CONTROLLERS.get(controller.type).unavailable():
+        problems.append(("controller.type", f"{controller.type!r}: {CONTROLLERS.get(controller.type).unavailable()}"))
     if controller is not None and task is not None:
         wanted = CONTROLLERS.get(controller.type).task_types
         if wanted is not None and task.type not in wanted:
@@ -672,6 +675,11 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         task_metrics = (*task_metrics, *estimation_metrics(task_metrics))
     for metric_name, bound in top.score.items():
         key = f"score.{metric_name}"
+        if metric_name in compute_time.NAMES_REFUSED_IN_SCORE:
+            problems.append((key, f"{metric_name} is a wall-clock figure (the controller's compute time on the "
+                                  "machine that runs it, not reproducible): compute-time figures are reported beside "
+                                  "wall_time_s (result JSON key controller_time), never scored; remove this bound"))
+            continue
         if metric_name not in METRICS:
             problems.append((key, str(UnknownNameError("metric", metric_name, METRICS.names()))))
             continue

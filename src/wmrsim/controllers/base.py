@@ -25,6 +25,8 @@ class Observation:
     """What a controller may know at time t [s]: its pose and velocity estimate and the task's targets.
 
     ``goal`` is set by pose tasks; ``reference`` by tracking and path tasks (a task-specific sample).
+    ``lateral_velocity`` [m/s] is P's velocity across the heading (+ left): the sideslip a model of
+    the tyres can use (0 on the kinematic plant, and under odometry, which cannot see it).
     """
 
     t: float
@@ -32,6 +34,7 @@ class Observation:
     twist: Twist
     goal: Pose | None = None
     reference: Any = None
+    lateral_velocity: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,14 @@ class ControllerContext:
     geometry: Any = None
     #: the task's geometric path (a :class:`wmrsim.references.Path`) where it has one
     path: Any = None
+    #: a tracking task's reference (``sample(t)`` gives the :class:`wmrsim.references.ReferenceSample`
+    #: at any t [s]: a predictive controller previews it), else None
+    trajectory: Any = None
+    #: the car's dynamic single-track model with the scenario's tyres
+    #: (:class:`wmrsim.dynamics.single_track.SingleTrack`), else None
+    single_track: Any = None
+    #: [s] how often ``command()`` is called (the scenario's ``control_period``)
+    control_period: float = 0.01
     #: the case's index in the scenario (controllers with per-case parameters pick theirs)
     case: int = 0
 
@@ -97,6 +108,11 @@ class Controller(ABC):
     task_types: ClassVar[tuple[str, ...] | None] = None
     #: robot abilities the controller needs (``"turn_in_place"``, ``"wheel_pair"``); checked on load
     needs: ClassVar[frozenset[str]] = frozenset()
+
+    @classmethod
+    def unavailable(cls) -> str | None:
+        """Why this controller cannot run here (an optional package missing, with the install line), or None."""
+        return None
 
     def __init__(self, params: ControllerParams | None = None) -> None:
         self.params = params if params is not None else self.Params()

@@ -15,7 +15,7 @@ import copy
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import mujoco
 import numpy as np
@@ -35,6 +35,7 @@ TURN_IN_PLACE = "turn_in_place"
 WHEEL_PAIR = "wheel_pair"
 FRONT_AXLE = "front_axle"  # a steered front axle a wheelbase ahead of P (Stanley's cross-track point)
 SLIP_MODEL = "slip_model"  # a kinematic model of the tyres' sliding (Robot.contact_slip_map)
+SINGLE_TRACK = "single_track"  # a car whose lateral dynamics the single-track model describes (Robot.single_track)
 #: [rad/s] the smoothed sign of the regressors' Coulomb friction (``Robot.regressor``)
 COULOMB_EPS = 0.01
 #: input kinds: what one actuator input is, so that limits apply per kind
@@ -292,6 +293,12 @@ class Robot(ABC):
     @abstractmethod
     def capabilities(self) -> Capabilities:
         """Geometry and abilities of the bound robot (for ``ControllerContext``)."""
+
+    def single_track(self, tyres: Any) -> Any:
+        """The bound robot's dynamic single-track model with ``tyres`` (a resolved
+        :class:`wmrsim.tyres.Tyres`; None: the robot's defaults), for ``ControllerContext``; None
+        for robots that are not a car (``SINGLE_TRACK`` is in the car's abilities)."""
+        return None
 
     # ----- the command: universal (v, omega) -> this robot's pseudo-velocities -----------------
     def reset_command(self) -> None:

@@ -10,18 +10,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
 
+from wmrsim.dynamics.single_track import SingleTrack
 from wmrsim.kinematics import Pose, Twist, steering_for_twist
 from wmrsim.limits import CommandLimits
+from wmrsim.tyres import TyreSpec
+from wmrsim.tyres import resolve as resolve_tyres
 
 from wmrsim.robots.base import (
     COULOMB_EPS,
     FRONT_AXLE,
     ROBOTS,
+    SINGLE_TRACK,
     STEERING_ANGLE,
     STEERING_TORQUE,
     WHEEL_TORQUE,
@@ -100,7 +104,7 @@ class CarLike(Robot):
         v_max=3.0, omega_max=3.0, a_max=2.0, alpha_max=6.0,
         max_curvature=math.tan(STEERING_LIMIT) / 0.33,
     )
-    abilities = frozenset({FRONT_AXLE})
+    abilities = frozenset({FRONT_AXLE, SINGLE_TRACK})
     input_kinds = (WHEEL_TORQUE, STEERING_TORQUE)
     tyres = ("rear_left", "rear_right", "front_left", "front_right")
     tyre_axles = ("rear", "rear", "front", "front")
@@ -137,6 +141,14 @@ class CarLike(Robot):
             can_turn_in_place=False, min_turning_radius=p.L / math.tan(self.steering_limit),
             wheelbase=p.L, steering_limit=self.steering_limit, steering_rate_limit=self.steering_rate_limit,
         )
+
+    def single_track(self, tyres: Any) -> SingleTrack:
+        """The single-track model of this car on ``tyres`` (None or ``coulomb``: the default linear tyres)."""
+        if tyres is None or not tyres.slip:
+            tyres = resolve_tyres(TyreSpec(), self.tyre_defaults)
+        p = self.params
+        return SingleTrack.from_car(p.m, p.I_P, p.L, p.l_r, tyres.mu, tyres.cornering_stiffness.front,
+                                    tyres.cornering_stiffness.rear)
 
     # ----- binding ----------------------------------------------------------------------------
     def _bind_robot(self, model: mujoco.MjModel) -> None:
