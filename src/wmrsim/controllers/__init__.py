@@ -7,6 +7,8 @@ from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, 
 
 CONTROLLERS.declare("wmrsim.controllers.car", "pure_pursuit", "stanley", "rear_wheel_feedback")
 CONTROLLERS.declare("wmrsim.controllers.goalkeeper", "goalkeeper")
+CONTROLLERS.declare("wmrsim.controllers.lqr", "lqr_tracking")
+CONTROLLERS.declare("wmrsim.controllers.mpc", "mpc_tracking", "mpc_dynamic")
 CONTROLLERS.declare("wmrsim.controllers.open_loop", "open_loop")
 CONTROLLERS.declare("wmrsim.controllers.parking_car", "car_parking")
 CONTROLLERS.declare("wmrsim.controllers.path_following", "path_following")
