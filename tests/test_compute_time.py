@@ -263,7 +263,12 @@ def _without_column(md: str, title: str) -> str:
 
 def test_leaderboard_markdown_with_and_without_the_figures() -> None:
     old = lb.read_json(ROOT / "benchmarks" / "leaderboard.json")
-    assert "controller_time_mean" not in json.dumps(old)  # the committed board predates the figures
+    for row in old["rows"]:  # a board made before the figures existed
+        for e in row["entries"]:
+            for plant in lb.PLANTS:
+                for key in ("controller_time_mean", "controller_time_max", "deadline_misses"):
+                    e[plant].pop(key, None)
+    assert "controller_time_mean" not in json.dumps(old)
     old_md = lb.markdown(old)
     assert "ctrl ms" not in old_md  # rendered as it always was (the README block stays current)
 

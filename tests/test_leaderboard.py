@@ -3,6 +3,7 @@ are the runner's, the composite rule, and the README block generated from the co
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from dataclasses import replace
@@ -36,10 +37,12 @@ def _entries(rows: list[lb.Row], *, keep: str | None = None) -> dict[str, dict[s
 def test_entries_are_what_the_scenario_loader_accepts() -> None:
     rows = _entries(lb.plan(["circle_tracking", "circle_path_following", "car_lap_kanayama", "car_lap_pure_pursuit",
                              "parking"], families=FAMILIES))
-    # the diffdrive circle: the three tracking laws on the tracking variant, the path laws (not
+    # the diffdrive circle: the tracking laws (LQR and MPC included; not mpc_dynamic, which needs a car)
+    # on the tracking variant, the path laws (not
     # stanley, which needs a front axle) on the path variant
     assert {c: e.scenario for c, e in rows["circle"].items()} == {
         "kanayama": "circle_tracking", "lyapunov_tracking": "circle_tracking", "io_linearization": "circle_tracking",
+        "lqr_tracking": "circle_tracking", "mpc_tracking": "circle_tracking",
         "path_following": "circle_path_following", "pure_pursuit": "circle_path_following",
         "rear_wheel_feedback": "circle_path_following"}
     assert "stanley" in rows["car_lap"] and rows["car_lap"]["stanley"].scenario == "car_lap_pure_pursuit"
@@ -299,3 +302,21 @@ def test_each_mujoco_entry_carries_the_error_of_its_main_metric(small: dict) -> 
     half = run_case(scenario, scenario.starts[0]).metrics["final_position_error"]
     assert entry["mujoco"]["main_error"] == lb.numerical_error(entry["mujoco"]["main"], half)
     assert "main_error" not in entry["kinematic"]
+
+
+def test_the_dynamic_model_finding_answers_either_way() -> None:
+    """Finding 5 compares mpc_dynamic with every other entry on the rows tagged `tyres`."""
+    data = lb.read_json(lb.installed_leaderboard())
+    found = [f for f in lb.findings(data) if f.startswith("On the fast car scenarios")]
+    assert len(found) == 1
+    row = next(r for r in data["rows"] if r["name"] == "car_circle_fast")
+    entries = {e["controller"]: e["mujoco"]["main"] for e in row["entries"]}
+    best_other = min(v for c, v in entries.items() if c != "mpc_dynamic" and v is not None)
+    assert ("beats every kinematic law" in found[0]) == (entries["mpc_dynamic"] < best_other)
+    worse = copy.deepcopy(data)  # the same board with the dynamic MPC 10x worse than the best other
+    for r in worse["rows"]:
+        for e in r["entries"]:
+            if r["name"] == "car_circle_fast" and e["controller"] == "mpc_dynamic":
+                e["mujoco"]["main"] = 10 * best_other
+    flipped = [f for f in lb.findings(worse) if f.startswith("On the fast car scenarios")]
+    assert "does not beat the best kinematic entry" in flipped[0]

@@ -669,7 +669,53 @@ def findings(data: dict[str, Any]) -> list[str]:
     if fails:
         out.append(f"{len(fails)} entries pass their score on the kinematic plant and fail it on MuJoCo: "
                    + ", ".join(fails) + ".")
+    # 5. the tyres: does the model that knows them beat the laws that do not?
+    dynamic = _dynamic_model_finding(data)
+    if dynamic:
+        out.append(dynamic)
     return out
+
+
+#: the controller whose model has the tyres, and the tag of the scenarios where they matter (docs/tyres.md)
+DYNAMIC_MODEL, TYRE_TAG = "mpc_dynamic", "tyres"
+
+
+def _tagged(name: str, tag: str) -> bool:
+    try:
+        return tag in load_scenario(name, check_world=False).tags
+    except ScenarioError:
+        return False
+
+
+def _dynamic_model_finding(data: dict[str, Any]) -> str | None:
+    """On the rows of the scenarios tagged ``tyres`` (the fast car): does ``mpc_dynamic`` beat every
+    other entry (the kinematic laws and the kinematic MPC) on MuJoCo? The answer, either way."""
+    parts, wins, rows = [], 0, 0
+    for row in data["rows"]:
+        entries = {e["controller"]: e for e in row["entries"] if e["mujoco"]["main"] is not None}
+        if DYNAMIC_MODEL not in entries or not row["scenarios"] or not _tagged(row["scenarios"][0], TYRE_TAG):
+            continue
+        others = [e for c, e in entries.items() if c != DYNAMIC_MODEL]
+        if not others:
+            continue
+        rows += 1
+        sign = 1 if row.get("direction", "lower") == "lower" else -1
+        mine = entries[DYNAMIC_MODEL]["mujoco"]["main"]
+        best = min(others, key=lambda e: sign * e["mujoco"]["main"])
+        beats = sign * mine < sign * best["mujoco"]["main"]
+        wins += beats
+        kinematic_mpc = entries.get("mpc_tracking")
+        against = (f"; `mpc_tracking` {_num(kinematic_mpc['mujoco']['main'], row['unit'])}"
+                   if kinematic_mpc is not None and kinematic_mpc is not best else "")
+        parts.append(f"{row['name']}: `{DYNAMIC_MODEL}` {_num(mine, row['unit'])}, the best other "
+                     f"`{best['controller']}` {_num(best['mujoco']['main'], row['unit'])}{against}")
+    if not rows:
+        return None
+    verdict = ("beats every kinematic law and the kinematic MPC" if wins == rows else
+               f"beats every kinematic law and the kinematic MPC in {wins} of {rows} rows" if wins else
+               "does not beat the best kinematic entry")
+    return (f"On the fast car scenarios (tagged `{TYRE_TAG}`, MuJoCo, slip tyres), the MPC on the dynamic "
+            f"single-track model {verdict}: " + "; ".join(parts) + ".")
 
 
 # ---------------------------------------------------------------------------------------------

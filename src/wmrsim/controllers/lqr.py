@@ -35,6 +35,7 @@ import numpy as np
 from pydantic import Field
 
 from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, ControllerParams, Observation
+from wmrsim.controllers.tracking import reference_sample
 from wmrsim.kinematics import Twist, pose_error_in_robot_frame
 from wmrsim.references import ReferenceSample
 
@@ -174,13 +175,6 @@ def error_state(obs: Observation, ref: ReferenceSample) -> np.ndarray:
     driving backwards; with sin e3 that point repels, as in Kanayama's law)."""
     e1, e2, e3 = pose_error_in_robot_frame(obs.pose, ref.pose)
     return np.array([e1, e2, math.sin(e3)])
-
-
-def reference_sample(obs: Observation, controller: str) -> ReferenceSample:
-    ref = obs.reference
-    if not isinstance(ref, ReferenceSample):
-        raise TypeError(f"{controller} needs a tracking task (Observation.reference must be a ReferenceSample)")
-    return ref
 
 
 class LQRTrackingParams(TrackingWeights):

@@ -31,7 +31,8 @@ import numpy as np
 from pydantic import Field
 
 from wmrsim.controllers.base import CONTROLLERS, Controller, ControllerContext, Observation
-from wmrsim.controllers.lqr import ErrorModel, TrackingWeights, dlqr, error_state, reference_sample, zoh
+from wmrsim.controllers.lqr import ErrorModel, TrackingWeights, dlqr, error_state, zoh
+from wmrsim.controllers.tracking import reference_sample
 from wmrsim.dynamics.single_track import SingleTrack
 from wmrsim.kinematics import Twist
 
@@ -93,7 +94,7 @@ class CondensedQP:
         P = sparse.csc_matrix((np.ones(len(rows)), (rows[order], cols[order])), shape=(size, size))
         self._solver = osqp.OSQP()
         self._solver.setup(P, np.zeros(size), self._A, -np.ones(2 * size), np.ones(2 * size), verbose=False,
-                           eps_abs=tolerance, eps_rel=tolerance, max_iter=max_iterations, polish=False,
+                           eps_abs=tolerance, eps_rel=tolerance, max_iter=max_iterations, polishing=False,
                            warm_starting=warm_start)
         self.warm_start = warm_start
         self._x: np.ndarray | None = None
@@ -115,7 +116,7 @@ class CondensedQP:
             x = np.concatenate([self._x[m:], self._x[-m:]]) - shift
             y = np.concatenate([np.concatenate([block[m:], block[-m:]]) for block in (self._y[:size], self._y[size:])])
             solver.warm_start(x=x, y=y)
-        result = solver.solve()
+        result = solver.solve(raise_error=False)
         status = result.info.status
         if result.x is None or not np.all(np.isfinite(result.x)):
             return np.zeros(self.N * self.m), result.info.iter, status

@@ -23,7 +23,8 @@ from wmrsim.kinematics import Twist, pose_error_in_robot_frame, sinc
 from wmrsim.references import ReferenceSample
 
 
-def _reference(obs: Observation, controller: str) -> ReferenceSample:
+def reference_sample(obs: Observation, controller: str) -> ReferenceSample:
+    """The tracking task's sample in ``obs``, or TypeError naming ``controller``."""
     ref = obs.reference
     if not isinstance(ref, ReferenceSample):
         raise TypeError(f"{controller} needs a tracking task (Observation.reference must be a ReferenceSample)")
@@ -45,7 +46,7 @@ class _PoseErrorTracking(Controller):
         raise NotImplementedError
 
     def command(self, obs: Observation, t: float) -> Twist:
-        ref = _reference(obs, self.name)
+        ref = reference_sample(obs, self.name)
         e1, e2, e3 = pose_error_in_robot_frame(obs.pose, ref.pose)
         dv, domega = self.feedback(ref, e1, e2, e3)
         return Twist(ref.v * math.cos(e3) + dv, ref.omega + domega)
@@ -220,7 +221,7 @@ class IOLinearization(Controller):
 
     def command(self, obs: Observation, t: float) -> Twist:
         p = self.params
-        ref = _reference(obs, "io_linearization")
+        ref = reference_sample(obs, "io_linearization")
         if self._command is None:
             self._command, self._t_prev = obs.twist, t
         dt = t - self._t_prev
