@@ -110,8 +110,9 @@ def test_v_never_increases_from_20_random_starts_on_the_kinematic_plant(u_law):
 class BlindObservation:
     """An Observation whose pose cannot be read: a controller that touches it raises."""
 
-    def __init__(self, t, pose, twist, goal=None, reference=None):
+    def __init__(self, t, pose, twist, goal=None, reference=None, lateral_velocity=0.0):
         self.t, self.twist, self.goal, self.reference = t, twist, goal, reference
+        self.lateral_velocity = lateral_velocity  # body-frame, not a global pose
 
     @property
     def pose(self):
