@@ -148,11 +148,10 @@ class _LTVMPC(Controller):
         self.statuses: list[str] = []
         self._u_prev: np.ndarray | None = None
         self._u_bar_prev: np.ndarray | None = None
-        self._cache: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+        self._cache: dict[tuple[float, float, float], tuple[np.ndarray, ...]] = {}
         self._terminal: dict[tuple[float, float], np.ndarray] = {}
         self._condensed: dict[tuple, tuple] = {}
         self._H: np.ndarray | None = None
-        self._Q_extra = np.zeros(0)
 
     # --- the model along the horizon ---------------------------------------------------------
     def linearise(self, v_r: float, omega_r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -178,7 +177,7 @@ class _LTVMPC(Controller):
         return self.params.Q()
 
     def input_bounds(self, u_bar: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(u_min, u_max) per step (N, 2) and the rates [unit/s] (2,)."""
+        """(u_min, u_max, rates): the input bounds per step (N, 2) and the inputs' rate limits [unit/s] (2,)."""
         limits = self.context.limits
         N = len(u_bar)
         if not self.model.car:
