@@ -92,6 +92,8 @@ class CondensedQP:
         order = np.lexsort((rows, cols))  # CSC order: by column, then row
         self._triu = (rows[order], cols[order])
         P = sparse.csc_matrix((np.ones(len(rows)), (rows[order], cols[order])), shape=(size, size))
+        # polishing off: OSQP 1.1 prints "Polishing not needed" on every solve without an active set,
+        # even with verbose off (osqp/osqp#785), and the tolerance already meets the LQR to 1e-6
         self._solver = osqp.OSQP()
         self._solver.setup(P, np.zeros(size), self._A, -np.ones(2 * size), np.ones(2 * size), verbose=False,
                            eps_abs=tolerance, eps_rel=tolerance, max_iter=max_iterations, polishing=False,
