@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -23,8 +24,15 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _ignore_interrupts() -> None:
+    """A worker's initializer: Ctrl-C (SIGINT, sent to the whole process group) is the parent's to
+    handle; it stops the pool (:func:`stop`). A worker that died of it would look like a crash,
+    and a sweep would record its case as one."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes with wmrsim's simulator preloaded."""
+    """A pool of ``workers`` processes with wmrsim's simulator preloaded (they ignore Ctrl-C)."""
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
     if "forkserver" in multiprocessing.get_all_start_methods():
@@ -32,7 +40,7 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
         context.set_forkserver_preload(["wmrsim.runner"])
     else:
         context = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_interrupts)
 
 
 def stop(pool: ProcessPoolExecutor) -> None:
