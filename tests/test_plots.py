@@ -106,3 +106,27 @@ def test_cases_with_the_same_path_can_be_told_apart(short_run, tmp_path):
     for i in (0, 1):
         assert _has_colour(image, colormaps["tab10"](i), tol=8, at_least=15), f"case {i} cannot be seen"
     assert plots.MARKERS[0] != plots.MARKERS[1]
+
+
+def test_many_shots_get_one_panel_each_with_the_ball_in_the_legend(tmp_path, monkeypatch):
+    """goalkeeper_shots (16 shots): small multiples on shared axes around the goal, one panel per
+    shot titled with its verdict, the ball's path drawn and named in the legend; a rebound far
+    away does not stretch the axes."""
+    import wmrsim
+    from wmrsim.runner import run
+
+    scenario = wmrsim.load_scenario("goalkeeper_shots", overrides=["duration=1.5", "task.transient=0.0"])
+    result = run(scenario)
+    figures = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.append(fig) or path)
+    plots.write_plots(scenario, [c.trajectory for c in result.cases], tmp_path, cases=result.to_dict()["cases"])
+    fig = figures[0]  # xy.png
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == len(scenario.starts) == 16
+    assert all(("SAVED" in ax.get_title()) or ("GOAL" in ax.get_title()) or ax.get_title().startswith("case")
+               for ax in panels)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any("ball" in text for text in legend) and "goal mouth" in legend
+    x0, x1 = panels[0].get_xlim()
+    y0, y1 = panels[0].get_ylim()
+    assert x1 - x0 < 6.0 and y1 - y0 < 7.0  # around the goal, not the whole field

@@ -20,6 +20,8 @@ saved at ``FIGSIZE`` x ``DPI`` = 800 x 600 pixels.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -273,6 +275,65 @@ def plot_torques(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory
     return _save(fig, path)
 
 
+#: from this many cases of a task with run overlays (the goalkeeper's ball), the XY plot is small multiples
+MULTIPLES_FROM = 5
+#: [m] how far past the goal and the robot's paths the small multiples show the ball's path
+BALL_VIEW = 2.5
+
+
+def _shape_xy(shape: Any) -> np.ndarray:
+    if isinstance(shape, Arrow):
+        return np.array([shape.pose[:2], shape.tip()])
+    return shape.xy()
+
+
+def plot_xy_multiples(scenario: Scenario, cases: Sequence[tuple[int, Pose, Trajectory, dict | None]], path: Path, *,
+                      aggregate: str = "") -> Path:
+    """One small panel per case, on shared axes around the task's shapes (the goal mouth, the arc)
+    and the robot's paths: the robot's path (solid), the ball's (dotted, cut where it leaves the
+    view), start and end, and the case's verdict in the panel's title (a GOAL in red)."""
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    names = case_legend_labels(scenario, cases)
+    columns = int(math.ceil(math.sqrt(len(cases))))
+    rows = int(math.ceil(len(cases) / columns))
+    fig = Figure(figsize=(2.6 * columns + 1.2, 2.4 * rows + 0.9), dpi=DPI, layout="constrained")
+    axes = fig.subplots(rows, columns, sharex=True, sharey=True, squeeze=False).ravel()
+    fixed = [_shape_xy(shape) for shape in task.overlays(0.0)]
+    near = np.vstack(fixed + [np.column_stack([traj.x, traj.y]) for _, _, traj, _ in cases])
+    (x0, y0), (x1, y1) = near.min(axis=0) - 0.3, near.max(axis=0) + 0.3
+    view = (x0 - BALL_VIEW if x0 < -BALL_VIEW else x0, x1 + BALL_VIEW, y0 - 0.5 * BALL_VIEW, y1 + 0.5 * BALL_VIEW)
+    for ax, (i, start, traj, case) in zip(axes, cases):
+        for shape in task.overlays(0.0):
+            xy = _shape_xy(shape)
+            ax.plot(xy[:, 0], xy[:, 1], "-", lw=4, color=shape.rgba, alpha=0.5, solid_capstyle="butt", zorder=1)
+        for shape in task.for_case(i).run_overlays(traj, None):
+            xy = shape.xy()
+            ax.plot(xy[:, 0], xy[:, 1], ":", lw=1.6, color="black", zorder=2)
+            ax.plot(xy[-1:, 0], xy[-1:, 1], "o", ms=4, color="black", zorder=2)
+        ax.plot(traj.x, traj.y, "-", lw=PATH_WIDTH + 0.4, color=_color(0), zorder=3)
+        ax.plot([start.x], [start.y], "o", ms=5, mfc="white", mec=_color(0), mew=1.4, zorder=4)
+        ax.plot([traj.x[-1]], [traj.y[-1]], "s", ms=4, color=_color(0), zorder=4)
+        label = names[i]
+        ax.set_title(label, fontsize="small", color="tab:red" if "GOAL" in label else "black")
+        ax.set_xlim(view[0], view[1])
+        ax.set_ylim(view[2], view[3])
+        ax.set_aspect("equal", adjustable="box")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[len(cases):]:
+        ax.set_visible(False)
+    handles = [Line2D([], [], color=_color(0), lw=PATH_WIDTH + 0.4, marker="o", mfc="white", label="robot (P): o start, square end"),
+               Line2D([], [], color="black", ls=":", lw=1.6, marker="o", ms=4, label="ball (cut at the view's edge)")]
+    handles += [Line2D([], [], color=shape.rgba, lw=4, alpha=0.5, label=shape.label) for shape in task.overlays(0.0)
+                if getattr(shape, "label", None)]
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 4), fontsize="small", frameon=False)
+    title = f"{scenario.name}: one panel per case (x, y [m])"
+    fig.suptitle(f"{title}\n{aggregate}" if aggregate else title, fontsize="medium")
+    return _save(fig, path)
+
+
 def write_plots(
     scenario: Scenario,
     trajectories: Sequence[Trajectory | None],
@@ -294,7 +355,11 @@ def write_plots(
     if not recorded:
         raise PlotError("nothing to plot: no case has a recorded trajectory")
     directory.mkdir(parents=True, exist_ok=True)
-    written = [plot_xy(scenario, recorded, directory / "xy.png", aggregate=aggregate_title(scenario, cases))]
+    task = TASKS.get(scenario.task.type)(scenario.task.params)
+    multiples = len(recorded) >= MULTIPLES_FROM and any(
+        task.for_case(i).run_overlays(traj, None) for i, _, traj, _ in recorded)
+    plot = plot_xy_multiples if multiples else plot_xy
+    written = [plot(scenario, recorded, directory / "xy.png", aggregate=aggregate_title(scenario, cases))]
     errors = plot_errors(scenario, recorded, directory / "errors.png")
     if errors is not None:
         written.append(errors)
