@@ -17,11 +17,18 @@ from dm_env import test_utils
 import wmrsim
 from wmrsim.env import make, register_gymnasium
 from wmrsim.env import rewards
-from wmrsim.runner import run_case, simulate
+from wmrsim.runner import ClosedLoop, run_case, score_case, simulate
 from wmrsim.scenario import bundled_scenarios
 
 ARRAYS = ("t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd", "lateral_velocity", "inputs",
           "joint_rates", "saturated", "qpos")
+#: the columns the command at a sample writes; the env's final sample (t = duration) holds the last
+#: action where wmrsim run records one more controller command (one that acts on nothing)
+COMMANDED = ("v_cmd", "omega_cmd", "inputs", "saturated")
+#: metrics of the state alone, which the final sample's command cannot change
+STATE_METRICS = ("final_position_error", "final_heading_error", "settling_time", "path_length",
+                 "max_lateral_slip", "kinematic_deviation", "rms_position_error", "max_position_error",
+                 "rms_cross_track_error", "max_cross_track_error")
 
 
 def short(name: str, duration: float = 0.1, *extra: str) -> wmrsim.Scenario:
@@ -37,6 +44,23 @@ def drive_with_scenario_controller(env):
     return steps
 
 
+def run_holding_the_last_command(scenario, case):
+    """The runner's own loop driven as the env drives it: the scenario's controller at every control
+    instant before t = duration, its last command held for the final sample; the scored case."""
+    start = scenario.starts[case]
+    loop = ClosedLoop(scenario, start, case=case)
+    twist = None
+    while not loop.done:
+        obs = loop.observe()
+        if obs is None:
+            break
+        if twist is None or loop.step < loop.n_steps:
+            twist = loop.controller.command(obs, obs.t)
+        loop.apply(twist)
+    traj, diverged = loop.finish()
+    return score_case(scenario, start, traj, diverged, case=case)
+
+
 # ----- the dm_env contract (dm_env.test_utils) -------------------------------------------------
 class _Contract(test_utils.EnvironmentTestMixin):
     scenario = ""
@@ -46,7 +70,7 @@ class _Contract(test_utils.EnvironmentTestMixin):
         return make(short(self.scenario), case=None, action=self.action, seed=0)
 
     def make_action_sequence(self):
-        """Random actions inside the action spec: 30 steps, so two 11-step episodes end."""
+        """Random actions inside the action spec: 30 steps, so two 10-step episodes (and their resets) end."""
         spec = self.environment.action_spec()
         rng = np.random.default_rng(1)
         for _ in range(30):
@@ -84,7 +108,10 @@ def test_every_bundled_scenario_observes_inside_its_specs(name):
     env = make(short(name, 0.05), case=0)
     steps = drive_with_scenario_controller(env)
     scenario = env.scenario
-    assert len(steps) == env.episode_steps + 1 == round(0.05 / scenario.control_period) + 2
+    # reset's FIRST, then one step per control period (a shorter last one counts), the LAST at t = duration
+    assert len(steps) == env.episode_steps + 1 == math.ceil(round(0.05 / scenario.timestep)
+                                                            / scenario.steps_per_control) + 1
+    assert steps[-1].observation["time"][0] == pytest.approx(0.05, abs=scenario.timestep / 2)
     specs = env.observation_spec()
     for ts in steps:
         assert list(ts.observation) == list(specs)
@@ -97,7 +124,9 @@ def test_every_bundled_scenario_observes_inside_its_specs(name):
 @pytest.mark.parametrize("name, case", [("parking", 3), ("line_tracking", 0), ("wall_following", 1),
                                         ("car_line_tracking", 0), ("goalkeeper_shots", 2)])
 def test_env_with_the_scenario_controller_is_wmrsim_run(name, case):
-    """Same trajectory as simulate() to 1e-12 (bit-identical, in fact), and result() equals run_case."""
+    """Same trajectory as simulate() to 1e-12 (bit-identical, in fact), but for the final sample's
+    command (held by the env); result() equals the runner's loop scored with that command held, and
+    run_case on every metric of the state."""
     scenario = short(name, 1.5)
     env = make(scenario, case=case)
     drive_with_scenario_controller(env)
@@ -106,19 +135,27 @@ def test_env_with_the_scenario_controller_is_wmrsim_run(name, case):
     for column in ARRAYS:
         ours, theirs = getattr(result.trajectory, column), getattr(reference, column)
         assert ours.shape == theirs.shape
-        assert np.max(np.abs(ours.astype(float) - theirs.astype(float)), initial=0.0) <= 1e-12, column
+        rows = slice(0, -1) if column in COMMANDED else slice(None)
+        assert np.max(np.abs(ours[rows].astype(float) - theirs[rows].astype(float)), initial=0.0) <= 1e-12, column
+    assert result.to_dict() == run_holding_the_last_command(scenario, case).to_dict()
     expected = run_case(scenario, scenario.starts[case], case=case)
-    assert result.to_dict() == expected.to_dict()
+    assert result.status == expected.status and result.failed == expected.failed
+    for metric in STATE_METRICS:
+        if metric in expected.metrics:
+            assert result.metrics[metric] == expected.metrics[metric], metric
 
 
 def test_result_on_a_full_parking_case_passes_as_wmrsim_run_does():
     scenario = wmrsim.load_scenario("parking")
     env = make(scenario, case=0)
     steps = drive_with_scenario_controller(env)
-    assert len(steps) - 1 == env.episode_steps == 1201  # 12 s / 10 ms, plus the final sample
+    assert len(steps) - 1 == env.episode_steps == 1200  # 12 s / 10 ms after reset's FIRST
     result = env.result()
     assert result.passed and result.failed == []
-    assert result.to_dict() == run_case(scenario, scenario.starts[0], case=0).to_dict()
+    assert result.to_dict() == run_holding_the_last_command(scenario, 0).to_dict()
+    expected = run_case(scenario, scenario.starts[0], case=0)
+    for metric, value in expected.metrics.items():  # settled: the final sample's command barely differs
+        assert result.metrics[metric] == (value if metric in STATE_METRICS else pytest.approx(value, rel=1e-6))
 
 
 def test_result_fails_when_the_agent_does_not_do_the_job():
@@ -174,7 +211,7 @@ def test_rewards_add_up_to_the_task_error_over_the_recorded_samples():
     steps = drive_with_scenario_controller(env)
     traj = env.result().trajectory
     every = scenario.steps_per_control
-    counts = [every] * (len(steps) - 2) + [1]  # the last step records the final sample only
+    counts = [every] * (len(steps) - 2) + [every + 1]  # the last step records its period and the final sample
     total = sum(ts.reward * n for ts, n in zip(steps[1:], counts))
     errors = rewards.error_signal(env._task, traj)
     assert sum(counts) == len(traj)
@@ -188,7 +225,10 @@ def test_pose_reward_weighs_heading_by_the_settling_bands():
     env = make(short("parking", 0.3), case=1)
     steps = drive_with_scenario_controller(env)
     m = env.result().metrics
-    assert steps[-1].reward == pytest.approx(-(m["final_position_error"] + 0.02 / 0.05 * m["final_heading_error"]))
+    errors = rewards.error_signal(env._task, env.result().trajectory)
+    assert errors[-1] == pytest.approx(m["final_position_error"] + 0.02 / 0.05 * m["final_heading_error"])
+    last = env.scenario.steps_per_control + 1  # the last step's period and the final sample
+    assert steps[-1].reward == pytest.approx(-np.mean(errors[-last:]), rel=1e-12)
 
 
 # ----- episodes ---------------------------------------------------------------------------------
@@ -322,7 +362,8 @@ def test_gymnasium_check_env_passes(action):
     while not (terminated or truncated):
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         n += 1
-    assert truncated and not terminated and n == 21
+    assert truncated and not terminated and n == 20  # 0.2 s / 10 ms
+    assert info["t"] == pytest.approx(0.2) and obs["time"][0] == pytest.approx(0.2)
     assert env.unwrapped.result().status == "ok"
     frame = env.render()
     assert frame.shape == (48, 64, 3) and frame.std() > 5.0

@@ -49,10 +49,14 @@ class WmrEnv(dm_env.Environment):
       drive [N m] and steering torque [N m] or servo set point [rad]) within their limits
       (``limits.wheel_torque`` included), held over the control period's physics steps.
 
-    An episode is one case: ``duration / control_period + 1`` steps (the last records the final
-    sample at t = duration and does not advance the state, so its observation repeats the previous
-    one), ended early on divergence with discount 0. Reward: :mod:`wmrsim.env.rewards`; on
-    divergence the rest of the episode is charged at the last error, so diverging never pays.
+    An episode is one case: :meth:`reset` returns the ``FIRST`` time step (t = 0), then
+    ``ceil(duration / control_period)`` steps (:attr:`episode_steps`), each observed at the end of
+    its period, so times strictly increase and the ``LAST`` one is observed at t = duration (a
+    truncation, discount 1). A last period shorter than ``control_period`` (a duration that is not a
+    whole number of periods) ends at t = duration. The final sample (t = duration) records the last
+    action held. Divergence ends the episode early with discount 0. Reward:
+    :mod:`wmrsim.env.rewards`; on divergence the rest of the episode is charged at the last error, so
+    diverging never pays.
     """
 
     def __init__(self, scenario: Scenario, *, case: int | None = 0, action: Action | str = Action.twist,
@@ -82,10 +86,11 @@ class WmrEnv(dm_env.Environment):
         first = probe.observe()
         if first is None:
             raise ValueError(f"scenario {scenario.name!r}: the start state is already diverged")
-        self._flatten = Flattener(first, duration=scenario.duration, limits=scenario.limits)
+        # the last observation's time: the final physics step, round(duration / timestep) * timestep [s]
+        self._flatten = Flattener(first, duration=probe.n_steps * probe.dt, limits=scenario.limits)
         self._observation_spec = self._flatten.specs()
         self._task = make_task(scenario, 0 if case is None else case)
-        self._episode_steps = probe.n_steps // probe.every + 1
+        self._episode_steps = -(-probe.n_steps // probe.every)  # ceil: a shorter last period counts
         self.loop = None
 
     # ----- building ---------------------------------------------------------------------------
@@ -127,11 +132,16 @@ class WmrEnv(dm_env.Environment):
             raise ValueError(f"expected an action of {expected} values ({self.action.value}), got {values.size}")
         first = loop.step
         self.steps_done += 1
-        if self.action is Action.twist:
-            loop.apply(Twist(float(values[0]), float(values[1])))
-        else:
-            loop.inner.hold(values)
-            loop.apply(Twist(0.0, 0.0))
+        self._apply(values)
+        end: Observation | None = None
+        if not loop.done and loop.step == loop.n_steps:
+            # the period reached t = duration, a control instant: sense it (as the runner does before its
+            # final sample), then record the final sample with this action held (zero-order hold)
+            end = loop.observe()
+            if end is not None:
+                self._apply(values)
+        elif loop.done and loop.diverged is None:
+            end = self._end_observation()  # a shorter last period ended at t = duration
         recorded = len(loop.trajectory) if loop.diverged is not None else loop.step + (1 if loop.done else 0)
         reward = self._reward(first, recorded)
         if loop.diverged is not None:
@@ -140,6 +150,7 @@ class WmrEnv(dm_env.Environment):
             return dm_env.termination(reward - remaining * self._last_error, self._copy())
         if loop.done:
             self._needs_reset = True
+            self._obs, self._flat = end, self._flatten(end)
             return dm_env.truncation(reward, self._copy())
         obs = loop.observe()
         if obs is None:  # the state diverged at the new control instant
@@ -149,8 +160,39 @@ class WmrEnv(dm_env.Environment):
         self._obs, self._flat = obs, self._flatten(obs)
         return dm_env.transition(reward, self._flat)
 
+    def _apply(self, values: np.ndarray) -> None:
+        """Run the loop to the next control instant (or to the end) under the action ``values``."""
+        loop = self.loop
+        if self.action is Action.twist:
+            loop.apply(Twist(float(values[0]), float(values[1])))
+        else:
+            loop.inner.hold(values)
+            loop.apply(Twist(0.0, 0.0))
+
+    def _end_observation(self) -> Observation:
+        """The Observation at t = duration when that is not a control instant (a shorter last period).
+
+        What :meth:`ClosedLoop.observe` senses at a control instant, taken at the final physics step
+        (``apply`` sensed and recorded it): the true state, or with ``sensing`` the odometry estimate
+        over the shorter period, held back by ``delay.measurement`` as at every instant.
+        """
+        loop = self.loop
+        sim, t = loop.sim, loop.t
+        pose, twist, lateral = sim.pose, sim.twist, sim.lateral
+        odometer = loop.odometer
+        if odometer is not None:
+            period = odometer.period
+            odometer.period = (loop.step % loop.every) * loop.dt  # its twist: the increments over this period
+            try:
+                (pose, twist), lateral = odometer.update(loop.data), 0.0
+            finally:
+                odometer.period = period
+        if loop.measurement_delay is not None:
+            pose, twist, lateral = loop.measurement_delay.push((pose, twist, lateral))
+        return Observation(t=t, pose=pose, twist=twist, lateral_velocity=lateral, **loop.task.observe(t, pose))
+
     def _copy(self) -> OrderedDict[str, np.ndarray]:
-        """Fresh arrays of the last observation (a LAST step repeats it; callers may keep both)."""
+        """Fresh arrays of the current observation (callers may keep every step's)."""
         return OrderedDict((key, value.copy()) for key, value in self._flat.items())
 
     def _reward(self, first: int, end: int) -> float:
@@ -165,7 +207,8 @@ class WmrEnv(dm_env.Environment):
 
     @property
     def episode_steps(self) -> int:
-        """Steps in a full episode: one per control instant from t = 0 to t = duration."""
+        """Steps in a full episode after reset(): one per control period, ``ceil(duration / control_period)``
+        (the last observed at t = duration)."""
         return self._episode_steps
 
     def observation_spec(self) -> OrderedDict[str, specs.Array]:

@@ -115,7 +115,7 @@ class Flattener:
     def __init__(self, first: Observation, *, duration: float, limits: CommandLimits) -> None:
         reference = first.reference
         self.keys: OrderedDict[str, list[Component]] = OrderedDict()
-        self.keys["time"] = [Component("t", "s", 0.0, duration, "time of the control instant")]
+        self.keys["time"] = [Component("t", "s", 0.0, duration, "time of the control instant (the last: t = duration)")]
         self._with_pose = not isinstance(reference, RELATIVE)
         if self._with_pose:
             self.keys["pose"] = [Component("x", "m", description="P x"), Component("y", "m", description="P y"),
