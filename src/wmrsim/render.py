@@ -5,11 +5,12 @@ recorded ``qpos`` is replayed with ``mj_forward``: rendering never runs inside t
 Frames are resampled from the recorded times at the requested fps: frame k shows the last sample
 at or before t0 + k/fps, for k = 0 .. floor(duration * fps), so the final state is always shown.
 
-Overlays are user geoms added to the ``mjvScene`` after ``update_scene``: the robot's trail, and
-the task's floor shapes from ``Task.overlays(t)`` (goal arrow, reference, goalkeeper arc; see
-``wmrsim.overlays``). A text block (scenario, case, time, the main error signal and metric) is
-drawn into the frame with Pillow, which imageio already depends on; the verdict it shows is the
-case's own (``wmrsim.verdicts``), and a scenario's aggregate comes on a line of its own.
+Overlays are user geoms added to the ``mjvScene`` after ``update_scene``: the robot's trail, an
+arrow on top of it along its heading, and the task's floor shapes from ``Task.overlays(t)`` (goal
+arrow, reference, goalkeeper arc; see ``wmrsim.overlays``). A text block (scenario, case, time,
+the main error signal and metric) is drawn into the frame with Pillow, which imageio already
+depends on; the verdict it shows is the case's own (``wmrsim.verdicts``), and a scenario's
+aggregate comes on a line of its own.
 
 GL backend: ``import wmrsim`` sets MUJOCO_GL=egl unless it is set. mujoco fixes its backend when it
 is imported, so when the backend fails :func:`render_or_fallback` probes the others (EGL, OSMesa) in
@@ -65,10 +66,21 @@ TRAIL_RGBA = (0.1, 0.35, 0.9, 1.0)
 FAST_SHADOWSIZE = 1024
 #: height [m] of floor overlays above the floor plane (clear of z-fighting, under the robot)
 OVERLAY_Z = 0.004
-#: ``top_down`` framing: margin [m] around the covered region (the robot's footprint and a bit),
-#: and the smallest half-extent [m] shown, so a robot that barely moves is not filmed in close-up
+#: ``top_down`` framing: margin [m] that :func:`frame_region` adds around the covered region by
+#: default (about a robot's footprint and a bit), and the smallest half-extent [m] shown, so a robot
+#: that barely moves is not filmed in close-up
 FRAME_MARGIN = 0.45
 FRAME_MIN_HALF = 0.75
+#: ``top_down`` framing: clear floor [m] between the frame's edge and what it must show (the robot's
+#: outline wherever it went, the path, the task's shapes, the goal's posts and net, a slot's boxes)
+FRAME_PAD = 0.2
+#: the geom groups a video draws and the framing counts (the task markers' group 2 is drawn as overlays)
+DRAWN_GROUPS = (0, 1)
+#: the heading arrow on top of the robot (:func:`heading_arrow`)
+HEADING_RGBA = (1.0, 1.0, 1.0, 1.0)
+#: the part of a connector's length that MuJoCo (4.1, classic renderer) draws as an ``mjGEOM_ARROW``:
+#: an arrow from a to b ends about halfway (measured: 0.14 m of 0.3, 0.48 m of 1.0)
+MJ_ARROW_DRAWN = 0.5
 
 
 class RenderError(Exception):
@@ -94,6 +106,7 @@ class VideoOptions:
     ``width`` x ``height`` [px] at most the model's offscreen buffer (1280 x 960); ``fps`` [1/s].
     ``progress``: None shows a bar for long renders on a terminal. ``fast``: a 1024 shadow map and
     no multisampling instead of MuJoCo's 4096 and 4x, about three times quicker on a CPU (llvmpipe).
+    ``heading``: a white arrow on top of the robot along its heading (:func:`heading_arrow`).
     """
 
     camera: str = "top_down"
@@ -108,6 +121,7 @@ class VideoOptions:
     text: bool = True
     progress: bool | None = None
     fast: bool = False
+    heading: bool = True
 
     def __post_init__(self) -> None:
         if self.camera not in CAMERAS:
@@ -217,11 +231,138 @@ def top_down_camera(center: np.ndarray, half: np.ndarray, *, fovy_deg: float, as
     return cam
 
 
-def _camera(replay: Replay, options: VideoOptions) -> str | mujoco.MjvCamera:
+def _geom_corners(model: mujoco.MjModel, data: mujoco.MjData, geoms: Sequence[int]) -> np.ndarray:
+    """(8 len(geoms), 3) world corners [m] of the geoms' bounding boxes (``geom_aabb``) in the current state."""
+    if len(geoms) == 0:
+        return np.zeros((0, 3))
+    geoms = np.asarray(geoms, dtype=int)
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+    aabb = model.geom_aabb[geoms]
+    local = aabb[:, None, :3] + signs[None] * aabb[:, None, 3:]
+    rotated = np.einsum("gij,gkj->gki", data.geom_xmat[geoms].reshape(-1, 3, 3), local)
+    return (data.geom_xpos[geoms][:, None, :] + rotated).reshape(-1, 3)
+
+
+def _drawn(model: mujoco.MjModel, g: int) -> bool:
+    return int(model.geom_group[g]) in DRAWN_GROUPS and float(model.geom_rgba[g][3]) > 0.0
+
+
+def robot_outline(replay: Replay) -> np.ndarray:
+    """(n, 3) corners [m] of the boxes around the robot's drawn geoms, in its own frame at the
+    recorded start: x_R forward and y_R left of P, z up from the floor. Leaves the replay at sample 0."""
+    model, data = replay.model, replay.data
+    replay.show(0)
+    root = model.body(replay.robot.prefix).id
+    geoms = [g for g in range(model.ngeom) if model.body_rootid[model.geom_bodyid[g]] == root and _drawn(model, g)]
+    corners = _geom_corners(model, data, geoms)
+    x, y, theta = replay.robot.pose(data)
+    c, s = math.cos(theta), math.sin(theta)
+    dx, dy = corners[:, 0] - x, corners[:, 1] - y
+    return np.column_stack([c * dx + s * dy, -s * dx + c * dy, corners[:, 2]])
+
+
+def framed_points(replay: Replay, *, max_poses: int = 2000, max_states: int = 400) -> np.ndarray:
+    """(n, 3) points [m] a top-down view must show beside the path and the task's shapes.
+
+    The robot's outline (:func:`robot_outline`) at up to ``max_poses`` recorded poses over the run
+    (so a robot that turns in place or reverses is framed whole); the boxes of any other moving
+    body's drawn geoms (a ball) in up to ``max_states`` recorded states; and the corners of the
+    world's drawn static solids that stand off the floor (a goal's posts and net, a slot's parked
+    cars; flat floor lines are left out). z is kept: a tall object looks larger from above
+    (:func:`fit_region`). Leaves the replay at sample 0.
+    """
+    model, data, traj = replay.model, replay.data, replay.traj
+    root = model.body(replay.robot.prefix).id
+    others = [g for g in range(model.ngeom) if model.body_weldid[model.geom_bodyid[g]] != 0
+              and model.body_rootid[model.geom_bodyid[g]] != root and _drawn(model, g)]
+    moving = []
+    if others:
+        for i in np.unique(np.linspace(0, len(traj) - 1, min(len(traj), max_states)).astype(int)):
+            replay.show(int(i))
+            moving.append(_geom_corners(model, data, others))
+    outline = robot_outline(replay)
+    idx = np.unique(np.linspace(0, len(traj) - 1, min(len(traj), max_poses)).astype(int))
+    c, s = np.cos(traj.theta[idx])[:, None], np.sin(traj.theta[idx])[:, None]
+    x = traj.x[idx][:, None] + c * outline[:, 0] - s * outline[:, 1]
+    y = traj.y[idx][:, None] + s * outline[:, 0] + c * outline[:, 1]
+    robot = np.column_stack([x.ravel(), y.ravel(), np.broadcast_to(outline[:, 2], x.shape).ravel()])
+    static = [g for g in range(model.ngeom) if model.body_weldid[model.geom_bodyid[g]] == 0 and _drawn(model, g)
+              and int(model.geom_type[g]) not in (int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_HFIELD))]
+    solids = [_geom_corners(model, data, [g]) for g in static]
+    solids = [corners for corners in solids if np.ptp(corners[:, 2]) > 0.01]
+    points = np.concatenate([robot, *moving, *solids])
+    return points[np.all(np.isfinite(points), axis=1)]
+
+
+def banded(center: np.ndarray, half: np.ndarray, *, band: float, aspect: float) -> tuple[np.ndarray, np.ndarray]:
+    """The (centre, half-extents) [m] a camera must frame for the region (``center``, ``half``) to
+    lie in the frame below its top ``band`` (a fraction of its height, kept for the text block).
+
+    The visible half-height V = max(hy / (1 - band), hx / aspect), and the view's centre sits
+    band V above the region's, so the region fits between the bottom edge and the band."""
+    if not 0.0 <= band < 0.9:
+        raise RenderError(f"text band {band:.3g}: expected a fraction of the frame's height below 0.9")
+    v = max(float(half[1]) / (1.0 - band), float(half[0]) / aspect)
+    return np.array([float(center[0]), float(center[1]) + band * v]), np.array([float(half[0]), v])
+
+
+def fit_region(center: np.ndarray, half: np.ndarray, points: np.ndarray, *, fovy_deg: float, aspect: float,
+               pad: float = FRAME_PAD, band: float = 0.0, iterations: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """What :func:`top_down_camera` must frame so that its view shows the region (``center``,
+    ``half``) [m] and every (x, y, z) point of ``points`` with ``pad`` [m] of floor to spare, all
+    of it below the top ``band`` of the frame (:func:`banded`).
+
+    Seen from the camera, d above the view's centre c, a point at height z lies where its ray meets
+    the floor: c + (p - c) d / (d - z); each pass grows the region to hold those and recomputes d.
+    """
+    low, high = np.asarray(center, float) - half, np.asarray(center, float) + half
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    for _ in range(iterations if len(points) else 0):
+        c, h = banded((low + high) / 2.0, (high - low) / 2.0, band=band, aspect=aspect)
+        d = top_down_camera(c, h, fovy_deg=fovy_deg, aspect=aspect).distance
+        z = np.minimum(points[:, 2], 0.8 * d)
+        seen = c + (points[:, :2] - c) * (d / (d - z))[:, None]
+        new_low, new_high = np.minimum(low, seen.min(axis=0) - pad), np.maximum(high, seen.max(axis=0) + pad)
+        if np.allclose(new_low, low, atol=1e-4) and np.allclose(new_high, high, atol=1e-4):
+            break
+        low, high = new_low, new_high
+    return banded((low + high) / 2.0, (high - low) / 2.0, band=band, aspect=aspect)
+
+
+def text_band(lines: Sequence[str], height: int) -> float:
+    """The fraction of a frame ``height`` [px] high that :func:`draw_text` covers with ``lines``
+    from the top, and a gap of the box's padding below it."""
+    from PIL import Image, ImageDraw
+
+    size = max(8, round(height / 30))
+    pad = max(2, size // 3)
+    draw = ImageDraw.Draw(Image.new("RGB", (8, 8)))
+    bottom = draw.multiline_textbbox((2 * pad, 2 * pad), "\n".join(lines), font=_font(size))[3]
+    return min(0.5, (bottom + 2 * pad) / height)
+
+
+def heading_arrow(pose: Pose, outline: np.ndarray) -> tuple[Arrow, float]:
+    """The robot's heading at ``pose`` (P's pose): an arrow drawn from the middle of its
+    outline (:func:`robot_outline`) out through its front by 6 cm, and the height [m] to draw it at
+    (just above the robot's top). Its ``length`` is what :func:`add_arrow` needs for that drawn
+    length (:data:`MJ_ARROW_DRAWN`)."""
+    back, front = float(outline[:, 0].min()), float(outline[:, 0].max())
+    mid = (back + front) / 2.0
+    x, y, theta = pose
+    tail = Pose(x + mid * math.cos(theta), y + mid * math.sin(theta), theta)
+    drawn = front - mid + 0.06
+    return (Arrow(tail, length=drawn / MJ_ARROW_DRAWN, label="heading", rgba=HEADING_RGBA),
+            float(outline[:, 2].max()) + 0.01)
+
+
+def _camera(replay: Replay, options: VideoOptions, *, band: float = 0.0) -> str | mujoco.MjvCamera:
+    """The camera of ``options``; ``top_down`` keeps the top ``band`` of the frame for the text."""
     model = replay.model
     if options.camera == "top_down":
-        center, half = frame_region(replay.traj, replay.task)
-        return top_down_camera(center, half, fovy_deg=model.vis.global_.fovy, aspect=options.width / options.height)
+        fovy, aspect = model.vis.global_.fovy, options.width / options.height
+        center, half = frame_region(replay.traj, replay.task, margin=FRAME_PAD)
+        center, half = fit_region(center, half, framed_points(replay), fovy_deg=fovy, aspect=aspect, band=band)
+        return top_down_camera(center, half, fovy_deg=fovy, aspect=aspect)
     if options.camera == "free":
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -262,15 +403,16 @@ def add_polyline(scene: mujoco.MjvScene, xy: np.ndarray, rgba: Sequence[float], 
                              np.array([a[0], a[1], OVERLAY_Z]), np.array([b[0], b[1], OVERLAY_Z]))
 
 
-def add_arrow(scene: mujoco.MjvScene, arrow: Arrow) -> None:
-    """An arrow geom from the pose along its heading, raised a little above the floor."""
+def add_arrow(scene: mujoco.MjvScene, arrow: Arrow, *, z: float = 0.03, width: float | None = None) -> None:
+    """An arrow geom from the pose along its heading, ``z`` [m] above the floor (a little, by default),
+    its shaft ``width`` [m] thick (default a tenth of its length). MuJoCo draws the arrow geom of a
+    connector of length L only about L/2 long (:data:`MJ_ARROW_DRAWN`)."""
     geom = _new_geom(scene, mujoco.mjtGeom.mjGEOM_ARROW, arrow.rgba)
     if geom is None:
         return
     x, y, _ = arrow.pose
     tx, ty = arrow.tip()
-    z = 0.03
-    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.1 * arrow.length,
+    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.1 * arrow.length if width is None else width,
                          np.array([x, y, z]), np.array([tx, ty, z]))
 
 
@@ -434,8 +576,10 @@ def render_frames(
     """
     replay = Replay(scenario, traj, start, case)
     samples = frame_samples(traj.t, options.fps)
-    camera = _camera(replay, options)
     signal = next(iter(error_signals(traj, replay.task)), None) if options.text else None
+    # the text block's lines, as below (the time line's width does not matter, only the count)
+    text_lines = [*([title] if title else []), "t = 0.00 s", *(caption.splitlines() if caption else [])]
+    camera = _camera(replay, options, band=text_band(text_lines, options.height) if options.text else 0.0)
     trail = trail_samples(traj)
     width_px = max(1.0, options.height / 200.0)
     max_geom = replay.model.ngeom + len(trail) + 10000
@@ -443,6 +587,7 @@ def render_frames(
         replay.model.vis.quality.shadowsize, replay.model.vis.quality.offsamples = FAST_SHADOWSIZE, 0
     scene_option = mujoco.MjvOption()
     scene_option.geomgroup[MARKER_GROUP] = 0  # the markers are drawn as overlays instead
+    outline = robot_outline(replay) if options.heading else None
     with open_renderer(replay.model, width=options.width, height=options.height, max_geom=max_geom) as renderer:
         for i in samples:
             replay.show(int(i))
@@ -454,6 +599,9 @@ def render_frames(
                 past = trail[: np.searchsorted(trail, i)]
                 add_polyline(scene, np.column_stack([traj.x[[*past, i]], traj.y[[*past, i]]]), TRAIL_RGBA,
                              width_px=width_px)
+            if outline is not None:
+                arrow, z = heading_arrow(replay.robot.pose(replay.data), outline)  # the pose drawn
+                add_arrow(scene, arrow, z=z, width=0.05 * arrow.length)
             frame = renderer.render()
             if options.text:
                 lines = [title] if title else []
