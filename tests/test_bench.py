@@ -271,7 +271,8 @@ def test_whole_baseline_worsened_exits_1_naming_each_entry(side: int, monkeypatc
     metrics without a direction the other way."""
     from wmrsim.runner import CaseResult
 
-    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset(), progress=None):  # noqa: ANN001, ANN202
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset(), progress=None,  # noqa: ANN001, ANN202
+                       on_case=None):
         out = {}
         for s, i in jobs:
             base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
@@ -529,7 +530,8 @@ def _replay(monkeypatch: pytest.MonkeyPatch, change) -> None:  # noqa: ANN001
     monkeypatch.setattr(bench, "environment", lambda: dict(INSTALLED_BASELINE["environment"]))
     from wmrsim.runner import CaseResult
 
-    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset(), progress=None):  # noqa: ANN001, ANN202
+    def fake_run_cases(jobs, *, workers, keep_trajectories=False, measure_raw=frozenset(), progress=None,  # noqa: ANN001, ANN202
+                       on_case=None):
         out = {}
         for s, i in jobs:
             base = INSTALLED_BASELINE["scenarios"][s.name]["cases"][i]
@@ -653,11 +655,12 @@ def test_every_measured_chaotic_metric_has_its_band() -> None:
 
 
 def test_bench_reports_its_progress_on_stderr(tree: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A log (CI, a pipe) sees the suite move: 'bench: N/M cases, T s' on stderr, the last one at the end;
-    --no-progress silences it. The cases counted are the ones run (the short scenario's two)."""
+    """A log (CI, a pipe) sees the suite move: one line per scenario on stderr as its last case comes
+    back, 'bench: N/M NAME: pass, R regression(s) (C case(s), T s); E s'; --no-progress silences it.
+    The cases counted are the ones run (the short scenario's two)."""
     assert _bench(tree, tree / "parking_short.yaml", "--workers", "2") == 0
     err = capsys.readouterr().err
     lines = [l for l in err.splitlines() if l.startswith("bench: ")]
-    assert lines and lines[-1].startswith("bench: 2/2 cases, ")
+    assert len(lines) == 1 and lines[0].startswith("bench: 1/1 parking: pass, 0 regression(s) (2 case(s), ")
     assert _bench(tree, tree / "parking_short.yaml", "--workers", "1", "--no-progress") == 0
     assert "bench: " not in capsys.readouterr().err

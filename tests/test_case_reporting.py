@@ -17,6 +17,7 @@ from wmrsim import verdicts
 from wmrsim.cli import _summary, format_table
 from wmrsim.render import case_caption
 from wmrsim.runner import CaseResult, aggregate
+from wmrsim.tables import columns_of
 from wmrsim.tasks import TASKS
 
 #: goalkeeper_shots outcomes as they stood before the ball had drag (4 goals: 6 reachable, 7, 11, 12 not);
@@ -43,11 +44,11 @@ def _shots(goals=GOALS, unreachable=UNREACHABLE, overrides=()):
 
 
 def _rows(table: str) -> tuple[list[str], list[list[str]]]:
-    """(header cells, case rows) of the run table: cells are two or more spaces apart."""
-    lines = table.splitlines()
-    header = re.split(r"\s{2,}", lines[0].strip())
-    rows = [re.split(r"\s{2,}", line.strip()) for line in lines[2:] if re.match(r"\d+\s", line)]
-    return header, rows
+    """(column titles, case rows) of the run table, read by the columns of its rule of dashes (the
+    titles may wrap over lines: ``wmrsim.tables.columns_of``); the ``worst`` row is not a case's."""
+    rows = columns_of(table.splitlines())
+    assert rows, table
+    return list(rows[0]), [list(r.values()) for r in rows if r["case"] != "worst"]
 
 
 def test_the_goalkeeper_table_has_shot_reachable_saved_and_a_goal_is_never_a_pass():

@@ -164,7 +164,14 @@ def test_run_json_has_the_block_and_the_table_shows_it(capsys: pytest.CaptureFix
     assert data["controller_time"]["calls"] == 51 and data["controller_time"]["controller_time_mean"] > 0
     assert "controller_time" not in data["cases"][0]
 
+    # the default table fits 120 columns: the compute time is left out, and named as left out
     assert main(["run", "parking", *one]) == 1
+    narrow = capsys.readouterr().out.splitlines()
+    more = next(line for line in narrow if " more columns: --wide (" in line)
+    assert "ctrl ms mean/max" not in narrow[0] and not any(line.startswith("ctrl ms:") for line in narrow)
+    assert "misses" in more or more.endswith(", ...)")
+    # --wide shows every column, the compute time last
+    assert main(["run", "parking", *one, "--wide"]) == 1
     lines = capsys.readouterr().out.splitlines()
     header = lines[0].split("  ")
     assert header[-1].strip() == "misses" and "ctrl ms mean/max" in lines[0]
@@ -189,7 +196,7 @@ def test_a_score_bound_on_a_figure_exits_2_naming_file_and_key(name: str, tmp_pa
     assert str(path) in line and "wall-clock" in line and "reported" in line and "never scored" in line
     # through --set too, blamed on the override
     assert main(["run", "parking", f"--set=score.{name}={{max: 1}}"]) == 2
-    assert f"(from --set score.{name}=" in capsys.readouterr().err
+    assert f"--set 'score.{name}={{max: 1}}': score.{name}:" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------------------------

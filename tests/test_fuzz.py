@@ -4,17 +4,23 @@ Hypothesis generates scenario documents from scratch, mutates the bundled scenar
 NaN, inf, huge and negative numbers, unknown keys, deep nesting, deleted keys), corrupts their
 bytes (non-UTF-8, NUL, truncation) and generates ``--set`` arguments. Most go through
 ``wmrsim validate`` in-process; a sample runs 0.05 s of simulation with ``wmrsim run --json``,
-whose output must then be strict JSON. The profile is fixed (derandomized, explicit example
-counts), so CI sees the same documents on every run.
+whose output must then be strict JSON. Each robot and task family (the car, the skid-steer, the
+goalkeeper) is also mutated on its own, its shots moved about the goal and the robot, and every
+one of those validations must end within :data:`CALL_BOUND_S` (a bound on a hang, not a timing).
+The profile is fixed (derandomized, explicit example counts), so CI sees the same documents on
+every run.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import functools
 import json
 import math
 import os
+import re
+import signal
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -32,7 +38,11 @@ from wmrsim.resources import scenario_dir
 #: documents per kind; together at least 1000 documents, plus the --set calls. For a longer,
 #: random search: WMRSIM_FUZZ_SCALE=5 WMRSIM_FUZZ_RANDOM=1 pytest tests/test_fuzz.py
 _SCALE = int(os.environ.get("WMRSIM_FUZZ_SCALE", "1"))
-EXAMPLES = {k: n * _SCALE for k, n in {"generated": 300, "mutated": 450, "bytes": 250, "set": 300, "run": 16}.items()}
+EXAMPLES = {k: n * _SCALE for k, n in {"generated": 300, "mutated": 450, "bytes": 250, "set": 300, "run": 16,
+                                        "family": 40, "shots": 60}.items()}
+#: [s] longest one fuzzed `wmrsim validate` may take before it counts as a hang (the preflight is
+#: bounded by compiles and one mj_forward per start, about 0.1 s here; a hang was minutes to forever)
+CALL_BOUND_S = 30
 _BASE = settings(derandomize=not os.environ.get("WMRSIM_FUZZ_RANDOM"), deadline=None, database=None,
                  print_blob=False, suppress_health_check=list(HealthCheck))
 
@@ -124,10 +134,19 @@ def _delete(doc: Any, path: tuple) -> None:
 MUTATIONS = ("replace", "replace", "number", "scale", "delete", "unknown key", "deep")
 
 
+#: the bundled scenarios of each robot or task family that gets a fuzz test of its own
+FAMILIES = {
+    "car": sorted(name for name, doc in BUNDLED.items() if doc.get("robot") == "carlike"),
+    "skid-steer": sorted(name for name, doc in BUNDLED.items() if doc.get("robot") == "skidsteer"),
+    "goalkeeper": sorted(name for name, doc in BUNDLED.items() if str(doc["task"]["type"]).startswith("goalkeeper")),
+}
+
+
 @st.composite
-def mutated(draw: st.DrawFn, *, most: int = 3, kinds: tuple[str, ...] = MUTATIONS) -> Any:
-    """A bundled scenario with 1 to ``most`` mutations of the given kinds."""
-    doc = copy.deepcopy(BUNDLED[draw(st.sampled_from(sorted(BUNDLED)))])
+def mutated(draw: st.DrawFn, *, most: int = 3, kinds: tuple[str, ...] = MUTATIONS,
+            names: list[str] | None = None) -> Any:
+    """A bundled scenario (one of ``names``: default all) with 1 to ``most`` mutations of the given kinds."""
+    doc = copy.deepcopy(BUNDLED[draw(st.sampled_from(names or sorted(BUNDLED)))])
     for _ in range(draw(st.integers(1, most))):
         paths = _paths(doc)
         if not paths:
@@ -266,9 +285,83 @@ def test_fuzz_short_runs_print_strict_json(tmp_path, capsys):
     assert COUNTS["run exit 0"] + COUNTS["run exit 1"] > 0  # some of them really ran
 
 
+@contextlib.contextmanager
+def _bounded(seconds: int, what: Any):
+    """Fail (not hang) when the block runs past ``seconds`` (SIGALRM; where there is none, no bound)."""
+    if not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def hang(signum: int, frame: Any) -> None:
+        raise AssertionError(f"still running after {seconds} s (a hang): {what}")
+
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_fuzz_each_family_validates_within_a_bound(family, tmp_path, capsys):
+    """The car's, the skid-steer's and the goalkeeper's documents, mutated: each validation exits 0 or
+    2 within CALL_BOUND_S (a car circle of radius 1e9 m once hung the preflight, drawing its path
+    5 cm apart: 1e11 marker capsules)."""
+    assert len(FAMILIES[family]) >= 3, FAMILIES
+    path = tmp_path / f"{family}.yaml"
+
+    @_profile("family")
+    @given(doc=mutated(names=FAMILIES[family], kinds=("number", "scale", "scale", "replace", "delete")))
+    def check(doc: Any) -> None:
+        path.write_text(_dump(doc), encoding="utf-8", errors="surrogateescape")
+        with _bounded(CALL_BOUND_S, _dump(doc)[:2000]):
+            code, _, _ = _call(capsys, ["validate", str(path)], family)
+        assert code in (0, 2)
+        COUNTS[f"{family} exit {code}"] += 1
+
+    check()
+    assert COUNTS[family] >= EXAMPLES["family"]
+    assert COUNTS[f"{family} exit 0"] > 0 and COUNTS[f"{family} exit 2"] > 0  # both outcomes were exercised
+
+
+def test_fuzz_goalkeeper_shots_start_in_the_field_and_off_the_robot(capsys):
+    """Shots moved about the goal and the keeper: a document that validates has every ball in the field,
+    and one refused names a shot by its key (never the start pose, and never a traceback)."""
+    from wmrsim.field import GoalFrame, GoalSpec
+
+    doc = BUNDLED["goalkeeper_shots"]
+    goal, radius, n = GoalSpec(**doc["task"]["goal"]), doc["task"]["ball"]["radius"], len(doc["task"]["shots"])
+    point = st.tuples(st.floats(-1.0, 2.5), st.floats(-2.0, 2.0)).map(lambda p: [round(p[0], 3), round(p[1], 3)])
+
+    @_profile("shots")
+    @given(moves=st.dictionaries(st.integers(0, n - 1), point, min_size=1, max_size=3))
+    def check(moves: dict[int, list[float]]) -> None:
+        argv = ["validate", "goalkeeper_shots"]
+        for i, xy in moves.items():
+            argv += ["--set", f"task.shots.{i}.from={xy}"]
+        with _bounded(CALL_BOUND_S, argv):
+            code, _, err = _call(capsys, argv, "shots")
+        depths = {i: float(GoalFrame.of(goal).to_goal(xy)[0]) for i, xy in moves.items()}
+        if code == 0:
+            assert all(depth > radius for depth in depths.values()), (moves, depths)
+        else:
+            assert code == 2
+            blamed = {int(k) for k in re.findall(r"task\.shots\.(\d+)\.(?:from|to): shot \1\b", err)}
+            assert blamed and blamed <= set(moves), (moves, err)
+            assert {i for i, depth in depths.items() if depth <= radius} <= blamed, (moves, err)
+            assert ": start" not in err, err
+        COUNTS[f"shots exit {code}"] += 1
+
+    check()
+    assert COUNTS["shots"] >= EXAMPLES["shots"]
+    assert COUNTS["shots exit 0"] > 0 and COUNTS["shots exit 2"] > 0
+
+
 def test_zz_fuzz_counts():
     """Documents and calls of the fuzz tests above (printed with ``pytest -s``)."""
-    documents = sum(COUNTS[k] for k in ("generated", "mutated", "bytes", "run"))
+    documents = sum(COUNTS[k] for k in ("generated", "mutated", "bytes", "run", *FAMILIES, "shots"))
     print(f"\nfuzz: {documents} documents, {COUNTS['set']} --set calls, {COUNTS['calls']} CLI calls; "
           + ", ".join(f"{k}: {v}" for k, v in sorted(COUNTS.items())))
     if COUNTS["generated"]:  # the whole module ran

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from wmrsim.cli import main
+from wmrsim.resources import scenario_dir
 
 VALID = {
     "name": "tiny",
@@ -240,19 +241,22 @@ def test_a_nan_case_is_an_error_row_and_the_rows_are_strict_json(tmp_path):
 def test_a_set_without_a_key_is_refused_naming_it(item, capsys):
     assert main(["run", "parking", "--set", item]) == 2
     err = capsys.readouterr().err
-    assert f"--set: expected key.path=value with a key" in err and repr(item) in err and "Traceback" not in err
+    assert err == f"wmrsim: error: --set {item}: expected key.path=value with a key before '=' and no empty part " \
+                  "between dots (e.g. controller.k_rho=2)\n"
+    assert "parking.yaml" not in err and "unknown key" not in err
 
 
 def test_a_bad_set_value_blames_the_override_not_the_file(capsys):
     assert main(["run", "parking", "--set", "duration=ten"]) == 2
     err = capsys.readouterr().err
-    assert "duration: got 'ten'" in err and err.rstrip().endswith("(from --set duration=ten)")
+    assert err.startswith("wmrsim: error: --set duration=ten: duration: got 'ten': Input should be a valid number")
+    assert err.endswith(f"(scenario {scenario_dir() / 'parking.yaml'})\n") and err.count("parking.yaml") == 1
     assert "Traceback" not in err
     # a problem under the overridden key, and one that the override did not cause, side by side
     assert main(["run", "parking", "--set", "controller.k_rhoo=1", "--set", "duration=5"]) == 2
     err = capsys.readouterr().err
-    assert "controller.k_rhoo: unknown key" in err and "(from --set controller.k_rhoo=1)" in err
-    assert "from --set duration=5" not in err
+    assert "wmrsim: error: --set controller.k_rhoo=1: controller.k_rhoo: unknown key" in err
+    assert "duration=5" not in err
 
 
 def test_a_folder_named_like_a_bundled_scenario_does_not_hide_it(tmp_path, monkeypatch, capsys):
@@ -273,15 +277,21 @@ def test_a_folder_named_like_a_bundled_scenario_does_not_hide_it(tmp_path, monke
     assert "odd.yaml: is a folder; expected a scenario YAML file" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("start, where", [("[-0.3, 0.0]", "0.3 m behind the goal line"),
-                                          ("[0.05, 0.5]", "only 0.05 m in front of the goal line")])
+@pytest.mark.parametrize("start, where", [
+    ("[-0.3, 0.0]", "inside the goal, 0.3 m behind the goal line between the posts (it would count as a goal)"),
+    ("[0.05, 0.5]", "only 0.05 m in front of the goal line (the ball overlaps it, in the mouth)"),
+    ("[-0.3, 4.0]", "0.3 m behind the goal line, beside the goal (out of play)"),
+])
 def test_a_ball_that_starts_in_the_goal_is_refused(start, where, capsys):
-    """A shot whose ball starts behind or on the goal line would count as a goal before it is kicked."""
+    """A shot whose ball starts behind or on the goal line would count as a goal before it is kicked:
+    refused, naming the shot by its key, index and label (tests/test_validation_28.py: the Python API)."""
     assert main(["validate", "goalkeeper_shots", "--set",
-                 f"task.shots=[{{from: [0.5, 0.0], speed: 3, aim: 0}}, {{from: {start}, speed: 3, aim: 0}}]"]) == 2
+                 f"task.shots=[{{from: [6.5, 0.0], speed: 3, aim: 0}}, "
+                 f"{{label: in, from: {start}, speed: 3, aim: 0}}]"]) == 2
     err = capsys.readouterr().err
-    assert f"shots.1.from: the ball starts at {start.replace(' ', ' ')}, {where}" in err
-    assert "more than the ball's radius (0.11 m) in front of the line" in err and "Traceback" not in err
+    assert f"task.shots.1.from: shot 1 ('in'): the ball starts at {start}, {where}" in err
+    assert "its centre more than the ball's radius (0.11 m) in front of the goal line" in err and "Traceback" not in err
+    assert "shots.0" not in err
 
 
 def test_a_ball_that_starts_on_the_robot_blames_its_shot(capsys):

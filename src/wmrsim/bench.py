@@ -32,7 +32,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from wmrsim import compute_time
+from wmrsim import compute_time, tables
 from wmrsim.io import atomic_write_text
 from wmrsim.metrics import METRICS
 from wmrsim.resources import scenario_dir
@@ -256,16 +256,20 @@ def _run_one(scenario: Scenario, index: int, keep_trajectory: bool = False, raw:
 def run_cases(
     jobs: Sequence[tuple[Scenario, int]], *, workers: int, keep_trajectories: bool = False,
     measure_raw: frozenset[tuple[str, int]] = frozenset(), progress: "Callable[[int, int], None] | None" = None,
+    on_case: "Callable[[tuple[str, int], CaseResult], None] | None" = None,
 ) -> dict[tuple[str, int], CaseResult]:
     """Run (scenario, case index) pairs, on a process pool when ``workers`` > 1; for the pairs in
     ``measure_raw`` also measure bare mj_step on the same model (the throughput check).
-    ``progress(done, total)`` is called as each case finishes."""
+    ``progress(done, total)`` and ``on_case((scenario name, index), result)`` are called as each
+    case finishes, in the order they finish."""
     report = progress or (lambda done, total: None)
     if workers == 1:
         out = {}
         for n, (s, i) in enumerate(jobs, 1):
             out[(s.name, i)] = _run_one(s, i, keep_trajectories, (s.name, i) in measure_raw)
             report(n, len(jobs))
+            if on_case is not None:
+                on_case((s.name, i), out[(s.name, i)])
         return out
     from concurrent.futures import as_completed
 
@@ -275,8 +279,11 @@ def run_cases(
         try:
             futures = {(s.name, i): pool.submit(_run_one, s, i, keep_trajectories, (s.name, i) in measure_raw)
                        for s, i in jobs}
-            for n, _ in enumerate(as_completed(futures.values()), 1):
+            keys = {future: key for key, future in futures.items()}
+            for n, future in enumerate(as_completed(futures.values()), 1):
                 report(n, len(jobs))
+                if on_case is not None:
+                    on_case(keys[future], future.result())
             return {key: future.result() for key, future in futures.items()}
         except KeyboardInterrupt:  # Ctrl-C: stop at once, not after the queued cases
             stop(pool)
@@ -297,6 +304,82 @@ class ProgressLines:
         if done == total or now - self.last >= self.every:
             self.last = now
             print(f"{self.label}: {done}/{total} cases, {now - self.began:.0f} s", file=self.stream, flush=True)
+
+
+class Progress:
+    """What a long command (``bench``, ``leaderboard``, ``sweep``) shows on ``stream`` (stderr) as
+    its items (scenarios, entries, cases) finish, so that stdout (``--json``) stays the result alone.
+
+    Off a terminal (a pipe, a CI log), or on one without tqdm, one line per item as it finishes:
+    ``bench: 3/41 parking: pass, 0 regression(s) (8 case(s), 4.21 s); 12 s``, the count, the item and
+    how it did, and the seconds since the start. On a terminal with tqdm installed (``pip install
+    'wmrsim[sweep]'``) a bar instead, with the line of each item that failed printed above it.
+    ``bar``: True or False forces the choice (default: whether ``stream`` is a terminal).
+    :meth:`start` gives the number of items, when the caller learns it.
+    """
+
+    def __init__(self, label: str, *, stream: Any = None, unit: str = "scenario", bar: bool | None = None) -> None:
+        import sys
+
+        self.stream = sys.stderr if stream is None else stream
+        self.label, self.unit, self.total, self.done = label, unit, 0, 0
+        self.began = time.perf_counter()
+        if bar is None:
+            isatty = getattr(self.stream, "isatty", None)
+            bar = bool(isatty and isatty())
+        self.want_bar, self.bar = bar, None
+
+    def start(self, total: int, *, done: int = 0) -> "Progress":
+        """Count ``total`` items, ``done`` of them already (a resumed sweep); the bar (if any) opens now."""
+        self.total, self.done = total, done
+        self.began = time.perf_counter()
+        if self.want_bar and self.bar is None:
+            try:
+                from tqdm import tqdm
+            except ImportError:  # lines, then
+                self.want_bar = False
+            else:
+                self.bar = tqdm(total=total, initial=done, unit=self.unit, desc=self.label, file=self.stream,
+                                dynamic_ncols=True, leave=True)
+        return self
+
+    def item(self, text: str, *, failed: bool = False) -> None:
+        """One item finished: ``text`` says which and how it did; ``failed`` ones stay above a bar."""
+        self.done += 1
+        line = f"{self.label}: {self.done}/{self.total} {text}; {time.perf_counter() - self.began:.0f} s"
+        if self.bar is not None:
+            if failed:
+                self.bar.write(line, file=self.stream)
+            self.bar.update(1)
+        else:
+            print(line, file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _scenario_lines(progress: Progress, scenarios: Sequence[Scenario], picks: dict[str, list[int]],
+                    line: Callable[[Scenario, list[CaseResult]], tuple[str, bool]],
+                    ) -> Callable[[tuple[str, int], CaseResult], None]:
+    """``on_case`` for :func:`run_cases` that gives ``progress`` one item per scenario, when the last
+    of its ``picks`` comes back: ``name: <line's text> (N case(s), T s)``, T the wall time of its
+    cases (with their kinematic twins); ``line(scenario, cases)`` -> (text, failed). Starts ``progress``."""
+    by_name = {s.name: s for s in scenarios}
+    arrived: dict[str, dict[int, CaseResult]] = {s.name: {} for s in scenarios}
+
+    def on_case(key: tuple[str, int], case: CaseResult) -> None:
+        name, index = key
+        arrived[name][index] = case
+        if len(arrived[name]) == len(picks[name]):
+            cases = [arrived[name][i] for i in picks[name]]
+            text, failed = line(by_name[name], cases)
+            seconds = sum(c.wall_time_s + c.twin_wall_time_s for c in cases)
+            progress.item(f"{name}: {text} ({len(cases)} case(s), {seconds:.2f} s)", failed=failed)
+
+    progress.start(sum(1 for s in scenarios if picks[s.name]))
+    return on_case
 
 
 def throughput(reports: list["ScenarioReport"]) -> list[Throughput]:
@@ -603,7 +686,7 @@ def bench(
     workers: int = 1,
     keep_trajectories: bool = False,
     strict: bool = False,
-    progress: "Callable[[int, int], None] | None" = None,
+    progress: "Progress | Callable[[int, int], None] | None" = None,
 ) -> BenchReport:
     """Run the suite (all cases, or the quick ones) and compare it with the baseline.
 
@@ -613,7 +696,9 @@ def bench(
     arrays (for plots and the HTML report). A baseline made with another MuJoCo, numpy or platform
     (:data:`NUMERICS_KEYS`) is compared with the cross-version band, and what moved inside it is
     reported as ``changed``; ``strict`` compares with the same-environment tolerances all the same.
-    ``progress(done, total)``: called as each case finishes (:class:`ProgressLines`).
+    ``progress``: a :class:`Progress` (one line per scenario as its last case finishes: its score,
+    its regressions and its cases' wall time), or ``progress(done, total)``, called as each case
+    finishes (:class:`ProgressLines`).
     """
     baseline = read_baseline(baseline_path or default_baseline())
     tolerances = tolerances or load_tolerances()
@@ -621,15 +706,8 @@ def bench(
     across = bool(numerics_change(baseline.get("environment", {}), here)) and not strict
     scenarios = suite(names, overrides=overrides)
     picks = {s.name: quick_cases(len(s.starts)) if quick else list(range(len(s.starts))) for s in scenarios}
-    began = time.perf_counter()
-    done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
-                     keep_trajectories=keep_trajectories, progress=progress,
-                     measure_raw=frozenset((s.name, picks[s.name][0]) for s in scenarios if picks[s.name]))
-    wall = time.perf_counter() - began
 
-    reports = []
-    for s in scenarios:
-        cases = [done[(s.name, i)] for i in picks[s.name]]
+    def report_of(s: Scenario, cases: list[CaseResult]) -> ScenarioReport:
         entry = baseline["scenarios"].get(s.name)
         findings: list[Finding] = []
         if entry is None:
@@ -642,8 +720,30 @@ def bench(
             findings.extend(numerics_findings(s, entry, overridden=bool(overrides)))
             for i, case in zip(picks[s.name], cases):
                 findings.extend(compare_case(s.name, i, entry["cases"][i], case.to_dict(), tolerances, across=across))
-        reports.append(ScenarioReport(s.name, picks[s.name], len(s.starts), _score_passed(s, cases, quick), findings,
-                                      scenario=s, results=cases))
+        return ScenarioReport(s.name, picks[s.name], len(s.starts), _score_passed(s, cases, quick), findings,
+                              scenario=s, results=cases)
+
+    finished: dict[str, ScenarioReport] = {}  # made as each scenario's last case comes back (for its line)
+
+    def line(s: Scenario, cases: list[CaseResult]) -> tuple[str, bool]:
+        finished[s.name] = r = report_of(s, cases)
+        return (f"{'pass' if r.passed else 'FAIL'}, {len(r.regressions)} regression(s)",
+                not r.passed or bool(r.regressions))
+
+    on_case = _scenario_lines(progress, scenarios, picks, line) if isinstance(progress, Progress) else None
+    began = time.perf_counter()
+    try:
+        done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
+                         keep_trajectories=keep_trajectories,
+                         progress=None if isinstance(progress, Progress) else progress,
+                         measure_raw=frozenset((s.name, picks[s.name][0]) for s in scenarios if picks[s.name]),
+                         on_case=on_case)
+    finally:
+        if isinstance(progress, Progress):
+            progress.close()
+    wall = time.perf_counter() - began
+
+    reports = [finished.get(s.name) or report_of(s, [done[(s.name, i)] for i in picks[s.name]]) for s in scenarios]
     return BenchReport(
         reports, here, baseline.get("environment", {}), quick, wall,
         sum(c.sim_steps for c in done.values()), tuple(overrides), throughput=throughput(reports),
@@ -704,15 +804,24 @@ def _score_passed(scenario: Scenario, cases: list[CaseResult], quick: bool) -> b
 
 
 def update_baseline(names: Sequence[str] = (), *, baseline_path: Path, workers: int = 1,
-                    progress: "Callable[[int, int], None] | None" = None) -> dict[str, Any]:
-    """Run every case of the suite and write the baseline at ``baseline_path`` (atomically).
+                    progress: "Progress | Callable[[int, int], None] | None" = None) -> dict[str, Any]:
+    """Run every case of the suite and write the baseline at ``baseline_path`` (atomically);
+    ``progress`` as :func:`bench` takes it.
 
     Named scenarios replace only their entries. The path is always explicit: the installed baseline
     is never rewritten behind the caller's back (the clone's is ``benchmarks/baseline.json``).
     """
     check_output_file(baseline_path, "--baseline")
     scenarios = suite(names)
-    done = run_cases([(s, i) for s in scenarios for i in range(len(s.starts))], workers=workers, progress=progress)
+    picks = {s.name: list(range(len(s.starts))) for s in scenarios}
+    try:
+        done = run_cases([(s, i) for s in scenarios for i in picks[s.name]], workers=workers,
+                         progress=None if isinstance(progress, Progress) else progress,
+                         on_case=_scenario_lines(progress, scenarios, picks, lambda s, cases: ("recorded", False))
+                         if isinstance(progress, Progress) else None)
+    finally:
+        if isinstance(progress, Progress):
+            progress.close()
     entries: dict[str, Any] = {}
     if names and baseline_path.exists():
         entries = dict(read_baseline(baseline_path)["scenarios"])
@@ -757,18 +866,29 @@ def _compute_cells(figures: dict[str, Any] | None) -> list[str]:
             f"{compute_time.milliseconds(figures['controller_time_max'])}", str(figures["deadline_misses"])]
 
 
-def format_report(report: BenchReport) -> str:
+#: the bench table's columns, in the order they are kept when they do not all fit (``--wide``: all)
+REPORT_PRIORITY = ("scenario", "score", "regressions", "improvements", "cases", "ctrl ms mean/max", "misses")
+
+
+def format_report(report: BenchReport, *, width: int | None = tables.WIDTH) -> str:
     """A readable table (one row per scenario) followed by each regression and improvement.
 
     ``ctrl ms mean/max`` and ``misses`` are the controller's compute time (wall-clock, this machine):
-    recorded, never compared with the baseline."""
+    recorded, never compared with the baseline. ``width`` [characters] (the CLI's default 120; None:
+    no limit, ``--wide``): the table keeps the columns of :data:`REPORT_PRIORITY` that fit, and names
+    the others on a line of its own; the summary lines are wrapped to it. Each finding stays on one
+    line, however long, so that a search finds it whole."""
     header = ["scenario", "cases", "score", "regressions", "improvements", "ctrl ms mean/max", "misses"]
     rows = [[s.name, f"{len(s.cases)}/{s.n_cases}", "pass" if s.passed else "FAIL",
              str(len(s.regressions)), str(len(s.improvements)), *_compute_cells(s.controller_time)]
             for s in report.scenarios]
-    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
-    line = lambda cells: "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()  # noqa: E731
-    out = [line(header), line(["-" * w for w in widths]), *map(line, rows), ""]
+    columns = [tables.Column(h, [r[j] for r in rows], priority=REPORT_PRIORITY.index(h),
+                             essential=REPORT_PRIORITY.index(h) < REPORT_PRIORITY.index("cases"))
+               for j, h in enumerate(header)]
+    out, hidden = tables.render(columns, width=width)
+    more = tables.more_note(hidden, width=width)
+    out += [more] if more else []
+    out.append("")
     out += [f.describe() for s in report.scenarios for f in s.regressions]
     out += [f.describe() for s in report.scenarios for f in s.improvements]
     changes = [f for s in report.scenarios for f in s.changes]
@@ -785,8 +905,9 @@ def format_report(report: BenchReport) -> str:
         mode += f", strict comparison across {report.numerics_change}"
     if report.overrides:
         mode += ", with --set " + " ".join(report.overrides)
-    out.append(f"{verdict} ({mode}, {report.sim_steps} physics steps in {report.wall_time_s:.1f} s)")
-    out += _throughput_lines(report)
+    out.append(tables.wrap(f"{verdict} ({mode}, {report.sim_steps} physics steps in {report.wall_time_s:.1f} s)",
+                           width=width))
+    out += [tables.wrap(line, width=width) for line in _throughput_lines(report)]
     return "\n".join(out)
 
 

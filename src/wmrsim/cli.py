@@ -39,10 +39,32 @@ TABLE_METRICS = (
     "peak_torque",
     "saturation_fraction",
 )
+#: the width [characters] the run and bench tables and their notes fit, unless --wide (= wmrsim.tables.WIDTH;
+#: not imported from there, so that ``wmrsim --help`` loads only the CLI)
+TABLE_WIDTH = 120
+#: which of the run table's columns are kept first when they do not all fit (--wide shows every one)
+TABLE_PRIORITY = ("case", "scored", "verdict", "status", "label", "flag", "start", "metric", "ctrl", "misses")
 
 
 class UsageError(Exception):
     """Bad command-line input that is not a scenario problem (exit 2)."""
+
+
+def _check_output(option: str, path: str | Path | None, *, folder: bool, in_existing_folder: bool = False) -> None:
+    """Refuse (exit 2), before anything runs, an output path that cannot be written: its folder must
+    be one or be creatable, and take a new file (``wmrsim.io.output_problem``). With
+    ``in_existing_folder``, a file's folder must exist already (the files that bench, converge and
+    leaderboard write are not given a folder of their own)."""
+    from wmrsim.io import output_problem
+
+    if path is None:
+        return
+    path = Path(path)
+    problem = output_problem(path, folder=folder)
+    if problem is None and in_existing_folder and not folder and not path.parent.is_dir():
+        problem = f"folder {path.parent} does not exist; create it first (mkdir -p {path.parent})"
+    if problem is not None:
+        raise UsageError(f"{option} {path}: {problem}")
 
 
 def _fmt(value: float | None) -> str:
@@ -78,7 +100,8 @@ def _flag(value: float | None) -> str:
 
 
 def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario: Any = None,
-                 controller_times: Sequence[dict[str, Any] | None] | None = None) -> str:
+                 controller_times: Sequence[dict[str, Any] | None] | None = None,
+                 width: int | None = TABLE_WIDTH) -> str:
     """A readable table: one row per case, then the worst case, then the scenario's aggregates.
 
     Columns: the case (and its label, the goalkeeper's shot), start, status, the case's verdict
@@ -93,8 +116,13 @@ def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario:
     control period); each case's from ``controller_times`` (its ``wmrsim.compute_time.summary``; the
     case JSON holds no timings, so without it the case rows show ``-``), the ``worst`` row the
     scenario's (the mean over every call, the longest call, the misses summed). Reported, never scored.
+
+    ``width`` [characters] (default 120; None: no limit, ``--wide``): the table and its notes fit it.
+    The columns are kept in the order of :data:`TABLE_PRIORITY` (the case, the metrics scored per
+    case, the verdict and status, ...) for as long as they fit (``wmrsim.tables``), and a line
+    ``N more columns: --wide (...)`` names the ones left out.
     """
-    from wmrsim import verdicts
+    from wmrsim import tables, verdicts
 
     if score is None and scenario is not None:
         score = scenario.score
@@ -103,39 +131,49 @@ def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario:
     flags = [m for m in CASE_FLAGS if m in result["metrics"]]
     names = [m for m in per_case if m in result["metrics"] and m not in flags]
     names += [m for m in TABLE_METRICS if m in result["metrics"] and m not in names and m not in flags]
-    titles = [f"{m}{'*' if m in score else ''} [{_unit(m) or '-'}]" for m in names]
     timed = result.get("controller_time") is not None
-    if timed:
-        titles += ["ctrl ms mean/max", "misses"]
-        per_case_times = list(controller_times or [])
+    per_case_times = list(controller_times or [])
     labels = verdicts.case_labels(scenario) if scenario is not None else None
     outcomes = ([None] * len(result["cases"]) if scenario is None
                 else verdicts.case_outcomes(scenario, result["cases"]))
-    head = ["case", *([labels[0]] if labels else []), "start (x, y, theta)", "status", "verdict"]
-    left = len(head)  # left-aligned columns
-    header = [*head, *[f"{m}{'*' if m in score else ''}" for m in flags], *titles]
-    rows = []
-    for i, case in enumerate(result["cases"]):
-        start = "(" + ", ".join(f"{v:.2f}" for v in case["start"]) + ")"
-        status = case["status"] if case["status"] == "ok" else f"{case['status']} @ {case['time']:.3f}s"
-        rows.append([str(i), *([labels[1][i] if i < len(labels[1]) else ""] if labels else []), start, status,
-                     verdicts.case_verdict(case, score, outcomes[i]),
-                     *[_flag(case["metrics"].get(m)) for m in flags],
-                     *[_fmt(case["metrics"].get(m)) for m in names],
-                     *(_compute_cells(per_case_times[i] if i < len(per_case_times) else None) if timed else [])])
-    # the worst row's verdict: whether every case meets the per-case bounds (the aggregates come below)
-    worst_verdict = (verdicts.PASS if all(c["passed"] for c in result["cases"]) else verdicts.FAIL) if per_case else ""
-    rows.append(["worst", *([""] if labels else []), "", "", worst_verdict,
-                 *["" if verdicts.has_own_aggregate(m) else _flag(result["metrics"].get(m)) for m in flags],
-                 *[_fmt(result["metrics"].get(m)) for m in names],
-                 *(_compute_cells(result["controller_time"]) if timed else [])])
-    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
-    line = lambda cells: "  ".join(  # noqa: E731
-        c.rjust(w) if j >= left else c.ljust(w) for j, (c, w) in enumerate(zip(cells, widths))).rstrip()
-    out = [line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
-    if per_case:
-        out.append("* scored per case: " + ", ".join(f"{m} {_bound(score[m])} {_unit(m)}".rstrip() for m in per_case))
+    cases = result["cases"]
+    # each column's cells: one per case, then the worst row
+    worst_verdict = (verdicts.PASS if all(c["passed"] for c in cases) else verdicts.FAIL) if per_case else ""
+    cols: list[tuple[str, str, list[str], bool]] = [  # (kind, title, cells, right-aligned)
+        ("case", "case", [*map(str, range(len(cases))), "worst"], False)]
+    if labels:
+        cols.append(("label", labels[0], [*(labels[1][i] if i < len(labels[1]) else "" for i in range(len(cases))), ""],
+                     False))
+    cols.append(("start", "start (x, y, theta)",
+                 ["(" + ", ".join(f"{v:.2f}" for v in c["start"]) + ")" for c in cases] + [""], False))
+    cols.append(("status", "status", [c["status"] if c["status"] == "ok" else f"{c['status']} @ {c['time']:.3f}s"
+                                      for c in cases] + [""], False))
+    cols.append(("verdict", "verdict", [verdicts.case_verdict(c, score, outcomes[i]) for i, c in enumerate(cases)]
+                 + [worst_verdict], False))
+    for m in flags:
+        cols.append(("flag", f"{m}{'*' if m in score else ''}", [_flag(c["metrics"].get(m)) for c in cases]
+                     + ["" if verdicts.has_own_aggregate(m) else _flag(result["metrics"].get(m))], True))
+    for m in names:
+        cols.append(("scored" if m in per_case else "metric", f"{m}{'*' if m in score else ''} [{_unit(m) or '-'}]",
+                     [_fmt(c["metrics"].get(m)) for c in cases] + [_fmt(result["metrics"].get(m))], True))
     if timed:
+        cells = [_compute_cells(per_case_times[i] if i < len(per_case_times) else None) for i in range(len(cases))]
+        cells.append(_compute_cells(result["controller_time"]))
+        cols.append(("ctrl", "ctrl ms mean/max", [c[0] for c in cells], True))
+        cols.append(("misses", "misses", [c[1] for c in cells], True))
+    columns = [tables.Column(title, cells, right=right, priority=TABLE_PRIORITY.index(kind),
+                             essential=TABLE_PRIORITY.index(kind) < TABLE_PRIORITY.index("start"),
+                             name=title.split(" [")[0].rstrip("*") if kind in ("scored", "metric") else title)
+               for kind, title, cells, right in cols]
+    out, hidden = tables.render(columns, width=width)
+    shown = {c.title for c in columns} - {c.title for c in hidden}
+    more = tables.more_note(hidden, width=width)
+    if more:
+        out.append(more)
+    if per_case:
+        out.append("* scored per case: "
+                   + ", ".join(tables.keep(f"{m} {_bound(score[m])} {_unit(m)}".rstrip()) for m in per_case))
+    if timed and "ctrl ms mean/max" in shown:
         period = f" ({scenario.control_period * 1e3:g} ms)" if scenario is not None else ""
         out.append(f"ctrl ms: wall time of the controller's command() calls on this machine, mean/max [ms]; misses: "
                    f"calls longer than the control period{period}; reported, never scored")
@@ -143,7 +181,7 @@ def format_table(result: dict, score: dict[str, Any] | None = None, *, scenario:
     if aggregates:
         out.append(verdicts.aggregate_heading(result, aggregates))
         out += [f"  {a.text()}" for a in aggregates]
-    return "\n".join(out)
+    return tables.wrap("\n".join(out), width=width)
 
 
 def _compute_cells(figures: dict[str, Any] | None) -> list[str]:
@@ -164,15 +202,17 @@ def _failure(name: str, value: float | None, threshold: Any | None) -> str:
     return f"{name} = {shown}{bound}"
 
 
-def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
+def _summary(result: dict, score: dict[str, Any] | None = None, *, width: int | None = TABLE_WIDTH) -> str:
     """The run's one-line summary, each failed case with its failed metrics (value and bound), each
-    failed aggregate bound (the scenario's, not a case's), then PASSED/FAILED."""
-    from wmrsim import verdicts
+    failed aggregate bound (the scenario's, not a case's), then PASSED/FAILED; each line wrapped to
+    ``width`` (None: not wrapped), never inside one metric's value and bound."""
+    from wmrsim import tables, verdicts
 
     score = score or {}
     steps = "integration steps (kinematic plant)" if result["plant"] == "kinematic" else "physics steps"
     twin = result.get("twin_wall_time_s") or 0.0
-    timing = f"{result['wall_time_s']:.2f} s" + (f" (kinematic twin: {twin:.2f} s more)" if twin else "")
+    twin_note = " " + tables.keep(f"(kinematic twin: {twin:.2f} s more)") if twin else ""
+    timing = f"{result['wall_time_s']:.2f} s{twin_note}"
     lines = [
         f"{result['scenario']}: robot {result['robot']}, plant {result['plant']}, controller {result['controller']}, "
         f"{len(result['cases'])} case(s), {result['sim_steps']} {steps} in {timing}",
@@ -180,9 +220,9 @@ def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
     errors = result.get("numerical_error")
     if errors:  # from the shipped study of this very scenario (docs/numerics.md)
         lines.append("numerical error at this step (wmrsim converge): "
-                     + ", ".join(f"{m} ±{errors[m]:.2g} {_unit(m)}".rstrip() for m in errors))
+                     + ", ".join(tables.keep(f"{m} ±{errors[m]:.2g} {_unit(m)}".rstrip()) for m in errors))
     for i, case in enumerate(result["cases"]):
-        failures = "; ".join(_failure(m, case["metrics"].get(m), score.get(m)) for m in case["failed"])
+        failures = "; ".join(tables.keep(_failure(m, case["metrics"].get(m), score.get(m))) for m in case["failed"])
         if case["status"] != "ok":
             lines.append(f"case {i}: {case['status']} at t={case['time']:.3f} s: {case['reason']}")
             if failures:
@@ -196,7 +236,7 @@ def _summary(result: dict, score: dict[str, Any] | None = None) -> str:
             lines.append(f"scenario: failed {aggregate.name} = {shown} ({aggregate.counted}; "
                          f"bound {_bound(score[aggregate.name])} {unit})".replace(" )", ")"))
     lines.append("PASSED" if result["passed"] else "FAILED")
-    return "\n".join(lines)
+    return tables.wrap("\n".join(lines), width=width)
 
 
 def write_output(result, directory: Path, *, scenario=None, overwrite: bool = False) -> None:
@@ -232,6 +272,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.output:  # refused before the run, so a bad path costs no run and mixes no runs
         check_output_dir(Path(args.output), overwrite=args.overwrite)
     media = cli_media.check_run_options(args, scenario)
+    # held until the last file (plots, video, report) is written; a second run there is refused
     with output_lock(args.output) if args.output else contextlib.nullcontext():
         if args.output:  # again under the lock: a run that finished meanwhile left its files there
             check_output_dir(Path(args.output), overwrite=args.overwrite)
@@ -239,16 +280,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         data = json_safe(result.to_dict())
         if args.output:
             write_output(result, Path(args.output), scenario=scenario, overwrite=args.overwrite)
-    if args.json:
-        print(json.dumps(data, indent=2, allow_nan=False))
-    else:
-        print(format_table(data, scenario=scenario, controller_times=[c.controller_time for c in result.cases]))
-        print(_summary(data, scenario.score))
-        if args.output:
-            print(f"wrote {Path(args.output) / 'result.json'}")
-    if media:
-        sys.stdout.flush()
-        cli_media.after_run(args, scenario, result)
+        if args.json:
+            print(json.dumps(data, indent=2, allow_nan=False))
+        else:
+            width = None if args.wide else TABLE_WIDTH
+            print(format_table(data, scenario=scenario, controller_times=[c.controller_time for c in result.cases],
+                               width=width))
+            print(_summary(data, scenario.score, width=width))
+            if args.output:
+                print(f"wrote {Path(args.output) / 'result.json'}")
+        if media:
+            sys.stdout.flush()
+            cli_media.after_run(args, scenario, result)
     return EXIT_PASS if result.passed else EXIT_FAIL
 
 
@@ -271,7 +314,9 @@ def format_controller(name: str) -> str:
     """``wmrsim describe NAME``: the law, its source, its conditions and every parameter.
 
     Generated from the controller's typed parameters (Field description, unit in [...], bounds,
-    default), so it cannot drift from the code.
+    default), so it cannot drift from the code. The law's reference is printed once, at the top; a
+    parameter names a source only where it has one of its own (``json_schema_extra["source"]``), and
+    one shared by several parameters is printed in full at the first of them only (``source: as u_law``).
     """
     from wmrsim.controllers import CONTROLLERS
     from wmrsim.controllers.base import describe_parameters, stability_conditions
@@ -288,11 +333,13 @@ def format_controller(name: str) -> str:
     if cls.task_types:
         lines.append(f"  tasks: {', '.join(cls.task_types)}")
     lines.append("  parameters (controller.<name> in a scenario):")
+    first: dict[str, str] = {}  # each parameter source -> the first parameter that names it
     for row in describe_parameters(cls):
         lines.append(f"    {row.name} = {row.default}  [{row.unit or '-'}]  constraint: {row.constraint}")
         lines.append(f"        {row.description}")
-        if row.source != cls.reference:  # the law's own reference is printed once, above
-            lines.append(f"        source: {row.source}")
+        if row.source and row.source != cls.reference:  # the law's own reference is printed once, above
+            lines.append(f"        source: {'as ' + first[row.source] if row.source in first else row.source}")
+            first.setdefault(row.source, row.name)
     return "\n".join(lines)
 
 
@@ -321,11 +368,14 @@ def cmd_list(args: argparse.Namespace) -> int:
         sections["controllers"].append((name, f"{cls.description} ({cls.reference})"))
     for title, registry in (("inner loops", INNER_LOOPS), ("robots", ROBOTS), ("tasks", TASKS)):
         sections[title] = [(name, registry.get(name).description) for name in registry.names()]
+    import textwrap
+
     width = max(len(name) for rows in sections.values() for name, _ in rows) + 2
-    for title, rows in sections.items():
+    for title, rows in sections.items():  # each text wrapped beside its name, to TABLE_WIDTH
         print(f"{title}:")
         for name, text in rows:
-            print(f"  {name:<{width}}{text}")
+            lines = textwrap.wrap(text, TABLE_WIDTH - width - 2, break_long_words=False, break_on_hyphens=False)
+            print(f"  {name:<{width}}" + f"\n{' ' * (width + 2)}".join(lines or [""]))
     return EXIT_PASS
 
 
@@ -344,20 +394,19 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if baseline is None:
             raise UsageError("--update-baseline writes only the file that --baseline names; to refresh the "
                              f"committed baseline, run from the clone's root: {bench.UPDATE_COMMAND}")
+        _check_output("--baseline", baseline, folder=False, in_existing_folder=True)
         data = bench.update_baseline(args.scenarios, baseline_path=baseline, workers=workers,
-                                     progress=None if args.no_progress else bench.ProgressLines(sys.stderr))
+                                     progress=None if args.no_progress else bench.Progress("bench"))
         n_cases = sum(len(entry["cases"]) for entry in data["scenarios"].values())
         print(f"wrote {baseline}: {len(data['scenarios'])} scenario(s), {n_cases} case(s)")
         return EXIT_PASS
     # everything that can be refused is refused before the run
-    if args.markdown:
-        bench.check_output_file(Path(args.markdown), "--markdown")
-    if args.report:
-        bench.check_output_dir(Path(args.report), "--report")
+    _check_output("--markdown", args.markdown, folder=False, in_existing_folder=True)
+    _check_output("--report", args.report, folder=True)
     tolerances = bench.load_tolerances(Path(args.tolerances) if args.tolerances else None)
     report = bench.bench(args.scenarios, baseline_path=baseline, tolerances=tolerances, overrides=args.set,
                          quick=args.quick, workers=workers, keep_trajectories=bool(args.report),
-                         strict=args.strict, progress=None if args.no_progress else bench.ProgressLines(sys.stderr))
+                         strict=args.strict, progress=None if args.no_progress else bench.Progress("bench"))
     for difference in report.environment_differences:
         print(f"wmrsim: warning: baseline made on another environment: {difference}", file=sys.stderr)
     if report.comparison == "cross-version":
@@ -371,7 +420,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report.to_dict(), indent=2, allow_nan=False))
     else:
-        print(bench.format_report(report))
+        print(bench.format_report(report, width=None if args.wide else TABLE_WIDTH))
     if args.report:
         page = bench.write_html(report, Path(args.report))
         print(f"wrote {page}", file=sys.stderr if args.json else sys.stdout)
@@ -385,8 +434,7 @@ def cmd_converge(args: argparse.Namespace) -> int:
 
     if args.levels < 2:
         raise UsageError(f"--levels: got {args.levels}: at least 2 (3 or more to measure the order)")
-    if args.output:
-        bench.check_output_file(Path(args.output), "--output")
+    _check_output("--output", args.output, folder=False, in_existing_folder=True)
     record = None
     if args.compare:  # read before the run: a bad file loses nothing
         try:
@@ -422,15 +470,18 @@ def cmd_converge(args: argparse.Namespace) -> int:
 
 
 def cmd_leaderboard(args: argparse.Namespace) -> int:
+    from wmrsim import bench
     from wmrsim import leaderboard as lb
-    from wmrsim.bench import check_output_dir, check_output_file, default_baseline, read_baseline
+    from wmrsim.bench import default_baseline, read_baseline
     from wmrsim.parallel import default_workers
 
     families = lb.load_families(Path(args.families) if args.families else None)
+    _check_output("--html", args.html, folder=True)
     if args.markdown:  # render the committed files; nothing runs
         if args.scenarios or args.output or args.set or args.all_cases or args.backend != "local":
             raise UsageError("--markdown renders --leaderboard FILE and --baseline FILE without running: drop "
                              "the scenarios and the run options (--output, --set, --all-cases, --backend)")
+        _check_output("--readme", args.readme, folder=False, in_existing_folder=True)
         data = lb.read_json(Path(args.leaderboard) if args.leaderboard else None)
         baseline = read_baseline(Path(args.baseline) if args.baseline else default_baseline())
         block = lb.readme_block(data, baseline, families)
@@ -450,15 +501,13 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
         return EXIT_PASS
     if args.readme or args.leaderboard:
         raise UsageError("--readme and --leaderboard go with --markdown (which renders the committed files)")
-    if args.output:
-        check_output_file(Path(args.output), "--output")
-    if args.html:
-        check_output_dir(Path(args.html), "--html")
+    _check_output("--output", args.output, folder=False, in_existing_folder=True)
     workers = args.workers or default_workers()
     rows = lb.plan(args.scenarios, families=families, overrides=args.set, all_cases=args.all_cases)
     command = "wmrsim leaderboard " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["leaderboard"] else ""
     data = lb.run(rows, workers=workers, backend=args.backend, address=args.address, all_cases=args.all_cases,
-                  command=command.strip())
+                  command=command.strip(), progress=None if args.no_progress else bench.Progress("leaderboard",
+                                                                                                   unit="entry"))
     if args.output:
         lb.write_json(data, Path(args.output))
     print(lb.markdown(data))
@@ -492,6 +541,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     axes = _axes(args.axis)
     if args.spec and args.scenario:
         raise UsageError("sweep: give a sweep file or --scenario, not both (the file names its scenario)")
+    _check_output("--output", args.output, folder=False)
     if args.spec:
         spec = sweep.load_sweep(args.spec, axes=axes, overrides=args.set, samples=args.samples, seed=args.seed,
                                 force=args.force)
@@ -521,6 +571,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         if not (math.isfinite(value) and value > 0) or (name == "amplitude" and value > 1):
             raise UsageError(f"identify: --{name}: got {value}, expected a positive number"
                              f"{' at most 1 (a fraction of the torque limit)' if name == 'amplitude' else ''}")
+    _check_output("--output", args.output, folder=False)
     result = identify.identify(args.robot, duration=args.duration, signal=identify.Signal(args.signal),
                                hold=args.hold, seed=args.seed, amplitude=args.amplitude, cutoff=args.cutoff)
     identify.write_parameters(result, Path(args.output))
@@ -564,6 +615,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario (a YAML path or a bundled name) and score it")
     run.add_argument("scenario", help="scenario file, or the name of a bundled scenario (e.g. parking)")
     run.add_argument("--json", action="store_true", help="print the result JSON alone on stdout")
+    run.add_argument("--wide", action="store_true",
+                     help=f"print every column of the table (default: those that fit {TABLE_WIDTH} characters)")
     run.add_argument("--output", metavar="DIR",
                      help="write DIR/result.json, DIR/case_<i>.csv, and DIR/scenario.yaml + DIR/case_<i>.npz for replay")
     run.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
@@ -605,12 +658,15 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override a field of every scenario in the suite, as `run --set` (repeatable)")
     bench.add_argument("--quick", action="store_true", help="run only the first and last case of each scenario")
     bench.add_argument("--no-progress", action="store_true",
-                       help="no 'bench: N/M cases' lines on stderr (printed every 5 s and at the end)")
+                       help="no progress on stderr (a line per scenario as it finishes, or on a terminal with "
+                            "tqdm a bar)")
     bench.add_argument("--strict", action="store_true",
                        help="compare with the same-environment tolerances even when the baseline was made with "
                             "another MuJoCo, numpy or platform (default there: the cross-version band)")
     bench.add_argument("--workers", type=_positive, help="worker processes (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    bench.add_argument("--wide", action="store_true",
+                       help=f"print every column of the table (default: those that fit {TABLE_WIDTH} characters)")
     bench.add_argument("--markdown", metavar="FILE", help="also write a Markdown summary (for CI logs)")
     bench.add_argument("--report", metavar="DIR", help="also write DIR/report.html with tables and plots (plots extra)")
     bench.set_defaults(func=cmd_bench)
@@ -636,6 +692,8 @@ def build_parser() -> argparse.ArgumentParser:
     board.add_argument("--set", metavar="KEY.PATH=VALUE", action="append", default=[],
                        help="override a field of every scenario, as `run --set` (repeatable)")
     board.add_argument("--workers", type=_positive, help="local: processes (default: all cores); ray: local CPUs")
+    board.add_argument("--no-progress", action="store_true",
+                       help="no progress on stderr (a line per entry as it finishes, or on a terminal with tqdm a bar)")
     board.add_argument("--backend", choices=("local", "ray"), default="local", help="where the cases run")
     board.add_argument("--address", help="ray: address of a running cluster (default: start one locally)")
     board.add_argument("--output", metavar="FILE", help="write the leaderboard JSON (the committed one: "
@@ -668,7 +726,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_run.add_argument("--backend", choices=("local", "ray"), default="local", help="where cases run")
     sweep_run.add_argument("--workers", type=_positive, help="local: processes (default: all cores); ray: local CPUs")
     sweep_run.add_argument("--address", help="ray: address of a running cluster (default: start one locally)")
-    sweep_run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep_run.add_argument("--no-progress", action="store_true",
+                           help="no progress on stderr (a line per case as it finishes, or on a terminal with "
+                                "tqdm a bar)")
     sweep_run.set_defaults(func=cmd_sweep)
     ident = sub.add_parser("identify", help="excite a robot's plant, fit its reduced dynamics by least squares")
     ident.add_argument("robot", help="robot name (see `wmrsim list`): diffdrive, carlike")
@@ -746,6 +806,18 @@ def _load_simulation_stack() -> None:
 _SIMULATING = (cmd_run, cmd_validate, cmd_bench, cmd_converge, cmd_leaderboard, cmd_sweep, cmd_identify)
 
 
+def _name_notes(args: argparse.Namespace) -> None:
+    """A ``wmrsim: note:`` line for each bare scenario name given that was taken as the bundled
+    scenario although a local file of that name exists too (``wmrsim.scenario.shadow_note``)."""
+    from wmrsim.scenario import shadow_note
+
+    given = [getattr(args, "scenario", None), *getattr(args, "scenarios", ()), *getattr(args, "files", ())]
+    for name in dict.fromkeys(g for g in given if g):
+        note = shadow_note(name)
+        if note is not None:
+            print(f"wmrsim: note: {note}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(_sweep_argv(list(sys.argv[1:] if argv is None else argv)))
     handler: Callable[[argparse.Namespace], int] = args.func
@@ -754,6 +826,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _plugin_warnings(warnings.showwarning)
+            if handler in _SIMULATING:
+                _name_notes(args)
             return handler(args)
     except KeyboardInterrupt:  # Ctrl-C (SIGINT): no traceback; what was written stays as it was
         print("wmrsim: interrupted", file=sys.stderr)

@@ -157,18 +157,14 @@ def _plots(scenario: Any, trajectories: list, cases: list, directory: Path) -> l
 
 
 def _check_writable(option: str, path: Path, *, folder: bool) -> None:
-    """Refuse, before anything runs, a path that cannot be written (a folder where a file goes, or
-    a file where a folder goes, or a parent that is a file)."""
-    if path.exists() and path.is_dir() != folder:
-        raise MediaError(f"{option} {path}: exists and is {'not ' if folder else ''}a folder")
-    existing = next((p for p in (path if folder else path.parent, *path.parents) if p.exists()), Path("."))
-    if not existing.is_dir():
-        raise MediaError(f"{option} {path}: {existing} is a file, so the folder cannot be made")
-    from wmrsim.io import folder_problem
+    """Refuse, before anything runs, a path that cannot be written: a folder where a file goes, a
+    file where a folder goes, a parent that is a file, or a folder the system will not make or let
+    a file be written in (``wmrsim.io.output_problem``)."""
+    from wmrsim.io import output_problem
 
-    problem = folder_problem(path if folder else path.parent)
+    problem = output_problem(path, folder=folder)
     if problem is not None:
-        raise MediaError(f"{option} {path}: the folder {path if folder else path.parent} cannot be made ({problem})")
+        raise MediaError(f"{option} {path}: {problem}")
 
 
 def check_run_options(args: argparse.Namespace, scenario: Any) -> bool:

@@ -165,6 +165,28 @@ class GoalFrame:
         return rel @ self.normal, rel @ self.lateral
 
 
+def ball_start_problem(goal: GoalSpec, xy: tuple[float, float], radius: float) -> str | None:
+    """Why a ball of ``radius`` [m] cannot start at ``xy`` [m] (world): inside the goal, on the goal
+    line or behind it; None in the field, its centre more than ``radius`` in front of the line.
+
+    A ball inside the goal would count as a goal before it is kicked (``goal_index``: the whole ball
+    behind the line, between the posts); one behind the line beside the goal is out of play. The
+    posts stand behind the line, so a ball in the field clears them too.
+    """
+    frame = GoalFrame.of(goal)
+    depth, lateral = (float(v) for v in frame.to_goal(np.asarray(xy, dtype=float)))
+    if depth > radius:
+        return None
+    mouth = abs(lateral) < goal.width / 2.0
+    if depth >= 0.0:
+        return f"only {depth:.3g} m in front of the goal line (the ball overlaps it{', in the mouth' if mouth else ''})"
+    if not mouth:
+        return f"{-depth:.3g} m behind the goal line, beside the goal (out of play)"
+    if -depth <= goal.depth:
+        return f"inside the goal, {-depth:.3g} m behind the goal line between the posts (it would count as a goal)"
+    return f"{-depth:.3g} m behind the goal line, behind the goal's net (at {goal.depth:g} m)"
+
+
 def _line(body: mujoco.MjsBody, name: str, a: np.ndarray, b: np.ndarray, *, width: float = 0.05) -> None:
     """A painted line: no collision, in geom group 0, so videos show it like the floor (not an overlay)."""
     body.add_geom(name=name, type=BOX, pos=[(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0005],

@@ -64,25 +64,52 @@ def atomic_write_text(path: str | Path, text: str) -> None:
 
 
 def folder_problem(directory: str | Path) -> str | None:
-    """None when ``directory`` is a folder or can be made; else why not, in the system's words.
+    """None when a new file can be written in ``directory`` (a folder that exists, or one that can be
+    made); else why not, as a phrase naming the folder and the system's reason.
 
-    A missing folder is made to find out (the operating system has the last word: a read-only or
-    virtual file system such as ``/proc``, a full disk, permissions) and then removed again, so a
-    check before a run leaves nothing behind."""
+    The operating system has the last word (a read-only or virtual file system such as ``/proc``, a
+    full disk, permissions, root included): a missing folder is made and a hidden empty file created
+    in it, then both are removed again, so a check before a run leaves nothing behind."""
     directory = Path(directory)
-    if directory.is_dir():
-        return None
     missing = []
     probe = directory
     while not probe.exists() and probe != probe.parent:
         missing.append(probe)
         probe = probe.parent
     try:
-        directory.mkdir(parents=True)
-    except OSError as exc:
-        return exc.strerror or str(exc)
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return f"the folder {directory} cannot be made ({exc.strerror or exc})"
+        try:
+            handle, name = tempfile.mkstemp(dir=directory, prefix=".wmrsim-probe-")
+        except OSError as exc:
+            return f"no file can be written in the folder {directory} ({exc.strerror or exc})"
+        os.close(handle)
+        os.unlink(name)
+        return None
     finally:
         for made in missing:  # the deepest first
             with contextlib.suppress(OSError):
                 made.rmdir()
-    return None
+
+
+def output_problem(path: str | Path, *, folder: bool) -> str | None:
+    """None when ``path`` can be written as a folder (``folder``) or as a file; else why not, a phrase
+    to follow ``OPTION PATH: `` in an error message. Nothing is left behind (:func:`folder_problem`).
+
+    A folder must be one or be creatable, with room for a new file; a file's folder must be so, and
+    the file must not be a folder itself. Meant for the check before a run, so that a bad path costs
+    no simulation."""
+    path = Path(path)
+    if folder and path.exists() and not path.is_dir():
+        return "exists and is not a folder; expected a folder (it is made if missing)"
+    if not folder and path.is_dir():
+        return "is a folder; expected a file name"
+    target = path if folder else path.parent
+    existing = next((p for p in (target, *target.parents) if p.exists()), Path("."))
+    if not existing.is_dir():
+        return f"{existing} is a file, so the folder cannot be made"
+    if not folder and path.exists() and not os.access(path, os.W_OK):
+        return "exists and cannot be written (no write permission)"
+    return folder_problem(target)

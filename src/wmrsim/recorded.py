@@ -11,23 +11,27 @@ Later commands add plots (``xy.png``, ...), videos (``case_<i>.mp4``) and ``repo
 file is written atomically (``wmrsim.io``), and ``result.json`` last, so a folder with a
 ``result.json`` holds a whole run. A folder that holds a run is not written into again unless
 asked (:func:`check_output_dir`, ``--overwrite``), and then only wmrsim's own files are removed.
+While a run writes there it holds ``.wmrsim.lock`` (:func:`output_lock`), so two runs never mix.
 """
 
 from __future__ import annotations
 
 import contextlib
+import datetime
 import json
 import math
 import os
 import re
-from collections.abc import Iterator
+import socket
+import sys
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from wmrsim.io import atomic_path, atomic_write_text, folder_problem
+from wmrsim.io import atomic_path, atomic_write_text, output_problem
 from wmrsim.kinematics import Pose
 from wmrsim.scenario import Scenario, ScenarioError, dump_yaml, load_yaml, read_text, validate
 from wmrsim.trajectory import Trajectory
@@ -84,29 +88,110 @@ def run_files(directory: Path) -> list[Path]:
     return sorted(p for p in directory.iterdir() if _RUN_FILE.match(p.name) and p.is_file())
 
 
-@contextlib.contextmanager
-def output_lock(directory: str | Path, *, option: str = "--output") -> Iterator[None]:
-    """Hold ``directory`` for one run, from before it starts until its files are written: a second
-    run into the same folder meanwhile exits 2 at once instead of mixing its files with this one's.
-    (An advisory ``flock`` on the folder itself, released when the process ends, however it ends;
-    where ``fcntl`` is missing, no lock.) The folder is made if missing."""
+#: the lock file of a run folder, while a run writes there (:func:`output_lock`)
+LOCK_FILE = ".wmrsim.lock"
+
+
+def _holder(path: Path) -> dict[str, Any] | None:
+    """The run named by the lock file ``path`` (``pid``, ``host``, ``started``), or None when it
+    cannot be read or names none (e.g. a run stopped between making it and writing it)."""
     try:
-        import fcntl
-    except ImportError:  # not POSIX
-        yield
-        return
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("pid"), int) or not isinstance(data.get("host"), str):
+        return None
+    return data
+
+
+def _holder_text(holder: dict[str, Any] | None) -> str:
+    if holder is None:
+        return ""
+    return f" (pid {holder['pid']} on {holder['host']}, started {holder.get('started', '?')})"
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this host (``kill(pid, 0)``: a probe, no signal sent)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):  # exists but is another user's (or cannot be asked: assume alive)
+        return True
+    return True
+
+
+def _stderr_note(text: str) -> None:
+    print(f"wmrsim: note: {text}", file=sys.stderr)
+
+
+def _create_lock(path: Path, record: dict[str, Any]) -> bool:
+    """Make the lock file atomically (``O_CREAT | O_EXCL``); False if it exists already."""
+    try:
+        handle = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        return False
+    with os.fdopen(handle, "w", encoding="utf-8") as f:
+        f.write(json.dumps(record) + "\n")
+    return True
+
+
+@contextlib.contextmanager
+def output_lock(directory: str | Path, *, option: str = "--output",
+                note: Callable[[str], None] = _stderr_note) -> Iterator[None]:
+    """Hold ``directory`` for one run, from before it starts until its last file is written: a second
+    run into the same folder meanwhile is refused at once (:class:`OutputError`, exit 2, naming the
+    holder) instead of mixing its files with this one's. The folder is made if missing.
+
+    The lock is ``DIR/.wmrsim.lock``, made with ``O_CREAT | O_EXCL`` (one run wins, on any file
+    system), holding the run's pid, host and start time, and removed when the block ends, on an error
+    too. A lock left by a run that was killed (its pid gone on this host) is taken over, with a
+    ``note``. Where ``fcntl`` exists, the run also holds an advisory ``flock`` on the folder, which
+    the system drops however the process ends."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    handle = os.open(directory, os.O_RDONLY)
+    lock = directory / LOCK_FILE
+
+    def refuse(holder: dict[str, Any] | None) -> OutputError:
+        return OutputError(f"{option} {directory}: another wmrsim run is writing to this folder now"
+                           f"{_holder_text(holder)}; wait for it to finish, or give another folder (if no "
+                           f"run is writing there, remove {lock})")
+
+    handle = None
     try:
+        import fcntl
+    except ImportError:  # not POSIX: the lock file alone
+        fcntl = None  # type: ignore[assignment]
+    try:
+        if fcntl is not None:
+            handle = os.open(directory, os.O_RDONLY)
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise refuse(_holder(lock)) from None
+        record = {"pid": os.getpid(), "host": socket.gethostname(),
+                  "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+        if not _create_lock(lock, record):
+            holder = _holder(lock)
+            if holder is None or holder["host"] != record["host"] or _alive(holder["pid"]):
+                raise refuse(holder)
+            note(f"{option} {directory}: took over the lock of a run that ended without removing it"
+                 f"{_holder_text(holder)}: that process is gone")
+            with contextlib.suppress(FileNotFoundError):
+                lock.unlink()
+            if not _create_lock(lock, record):  # another run took it over first
+                raise refuse(_holder(lock))
         try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise OutputError(f"{option} {directory}: another wmrsim run is writing to this folder now; wait for "
-                              "it to finish, or give another folder") from None
-        yield
+            yield
+        finally:
+            if _holder(lock) == record:  # still ours (not removed and re-made by someone else)
+                with contextlib.suppress(OSError):
+                    lock.unlink()
     finally:
-        os.close(handle)
+        if handle is not None:
+            os.close(handle)
 
 
 def check_output_dir(directory: str | Path, *, overwrite: bool = False, option: str = "--output") -> None:
@@ -116,16 +201,9 @@ def check_output_dir(directory: str | Path, *, overwrite: bool = False, option: 
     new run is written).
     """
     directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise OutputError(f"{option} {directory}: exists and is not a folder; give a folder for the run's files")
-    existing = next((p for p in (directory, *directory.parents) if p.exists()), Path("."))
-    if not existing.is_dir():
-        raise OutputError(f"{option} {directory}: {existing} is a file, so the folder cannot be made")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise OutputError(f"{option} {directory}: no permission to write in {existing}")
-    problem = folder_problem(directory)
+    problem = output_problem(directory, folder=True)
     if problem is not None:
-        raise OutputError(f"{option} {directory}: the folder cannot be made ({problem})")
+        raise OutputError(f"{option} {directory}: {problem}")
     found = run_files(directory)
     if found and not overwrite:
         names = ", ".join(p.name for p in found[:4]) + (f" and {len(found) - 4} more" if len(found) > 4 else "")

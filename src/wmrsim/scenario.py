@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import os
 import re
 import typing
 from dataclasses import dataclass, field
@@ -31,7 +32,7 @@ from wmrsim.dynamics import INNER_LOOPS
 from wmrsim.kinematics import Pose
 from wmrsim.limits import CommandLimits
 from wmrsim.metrics import METRICS, estimation_metrics
-from wmrsim.preflight import world_problems
+from wmrsim.preflight import step_problems, world_problems
 from wmrsim.registry import UnknownNameError
 from wmrsim.resources import scenario_dir
 from wmrsim.robots import ROBOTS
@@ -42,12 +43,21 @@ from wmrsim.tyres import TyreSpec, Tyres, resolve as resolve_tyres, problems as 
 
 
 class ScenarioError(ValueError):
-    """Bad scenario input. ``str()`` is the full message: file, key path, value, expectation."""
+    """Bad scenario input. ``str()`` is the full message: file, key path, value, expectation.
 
-    def __init__(self, source: str, problems: list[tuple[str, str]]) -> None:
+    ``blame`` names, per problem, the ``--set`` argument that caused it (None: the file did); that
+    problem's line then begins with the argument as given (``--set duration=ten: duration: ...``)
+    instead of the file."""
+
+    def __init__(self, source: str, problems: list[tuple[str, str]], *,
+                 blame: typing.Sequence[str | None] = ()) -> None:
         self.source = source
         self.problems = problems
-        lines = [f"{source}: {key}: {message}" if key else f"{source}: {message}" for key, message in problems]
+        self.blame: list[str | None] = [*blame, *[None] * (len(problems) - len(blame))][: len(problems)]
+        lines = []
+        for (key, message), item in zip(problems, self.blame):
+            where = source if item is None else set_argument(item)
+            lines.append(f"{where}: {key}: {message}" if key else f"{where}: {message}")
         super().__init__("\n".join(lines))
 
     def __str__(self) -> str:
@@ -358,64 +368,121 @@ def _component(section: dict[str, Any], key: str, registry: Any, problems: list[
     return Component(kind, params)
 
 
+def set_argument(item: str) -> str:
+    """``--set ITEM`` as a message names it: as given, or quoted where it holds spaces or characters
+    that would not print (``--set duration=ten``, ``--set 'a b=1'``)."""
+    return f"--set {item}" if item and item.isprintable() and not any(c.isspace() for c in item) else f"--set {item!r}"
+
+
 def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    """Set ``data`` at the dotted ``path`` (list items by index), making missing mappings on the way;
+    ValueError saying why where the path cannot be set (an index past a list's end, a key under a number)."""
     parts = path.split(".")
     node: Any = data
-    for i, part in enumerate(parts[:-1]):
+    for i, part in enumerate(parts):
+        here = ".".join(parts[:i]) or "the scenario"
         if isinstance(node, list):
-            node = node[int(part)]
-        else:
+            if not re.fullmatch(r"-?[0-9]+", part.strip()):
+                raise ValueError(f"{here} is a list: expected an item index (0 to {len(node) - 1}), got {part!r}")
+            index = int(part)
+            if not -len(node) <= index < len(node):
+                raise ValueError(f"{here} is a list of {len(node)} item(s): index {index} is past its end" if node
+                                 else f"{here} is an empty list: it has no item {index}")
+            if i == len(parts) - 1:
+                node[index] = value
+                return
+            node = node[index]
+        elif isinstance(node, dict):
+            if i == len(parts) - 1:
+                node[part] = value
+                return
             node = node.setdefault(part, {})
-        if not isinstance(node, (dict, list)):
-            raise KeyError(".".join(parts[: i + 1]))
-    last = parts[-1]
-    if isinstance(node, list):
-        node[int(last)] = value
-    else:
-        node[last] = value
+        else:
+            raise ValueError(f"{here} is {_describe(node)}, not a mapping or a list, so it has no key {part!r}")
 
 
 def apply_overrides(raw: dict[str, Any], overrides: list[str], source: str) -> dict[str, Any]:
-    """Apply ``key.path=value`` overrides; values are parsed as YAML (:func:`load_yaml`, safe)."""
+    """Apply ``key.path=value`` overrides; values are parsed as YAML (:func:`load_yaml`, safe).
+
+    A malformed argument raises :class:`ScenarioError` that names it (``--set =3: expected
+    key.path=value ...``), not the file."""
     for item in overrides:
         if "=" not in item:
-            raise ScenarioError(source, [("--set", f"expected key.path=value, got {item!r}")])
+            raise ScenarioError(source, [("", "expected key.path=value (a key path, '=', a YAML value)")],
+                                blame=[item])
         path, text = item.split("=", 1)
         if any(not part.strip() for part in path.split(".")):
-            raise ScenarioError(source, [("--set", f"expected key.path=value with a key before '=' and no empty "
-                                                   f"part between dots, got {item!r}")])
+            raise ScenarioError(source, [("", "expected key.path=value with a key before '=' and no empty part "
+                                              "between dots (e.g. controller.k_rho=2)")], blame=[item])
         try:
             value = load_yaml(text)
         except yaml.YAMLError as exc:
-            raise ScenarioError(source, [(path, f"--set value {text!r} is not valid YAML: {exc}")]) from None
+            raise ScenarioError(source, [(path, f"the value {text!r} is not valid YAML: {exc}")],
+                                blame=[item]) from None
         except RecursionError:
-            raise ScenarioError(source, [(path, f"--set value is nested too deeply (at most {MAX_DEPTH} levels)")]) from None
+            raise ScenarioError(source, [(path, f"the value is nested too deeply (at most {MAX_DEPTH} levels)")],
+                                blame=[item]) from None
         try:
             _set_path(raw, path, value)
-        except (KeyError, IndexError, ValueError):
-            raise ScenarioError(source, [(path, "--set cannot set this path in the scenario")]) from None
+        except ValueError as exc:
+            raise ScenarioError(source, [(path, f"cannot set this path in {source}: {exc}")], blame=[item]) from None
     return raw
 
 
+def looks_like_path(argument: str | Path) -> bool:
+    """Whether a scenario argument names a file, not a bundled scenario: it holds a path separator
+    (``./parking``, ``runs/parking``) or ends in ``.yaml`` or ``.yml``."""
+    text = str(argument)
+    return any(sep in text for sep in (os.sep, os.altsep) if sep) or text.lower().endswith((".yaml", ".yml"))
+
+
+def _bundled_file(argument: str | Path) -> Path | None:
+    """The bundled scenario that a bare name means (``parking`` -> .../parking.yaml), or None."""
+    if looks_like_path(argument) or not str(argument).strip("."):
+        return None
+    bundled = scenario_dir() / f"{argument}.yaml"
+    return bundled if bundled.is_file() else None
+
+
 def resolve_path(name_or_path: str | Path) -> Path:
-    """A scenario file path, or the bundled scenario of that name (``parking`` -> parking.yaml)."""
-    path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.is_file():
-        if path.is_dir():
-            raise ScenarioError(str(path), [("", "is a folder; expected a scenario YAML file")])
-        if not path.exists():
-            raise ScenarioError(str(path), [("", "file not found")])
-        return path
-    # a bundled name wins over a folder of that name (a run's --output folder is never a scenario)
-    bundled = scenario_dir() / f"{name_or_path}.yaml"
-    if bundled.exists():
+    """A scenario file path, or the bundled scenario of that name (``parking`` -> parking.yaml).
+
+    A bundled name wins over a local file or folder of that name (a run's ``--output parking``
+    folder, a copied ``parking.yaml``) unless the argument looks like a path
+    (:func:`looks_like_path`: ``./parking``, ``parking.yaml``); :func:`shadow_note` words the note
+    that the CLI prints when both exist. Any other bare name is read as a local file."""
+    bundled = _bundled_file(name_or_path)
+    if bundled is not None:
         return bundled
+    path = Path(name_or_path)
     if path.is_dir():
-        raise ScenarioError(str(path), [("", "is a folder; expected a scenario YAML file or a bundled scenario name")])
+        expected = "a scenario YAML file" + ("" if looks_like_path(name_or_path) else " or a bundled scenario name")
+        raise ScenarioError(str(path), [("", f"is a folder; expected {expected}")])
+    if path.is_file():
+        return path
     names = bundled_scenarios()
+    if looks_like_path(name_or_path):
+        stem = path.name.rsplit(".", 1)[0]
+        hint = (f"; the bundled scenario of that name is {stem!r} (give it without {path.suffix})"
+                if path.name != stem and stem in names and str(path) == path.name else "")
+        raise ScenarioError(str(path), [("", f"file not found{hint}")])
     close = difflib.get_close_matches(str(name_or_path), names, n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
     raise ScenarioError(str(name_or_path), [("", f"no such file or bundled scenario{hint}; bundled: {', '.join(names)}")])
+
+
+def shadow_note(argument: str | Path) -> str | None:
+    """When a bare name was taken as the bundled scenario although a local file answers to it too
+    (``parking`` beside ``./parking`` or ``./parking.yaml``), a line saying which was taken and how
+    to get the other; else None. (A local folder is never a scenario, so it gets no note.)"""
+    if _bundled_file(argument) is None:
+        return None
+    text = str(argument)
+    local = [name for name in (text, f"{text}.yaml", f"{text}.yml") if Path(name).is_file()]
+    if not local:
+        return None
+    return (f"{text}: took the bundled scenario {text!r}; for the file here, give "
+            + " or ".join(f"./{name}" for name in local))
 
 
 def bundled_scenarios() -> list[str]:
@@ -486,18 +553,40 @@ def load_scenario(
         raise _blame_overrides(exc, list(overrides)) from None
 
 
+#: top-level keys that other keys' messages name (a coarse timestep breaks the control period; the
+#: robot and its start decide a ball's overlap): a problem naming one that ``--set`` changed says so
+_CROSS_KEYS = frozenset({"timestep", "control_period", "duration", "robot", "plant", "start", "integrator"})
+
+
 def _blame_overrides(exc: ScenarioError, overrides: list[str]) -> ScenarioError:
-    """``exc`` with each problem at (or under, or above) a key that ``--set`` changed saying so, so the
-    message blames the override, not the file (``duration: got 'ten': ... (from --set duration=ten)``)."""
-    items = [(item.split("=", 1)[0], item) for item in overrides if "=" in item]
+    """``exc`` with each problem at (or under, or above) a key that ``--set`` changed blamed on that
+    argument, not the file (``--set duration=ten: duration: got 'ten': ... (scenario parking.yaml)``):
+    the most specific one at or above the key, else the last one below it. A problem the file is
+    blamed for, whose message names a key that ``--set`` changed (a dotted path, or one of
+    :data:`_CROSS_KEYS`: ``control_period: ... a whole multiple of timestep (0.5)``), says so
+    (``(timestep from --set timestep=0.5)``)."""
+    items = [(item.split("=", 1)[0].strip(), item) for item in overrides if "=" in item]
     if not items:
         return exc
+    blame: list[str | None] = []
     problems = []
-    for key, message in exc.problems:
-        item = next((item for path, item in items
-                     if key and (key == path or key.startswith(path + ".") or path.startswith(key + "."))), None)
-        problems.append((key, f"{message} (from --set {item})" if item else message))
-    return ScenarioError(exc.source, problems)
+    for (key, message), given in zip(exc.problems, exc.blame):
+        item = given
+        if item is None and key:
+            above = [(len(path), i) for i, (path, _) in enumerate(items) if key == path or key.startswith(path + ".")]
+            below = [i for i, (path, _) in enumerate(items) if path.startswith(key + ".")]
+            chosen = max(above)[1] if above else (below[-1] if below else None)
+            item = items[chosen][1] if chosen is not None else None
+            if item is not None:
+                message += f" (scenario {exc.source})"
+        if item is None:
+            named = [(path, item) for path, item in items if ("." in path or path in _CROSS_KEYS)
+                     and re.search(rf"(?<![\w.]){re.escape(path)}(?![\w.])", message)]
+            if named:
+                message += f" ({named[-1][0]} from {set_argument(named[-1][1])})"
+        blame.append(item)
+        problems.append((key, message))
+    return ScenarioError(exc.source, problems, blame=blame)
 
 
 def _whole(ratio: float) -> bool:
@@ -547,10 +636,12 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
 
     if top.robot not in ROBOTS:
         problems.append(("robot", str(UnknownNameError("robot", top.robot, ROBOTS.names()))))
+    if check_world and top.robot in ROBOTS:  # before the rates: a coarse step is often why they break
+        problems.extend(step_problems(robot=top.robot, timestep=top.timestep, mujoco_plant=top.plant is Plant.mujoco))
     if not _whole(top.control_period / top.timestep):
-        problems.append(
-            ("control_period", f"got {top.control_period}: must be a whole multiple of timestep ({top.timestep})")
-        )
+        shorter = "; it is shorter than one physics step" if top.control_period < top.timestep else ""
+        problems.append(("control_period", f"got {top.control_period}: must be a whole multiple of timestep "
+                         f"({top.timestep}){shorter}"))
     if top.duration < top.control_period:
         problems.append(("duration", f"got {top.duration}: must be at least one control_period ({top.control_period} s)"))
     inner_section = dict(top.inner_loop) if isinstance(top.inner_loop, dict) else top.inner_loop
@@ -569,6 +660,8 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
             problems.append(("inner_loop.rate", f"{problem} (the default; set inner_loop.rate)"))
 
     task = _component(top.task, "task", TASKS, problems)
+    if task is not None:  # what the task's parameters cannot be together (a shot's ball inside the goal)
+        problems.extend((f"task.{key}" if key else "task", message) for key, message in task.params.problems())
     # a transient the scenario sets must leave samples to score; the default one (0.5 s) on a
     # shorter run scores the whole run instead (metrics._after_transient)
     if task is not None and "transient" in task.params.model_fields_set and task.params.transient >= top.duration:

@@ -22,7 +22,6 @@ import hashlib
 import itertools
 import json
 import math
-import sys
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -387,30 +386,39 @@ class _Writer:
         self.file.write(json.dumps(row, allow_nan=False) + "\n")
         self.file.flush()
         self.counts[row["status"]] += 1
-        self.progress.update(1)
+        if self.progress is not None:
+            how = ("pass" if row["passed"] else "FAIL") if row["status"] == "ok" else row["status"]
+            if row["status"] != "ok" and row["time"] is not None:
+                how += f" at {row['time']:.3f} s"
+            self.progress.item(f"case {case.index} ({_params_text(case.params)}): {how}",
+                               failed=row["status"] != "ok")
 
     def close(self) -> None:
         self.file.close()
-        self.progress.close()
+        if self.progress is not None:
+            self.progress.close()
 
 
-class _NoProgress:
-    def update(self, n: int) -> None:
-        pass
+def _params_text(params: dict[str, Any]) -> str:
+    """A case's axis values for its progress line: ``controller.k_rho=2, start=(1.00, 0.00, 0.00)``."""
+    def text(value: Any) -> str:
+        if isinstance(value, float):
+            return f"{value:.4g}"
+        if isinstance(value, (list, tuple)) and all(isinstance(v, (int, float)) for v in value):
+            return "(" + ", ".join(f"{v:.2f}" for v in value) + ")"
+        return str(value)
 
-    def close(self) -> None:
-        pass
+    return ", ".join(f"{k}={text(v)}" for k, v in params.items())
 
 
 def _progress(total: int, initial: int, enabled: bool) -> Any:
+    """None, or a :class:`wmrsim.bench.Progress` over the sweep's cases (``initial`` of them done): on
+    a terminal with tqdm a bar, elsewhere one line per case as it finishes (on stderr)."""
     if not enabled:
-        return _NoProgress()
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        print("wmrsim: no progress bar: install it with pip install 'wmrsim[sweep]'", file=sys.stderr)
-        return _NoProgress()
-    return tqdm(total=total, initial=initial, unit="case", desc="sweep", file=sys.stderr)
+        return None
+    from wmrsim.bench import Progress
+
+    return Progress("sweep", unit="case").start(total, done=initial)
 
 
 # ---------------------------------------------------------------------------------------------

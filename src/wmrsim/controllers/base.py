@@ -126,7 +126,8 @@ class Controller(ABC):
         """The commanded twist (v [m/s], omega [rad/s]) before limits are applied."""
 
 
-_UNIT = re.compile(r"\s*\[([^\]]+)\]")
+#: a unit: ``[...]`` after a space (or first); ``cases[i]`` (an index after a name) is not one
+_UNIT = re.compile(r"(?:^|\s+)\[([^\]]+)\]")
 _BOUNDS = ((annotated_types.Gt, "gt", ">"), (annotated_types.Ge, "ge", ">="),
            (annotated_types.Lt, "lt", "<"), (annotated_types.Le, "le", "<="))
 
@@ -138,7 +139,9 @@ class ParameterInfo:
     ``unit`` is the first ``[...]`` of the Field description ("-" for dimensionless, "" when the
     parameter is structured, e.g. a list of segments); ``constraint`` the Field's bounds (refused
     on load); ``source`` the Field's ``json_schema_extra["source"]`` or else the controller's
-    ``reference``.
+    ``reference`` (which ``wmrsim describe`` prints once, at the top, and not again per parameter);
+    ``default`` as YAML would write it: an Enum choice as its value (``'ball'``), ``(derived)`` for
+    None (worked out from the task), ``(required)`` where there is none.
     """
 
     name: str
@@ -147,6 +150,19 @@ class ParameterInfo:
     constraint: str
     description: str
     source: str
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with every Enum in it (also inside lists, tuples and mappings) as its value."""
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, tuple):
+        return tuple(_plain(v) for v in value)
+    if isinstance(value, dict):
+        return {_plain(k): _plain(v) for k, v in value.items()}
+    return value
 
 
 def describe_parameters(controller: type[Controller]) -> list[ParameterInfo]:
@@ -159,10 +175,10 @@ def describe_parameters(controller: type[Controller]) -> list[ParameterInfo]:
         description = (_UNIT.sub("", text, count=1) if match else text).strip()
         bounds = [f"{op} {getattr(item, attr)}" for item in field.metadata
                   for kind, attr, op in _BOUNDS if isinstance(item, kind)]
-        if field.default is PydanticUndefined:
+        if field.default is PydanticUndefined and field.default_factory is None:
             default = "(required)"
         else:
-            value = field.default.value if isinstance(field.default, Enum) else field.default  # as YAML writes it
+            value = _plain(field.get_default(call_default_factory=True))  # as YAML writes it
             default = "(derived)" if value is None else repr(value)
         extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
         if re.search(rf"\b{re.escape(name)}\b", stability_conditions(controller)):

@@ -41,6 +41,12 @@ class TaskParams(BaseModel):
         0.5, ge=0, description="time [s] excluded from tracking-error and slip metrics"
     )
 
+    def problems(self) -> list[tuple[str, str]]:
+        """(key path below ``task``, message) for each thing the parameters cannot be together, found
+        after each one validated (e.g. a goalkeeper shot whose ball starts inside the goal). The
+        scenario loader reports them with the file, beside any other problem; none by default."""
+        return []
+
 
 class Task(ABC):
     """A task: markers for the world, the goal/reference a controller sees, the metrics that apply."""
@@ -183,6 +189,10 @@ class PathTaskParams(TaskParams):
 PATH_METRICS = ("rms_cross_track_error", "max_cross_track_error", "time_to_track", *COMMON_METRICS)
 
 
+#: most points of a drawn path (:attr:`PathTask.drawn_path`): 5 cm apart up to a 100 m path
+MAX_DRAWN_POINTS = 2001
+
+
 class PathTask(Task):
     """A task along a geometric path ``self.path`` (set by the subclass): draws it as a marker in the
     world and as a polyline overlay, and measures the cross-track error from it.
@@ -200,9 +210,14 @@ class PathTask(Task):
 
     @functools.cached_property
     def drawn_path(self) -> np.ndarray:
-        """(n, 2) points of the path for markers and plots, 5 cm apart."""
+        """(n, 2) points of the path for markers and plots, 5 cm apart, and at most
+        :data:`MAX_DRAWN_POINTS` of them: a path longer than 100 m is drawn coarser. (Each point is
+        a marker capsule in the compiled world, which the preflight builds: unbounded, a circle of
+        radius 1e9 m would need 1e11 of them.)"""
         s_range = None if math.isfinite(self.path.length) else self.unbounded_s_range()
-        return self.path.polyline(spacing=0.05, s_range=s_range)
+        lo, hi = s_range if s_range is not None else (0.0, self.path.length)
+        # n = ceil(span / spacing) + 1 points: MAX_DRAWN_POINTS - 2 spans leave room for the round-off
+        return self.path.polyline(spacing=max(0.05, (hi - lo) / (MAX_DRAWN_POINTS - 2)), s_range=s_range)
 
     def decorate(self, arena: Any) -> None:
         from wmrsim.world import add_path_marker

@@ -15,7 +15,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from wmrsim.field import BallSpec, FieldSpec, GoalFrame, GoalSpec, add_ball, add_field_lines, add_goal
+from wmrsim.field import (BallSpec, FieldSpec, GoalFrame, GoalSpec, add_ball, add_field_lines, add_goal,
+                          ball_start_problem)
 from wmrsim.kinematics import Pose, wrap_angle
 from wmrsim.overlays import Arc, Polyline, Shape
 from wmrsim.tasks.base import COMMON_METRICS, TASKS, Task, TaskParams
@@ -192,20 +193,23 @@ class GoalkeeperShotsParams(GoalkeeperTaskParams):
         0.2, gt=0, description="half-extent [m] of the robot that blocks a ball (reachability; diffdrive: 0.2 m)"
     )
 
-    @model_validator(mode="after")
-    def _shots_start_in_the_field(self) -> "GoalkeeperShotsParams":
-        """Every ball starts in the field: its centre more than its radius in front of the goal line (a
-        ball on or behind the line would count as a goal, or lie in the net, before it is kicked)."""
-        frame = GoalFrame.of(self.goal)
+    def problems(self) -> list[tuple[str, str]]:
+        """Each shot, named by its key (``shots.3.from``), its index and its label, whose ball starts
+        inside the goal, on or behind the goal line (:func:`wmrsim.field.ball_start_problem`), or that
+        rolls towards its own start (no direction). A ball on the robot is the preflight's to find
+        (``preflight.py``), at each case's start pose."""
+        found = []
         for i, shot in enumerate(self.shots):
-            depth = float(frame.to_goal(np.array(shot.start))[0])
-            if depth <= self.ball.radius:
-                where = (f"{-depth:.3g} m behind the goal line" if depth < 0 else
-                         f"only {depth:.3g} m in front of the goal line (the ball overlaps it)")
-                raise ValueError(
-                    f"shots.{i}.from: the ball starts at {list(shot.start)}, {where}; a shot starts in the field, "
-                    f"more than the ball's radius ({self.ball.radius:g} m) in front of the line")
-        return self
+            name = f"shot {i}" + (f" ({shot.label!r})" if shot.label else "")
+            where = ball_start_problem(self.goal, shot.start, self.ball.radius)
+            if where is not None:
+                found.append((f"shots.{i}.from", f"{name}: the ball starts at {list(shot.start)}, {where}; a shot "
+                              f"starts in the field, its centre more than the ball's radius ({self.ball.radius:g} m) "
+                              "in front of the goal line"))
+            if shot.to is not None and tuple(shot.to) == tuple(shot.start):
+                found.append((f"shots.{i}.to", f"{name}: the ball would roll towards {list(shot.to)}, its own start "
+                              "(no direction); expected a point other than 'from'"))
+        return found
 
 
 @TASKS.register("goalkeeper_shots")
