@@ -200,10 +200,10 @@ def _committed() -> tuple[dict, dict]:
 
 def test_readme_block_is_regenerated_from_the_committed_json() -> None:
     data, baseline = _committed()
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "docs" / "leaderboard.md").read_text()
     expected = lb.readme_block(data, baseline, FAMILIES)
     assert lb.readme_current(readme) == expected, (
-        f"the README's leaderboard block is stale or was edited by hand; regenerate it: {lb.README_COMMAND}")
+        f"docs/leaderboard.md's leaderboard block is stale or was edited by hand; regenerate it: {lb.README_COMMAND}")
 
 
 def test_committed_leaderboard_has_the_entries_of_the_current_suite() -> None:
