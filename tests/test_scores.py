@@ -206,7 +206,7 @@ def test_a_robot_that_stays_where_the_line_reference_starts_fails_line_tracking(
 # ----------------------------------------------------------------------------------------------
 def test_run_prints_each_failed_metric_with_its_value_and_bound(never_moves: str, capsys) -> None:
     code = main(["run", "line_tracking", "--set", f"controller={{type: {never_moves}}}", "--set", "plant=kinematic",
-                 "--set", "timestep=0.01", "--set", "start=[2.0, 2.0, 0.7853981633974483]"])
+                 "--set", "timestep=0.01", "--set", "start=[2.0, 2.0, 0.7853981633974483]", "--wide"])  # one line each
     out = capsys.readouterr().out
     assert code == 1
     line = next(row for row in out.splitlines() if row.startswith("case 0: failed"))
