@@ -318,11 +318,15 @@ class Progress:
     :meth:`start` gives the number of items, when the caller learns it.
     """
 
+    #: the one started last: what a Ctrl-C's summary counts (:meth:`interrupted`)
+    current: "Progress | None" = None
+
     def __init__(self, label: str, *, stream: Any = None, unit: str = "scenario", bar: bool | None = None) -> None:
         import sys
 
         self.stream = sys.stderr if stream is None else stream
         self.label, self.unit, self.total, self.done = label, unit, 0, 0
+        self.failed = 0
         self.began = time.perf_counter()
         if bar is None:
             isatty = getattr(self.stream, "isatty", None)
@@ -333,6 +337,7 @@ class Progress:
         """Count ``total`` items, ``done`` of them already (a resumed sweep); the bar (if any) opens now."""
         self.total, self.done = total, done
         self.began = time.perf_counter()
+        Progress.current = self
         if self.want_bar and self.bar is None:
             try:
                 from tqdm import tqdm
@@ -346,6 +351,7 @@ class Progress:
     def item(self, text: str, *, failed: bool = False) -> None:
         """One item finished: ``text`` says which and how it did; ``failed`` ones stay above a bar."""
         self.done += 1
+        self.failed += failed
         line = f"{self.label}: {self.done}/{self.total} {text}; {time.perf_counter() - self.began:.0f} s"
         if self.bar is not None:
             if failed:
@@ -358,6 +364,15 @@ class Progress:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+
+    def interrupted(self) -> str | None:
+        """The partial summary after Ctrl-C (how many items finished, how many of them failed), or
+        None when every item had finished."""
+        self.close()
+        if self.done >= self.total:
+            return None
+        return (f"{self.label}: interrupted after {self.done} of {self.total} {self.unit}(s) finished "
+                f"({self.failed} failed); the rest did not run")
 
 
 def _scenario_lines(progress: Progress, scenarios: Sequence[Scenario], picks: dict[str, list[int]],

@@ -276,7 +276,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     with output_lock(args.output) if args.output else contextlib.nullcontext():
         if args.output:  # again under the lock: a run that finished meanwhile left its files there
             check_output_dir(Path(args.output), overwrite=args.overwrite)
-        result = wmrsim.run(scenario)
+        finished: list[Any] = []
+        try:
+            result = wmrsim.run(scenario, on_case=lambda i, case: finished.append((i, case)))
+        except KeyboardInterrupt:  # the cases that finished, then main's exit 130
+            verdicts = ", ".join(f"case {i} {'pass' if case.passed else 'FAIL'}" for i, case in finished)
+            print(f"{scenario.name}: interrupted after {len(finished)} of {len(scenario.starts)} case(s)"
+                  + (f": {verdicts}" if verdicts else "") + "; nothing written", file=sys.stderr)
+            raise
         data = json_safe(result.to_dict())
         if args.output:
             write_output(result, Path(args.output), scenario=scenario, overwrite=args.overwrite)
@@ -821,6 +828,8 @@ def _name_notes(args: argparse.Namespace) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(_sweep_argv(list(sys.argv[1:] if argv is None else argv)))
     handler: Callable[[argparse.Namespace], int] = args.func
+    if "wmrsim.bench" in sys.modules:  # a Ctrl-C's summary counts this command's items only
+        sys.modules["wmrsim.bench"].Progress.current = None
     if handler in _SIMULATING and "wmrsim.runner" not in sys.modules:  # once per process
         _load_simulation_stack()
     try:
@@ -830,6 +839,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _name_notes(args)
             return handler(args)
     except KeyboardInterrupt:  # Ctrl-C (SIGINT): no traceback; what was written stays as it was
+        progress = getattr(sys.modules.get("wmrsim.bench"), "Progress", None)
+        summary = progress.current.interrupted() if progress is not None and progress.current is not None else None
+        if summary:  # bench, leaderboard, sweep: what finished
+            print(summary, file=sys.stderr)
         print("wmrsim: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `wmrsim list | head`: the reader left, nothing more to say

@@ -518,10 +518,16 @@ def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Dive
     return CaseResult(start, "ok", not failed, failed, values, trajectory=traj, **timing)
 
 
-def run(scenario: Scenario) -> Result:
-    """Run every start pose of a scenario and aggregate: metrics are the worst case over cases."""
+def run(scenario: Scenario, *, on_case: Any = None) -> Result:
+    """Run every start pose of a scenario and aggregate: metrics are the worst case over cases.
+
+    ``on_case(index, case)`` is called as each case finishes (a partial summary after Ctrl-C)."""
     began = time.perf_counter()
-    cases = [run_case(scenario, start, case=i) for i, start in enumerate(scenario.starts)]
+    cases = []
+    for i, start in enumerate(scenario.starts):
+        cases.append(run_case(scenario, start, case=i))
+        if on_case is not None:
+            on_case(i, cases[-1])
     twin = sum(c.twin_wall_time_s for c in cases)
     return aggregate(scenario, cases, wall_time_s=time.perf_counter() - began - twin)
 
