@@ -565,6 +565,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    from wmrsim import viewer
+
+    problem = viewer.display_problem()  # before loading anything: headless, refuse at once
+    if problem:
+        raise viewer.ViewerError(f"wmrsim view: {problem}")
+    import wmrsim
+
+    scenario = wmrsim.load_scenario(args.scenario, overrides=args.set, force=args.force)
+    viewer.view(scenario, case=args.case, speed=args.speed)
+    return EXIT_PASS
+
+
 def cmd_identify(args: argparse.Namespace) -> int:
     from wmrsim import identify
     from wmrsim.robots import ROBOTS
@@ -737,6 +750,13 @@ def build_parser() -> argparse.ArgumentParser:
                            help="no progress on stderr (a line per case as it finishes, or on a terminal with "
                                 "tqdm a bar)")
     sweep_run.set_defaults(func=cmd_sweep)
+    view = sub.add_parser("view", help="watch a case live in MuJoCo's viewer (needs a display)")
+    view.add_argument("scenario", help="a YAML path or a bundled scenario name")
+    view.add_argument("--case", type=int, default=0, help="which start pose (default 0)")
+    view.add_argument("--speed", type=float, default=1.0, help="times real time (default 1)")
+    view.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key")
+    view.add_argument("--force", action="store_true", help="run gains that break the stability conditions")
+    view.set_defaults(func=cmd_view)
     ident = sub.add_parser("identify", help="excite a robot's plant, fit its reduced dynamics by least squares")
     ident.add_argument("robot", help="robot name (see `wmrsim list`): diffdrive, carlike")
     ident.add_argument("-o", "--output", required=True, metavar="FILE.yaml",
@@ -811,6 +831,7 @@ def _load_simulation_stack() -> None:
 
 #: the commands that load scenarios and run simulations (``list``, ``describe`` and ``--help`` load less)
 _SIMULATING = (cmd_run, cmd_validate, cmd_bench, cmd_converge, cmd_leaderboard, cmd_sweep, cmd_identify)
+# (cmd_view loads the simulator only once it knows a window can open)
 
 
 def _name_notes(args: argparse.Namespace) -> None:
@@ -861,8 +882,9 @@ def _input_errors() -> tuple[type[Exception], ...]:
     from wmrsim.recorded import OutputError
     from wmrsim.scenario import ScenarioError
     from wmrsim.sweep import SweepError
+    from wmrsim.viewer import ViewerError
 
-    return (ScenarioError, BenchError, LeaderboardError, OutputError, SweepError)
+    return (ScenarioError, BenchError, LeaderboardError, OutputError, SweepError, ViewerError)
 
 
 def console_main() -> None:

@@ -37,20 +37,32 @@ def space_of(spec: specs.Array) -> spaces.Box:
 class GymEnv(gymnasium.Env):
     """``gymnasium.make("wmrsim/<scenario>-v0", case=..., action=..., render_mode=...)``."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
 
     def __init__(self, scenario: str | Path | Scenario, *, case: int | None = 0,
                  action: Action | str = Action.twist, render_mode: str | None = None,
                  width: int = 320, height: int = 240, camera: str | int = "top_down") -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r}: expected one of {self.metadata['render_modes']} or None")
+        if render_mode == "human":
+            from wmrsim.viewer import display_problem
+
+            problem = display_problem()
+            if problem:  # refused at once, before anything is built
+                reason = problem.split(";")[0]
+                raise RuntimeError(f"render_mode='human': {reason}; headless, use render_mode='rgb_array'")
+        self._window: Any = None
         self.env: WmrEnv = make(scenario, case=case, action=action)
         self.case = case
         self.render_mode = render_mode
         self.width, self.height, self.camera = width, height, camera
         self.observation_space = spaces.Dict({k: space_of(s) for k, s in self.env.observation_spec().items()})
         self.action_space = space_of(self.env.action_spec())
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.env.control_timestep())}
+        from wmrsim.viewer import display_problem
+
+        modes = [m for m in self.metadata["render_modes"] if m != "human" or display_problem() is None]
+        self.metadata = {**self.metadata, "render_modes": modes,  # "human" only where a window can open
+                         "render_fps": round(1.0 / self.env.control_timestep())}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
         super().reset(seed=seed)
@@ -70,6 +82,13 @@ class GymEnv(gymnasium.Env):
         return dict(ts.observation), float(ts.reward), bool(terminated), bool(truncated), info
 
     def render(self) -> np.ndarray | None:
+        if self.render_mode == "human":  # MuJoCo's passive viewer on the loop's data
+            if self._window is None:
+                from wmrsim.viewer import open_passive
+
+                self._window = open_passive(self.env.loop.model, self.env.loop.data)
+            self._window.sync()
+            return None
         if self.render_mode != "rgb_array":
             return None
         return self.env.physics.render(self.height, self.width, camera_id=self.camera)
@@ -79,4 +98,7 @@ class GymEnv(gymnasium.Env):
         return self.env.result()
 
     def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None
         self.env.close()
