@@ -292,3 +292,26 @@ def test_top_down_shows_robot_and_goal_large_and_inside_the_frame(short_run):
     assert green_top.sum() > 10 * green_arena.sum()
     edges = np.concatenate([red_top[:, 0, :], red_top[:, -1, :], red_top[:, :, 0], red_top[:, :, -1]], axis=1)
     assert not edges.any(), "the robot is cut by the frame's edge"
+
+
+def test_the_default_quality_skips_only_what_a_viewer_cannot_see(short_run):
+    """The default video: a 1024 shadow map and no floor reflection pass, 4x multisampling kept;
+    `full` is MuJoCo's own; `fast` drops the multisampling. The default frame is within half a grey
+    level of MuJoCo's on average (measured: 0.02)."""
+    import mujoco
+
+    scenario, result = short_run
+    traj = result.cases[0].trajectory
+    frames = {}
+    for name, extra in (("full", {"full": True}), ("default", {}), ("fast", {"fast": True})):
+        replay = render.Replay(scenario, traj, scenario.starts[0])
+        render.apply_quality(replay.model, render.VideoOptions(**extra))
+        quality = replay.model.vis.quality
+        expected = {"full": (4096, 4, True), "default": (1024, 4, False), "fast": (1024, 0, False)}[name]
+        assert (quality.shadowsize, quality.offsamples, bool(replay.model.mat_reflectance.max() > 0)) == expected
+        with mujoco.Renderer(replay.model, 120, 160) as renderer:
+            replay.show(len(traj) // 2)
+            renderer.update_scene(replay.data, camera=f"{replay.robot.prefix}tracking")
+            frames[name] = renderer.render().astype(float)
+    assert np.abs(frames["default"] - frames["full"]).mean() < 0.5
+    assert np.abs(frames["fast"] - frames["full"]).mean() > np.abs(frames["default"] - frames["full"]).mean()

@@ -50,7 +50,9 @@ def add_video_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-text", action="store_true", help="do not draw the time and metric text")
     group.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     group.add_argument("--fast", action="store_true",
-                       help="small shadow map, no multisampling: about 3x quicker on a CPU, a little rougher")
+                       help="no multisampling either: about 1.3x quicker than the default on a CPU, jagged edges")
+    group.add_argument("--full-quality", action="store_true",
+                       help="MuJoCo's own quality (4096 shadow map, the floor's reflection): about 2x slower on a CPU")
 
 
 def add_run_options(run: argparse.ArgumentParser) -> None:
@@ -89,7 +91,7 @@ def _video_options(args: argparse.Namespace) -> Any:
             camera=args.camera.replace("-", "_"), width=args.size[0], height=args.size[1], fps=args.fps,
             azimuth=args.azimuth, elevation=args.elevation, distance=args.distance, lookat=args.lookat,
             trail=not args.no_trail, text=not args.no_text, progress=False if args.no_progress else None,
-            fast=args.fast)
+            fast=args.fast, full=args.full_quality)
     except RenderError as exc:
         raise MediaError(str(exc)) from None
 
@@ -104,7 +106,8 @@ def _video_argv(args: argparse.Namespace, directory: Path, video: Path) -> list[
     if args.lookat is not None:
         argv += ["--lookat", f"{args.lookat[0]!r},{args.lookat[1]!r}"]
     argv += [flag for flag, on in (("--no-trail", args.no_trail), ("--no-text", args.no_text),
-                                   ("--no-progress", args.no_progress), ("--fast", args.fast)) if on]
+                                   ("--no-progress", args.no_progress), ("--fast", args.fast),
+                                   ("--full-quality", args.full_quality)) if on]
     return argv
 
 

@@ -62,7 +62,7 @@ INSTALL_HINT = (
     "(apt-get install libosmesa6); then run again (MUJOCO_GL=egl or MUJOCO_GL=osmesa picks one)"
 )
 TRAIL_RGBA = (0.1, 0.35, 0.9, 1.0)
-#: shadow map size [px] of ``VideoOptions.fast``
+#: shadow map size [px] of the default and ``fast`` videos (MuJoCo's default, ``full``: 4096)
 FAST_SHADOWSIZE = 1024
 #: height [m] of floor overlays above the floor plane (clear of z-fighting, under the robot)
 OVERLAY_Z = 0.004
@@ -95,6 +95,16 @@ class BackendUnavailable(RenderError):
         super().__init__(f"the {backend} GL backend is not available ({reason})")
 
 
+def apply_quality(model: mujoco.MjModel, options: "VideoOptions") -> None:
+    """Set the replay model's rendering quality for ``options`` (see :class:`VideoOptions`)."""
+    if options.full and not options.fast:
+        return
+    model.vis.quality.shadowsize = FAST_SHADOWSIZE
+    model.mat_reflectance[:] = 0.0
+    if options.fast:
+        model.vis.quality.offsamples = 0
+
+
 @dataclass(frozen=True)
 class VideoOptions:
     """What a video looks like.
@@ -104,8 +114,12 @@ class VideoOptions:
     whole floor), ``tracking`` (the robot's camera, which follows it) or ``free`` (orbit camera: ``azimuth`` and ``elevation`` [deg], ``distance`` [m]
     from ``lookat`` (x, y) [m]; unset distance and lookat frame the whole path).
     ``width`` x ``height`` [px] at most the model's offscreen buffer (1280 x 960); ``fps`` [1/s].
-    ``progress``: None shows a bar for long renders on a terminal. ``fast``: a 1024 shadow map and
-    no multisampling instead of MuJoCo's 4096 and 4x, about three times quicker on a CPU (llvmpipe).
+    ``progress``: None shows a bar for long renders on a terminal. Quality (:func:`apply_quality`):
+    by default a 1024 shadow map instead of MuJoCo's 4096 and no floor reflection (MuJoCo draws the
+    whole scene a second time for the floor's 5% reflectance), with MuJoCo's 4x multisampling: about
+    2.1x quicker on a CPU (llvmpipe), and a frame that differs from MuJoCo's by 0.02 grey levels on
+    average (docs/guide.md shows them side by side). ``fast``: no multisampling either (jagged
+    edges; about 2.7x). ``full``: MuJoCo's own quality (4096 shadow map, the reflection).
     ``heading``: a white arrow on top of the robot along its heading (:func:`heading_arrow`).
     """
 
@@ -122,6 +136,7 @@ class VideoOptions:
     progress: bool | None = None
     fast: bool = False
     heading: bool = True
+    full: bool = False
 
     def __post_init__(self) -> None:
         if self.camera not in CAMERAS:
@@ -583,8 +598,7 @@ def render_frames(
     trail = trail_samples(traj)
     width_px = max(1.0, options.height / 200.0)
     max_geom = replay.model.ngeom + len(trail) + 10000
-    if options.fast:
-        replay.model.vis.quality.shadowsize, replay.model.vis.quality.offsamples = FAST_SHADOWSIZE, 0
+    apply_quality(replay.model, options)
     scene_option = mujoco.MjvOption()
     scene_option.geomgroup[MARKER_GROUP] = 0  # the markers are drawn as overlays instead
     outline = robot_outline(replay) if options.heading else None
