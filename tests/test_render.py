@@ -315,3 +315,15 @@ def test_the_default_quality_skips_only_what_a_viewer_cannot_see(short_run):
             frames[name] = renderer.render().astype(float)
     assert np.abs(frames["default"] - frames["full"]).mean() < 0.5
     assert np.abs(frames["fast"] - frames["full"]).mean() > np.abs(frames["default"] - frames["full"]).mean()
+
+
+def test_a_long_render_off_a_terminal_prints_progress_lines(short_run, tmp_path, capsys, monkeypatch):
+    """Off a terminal (capsys is no tty) a render of LONG_RENDER_FRAMES frames or more prints plain
+    progress lines to stderr, ending on the last frame, where a bar would write carriage returns."""
+    scenario, result = short_run
+    traj = result.cases[0].trajectory
+    monkeypatch.setattr(render, "LONG_RENDER_FRAMES", 5)
+    options = render.VideoOptions(width=64, height=48, fps=10.0 / max(traj.t[-1], 1e-9), text=False, fast=True)
+    done = render.render_case(scenario, traj, tmp_path / "p.gif", start=scenario.starts[0], options=options)
+    err = capsys.readouterr().err
+    assert f"render: p.gif {done.frames}/{done.frames} frames" in err and "\r" not in err

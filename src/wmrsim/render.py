@@ -644,16 +644,39 @@ def _writer(path: Path, fps: float) -> Any:
                               macro_block_size=2, quality=8, ffmpeg_log_level="error")
 
 
+class _ProgressLines:
+    """A render's progress off a terminal (a log, a pipe): ``render: out.mp4 120/331 frames, 5 s``
+    to stderr every ``every`` seconds and at the end, where a bar would only write carriage returns."""
+
+    def __init__(self, total: int, label: str, every: float = 5.0) -> None:
+        self.total, self.label, self.every, self.done = total, label, every, 0
+        self.began = self.last = time.perf_counter()
+
+    def update(self, n: int = 1) -> None:
+        self.done += n
+        now = time.perf_counter()
+        if self.done == self.total or now - self.last >= self.every:
+            self.last = now
+            print(f"render: {self.label} {self.done}/{self.total} frames, {now - self.began:.0f} s", file=sys.stderr,
+                  flush=True)
+
+    def close(self) -> None:
+        pass
+
+
 def _progress(total: int, show: bool | None, label: str) -> Any:
+    """A tqdm bar on a terminal, progress lines off one; None for short renders or ``show`` False."""
     if show is False or (show is None and total < LONG_RENDER_FRAMES):
         return None
+    if show is None and not sys.stderr.isatty():
+        return _ProgressLines(total, label)
     try:
         from tqdm import tqdm
     except ImportError:
         if show:
             raise RenderError("the progress bar needs tqdm: pip install 'wmrsim[video]'") from None
-        return None
-    return tqdm(total=total, unit="frame", desc=label, disable=None if show is None else False, leave=False)
+        return _ProgressLines(total, label)
+    return tqdm(total=total, unit="frame", desc=label, disable=False, leave=False)
 
 
 def render_case(
