@@ -162,10 +162,10 @@ _HOLDER = textwrap.dedent("""
 
     real_run, go = wmrsim.run, Path(sys.argv[1])
 
-    def run_when_told(scenario):
+    def run_when_told(scenario, **options):
         while not go.exists():  # hold the lock until the test has tried its second run
             time.sleep(0.05)
-        return real_run(scenario)
+        return real_run(scenario, **options)
 
     wmrsim.run = run_when_told
     sys.exit(main(sys.argv[2:]))
@@ -235,7 +235,7 @@ def test_a_lock_whose_holder_may_be_alive_is_never_taken_over(host, tmp_path, mo
     """A live pid on this host, or any pid on another host (which cannot be asked): refused, exit 2."""
     import wmrsim
 
-    monkeypatch.setattr(wmrsim, "run", lambda scenario: pytest.fail("the second run ran"))
+    monkeypatch.setattr(wmrsim, "run", lambda scenario, **options: pytest.fail("the second run ran"))
     folder = tmp_path / "run"
     folder.mkdir()
     holder = {"pid": os.getpid(), "host": socket.gethostname() if host == "this" else host,
@@ -253,7 +253,7 @@ def test_the_lock_is_removed_when_the_run_fails_or_is_interrupted(tmp_path, monk
 
     folder = tmp_path / "run"
 
-    def crash(scenario):
+    def crash(scenario, **options):
         assert json.loads((folder / LOCK_FILE).read_text())["pid"] == os.getpid()  # held during the run
         raise RuntimeError("a bug in the run")
 
@@ -262,7 +262,7 @@ def test_the_lock_is_removed_when_the_run_fails_or_is_interrupted(tmp_path, monk
         main(["run", "parking", *SHORT, "--output", str(folder)])
     assert not (folder / LOCK_FILE).exists()
 
-    def interrupted(scenario):
+    def interrupted(scenario, **options):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(wmrsim, "run", interrupted)

@@ -121,8 +121,8 @@ def test_a_nan_metric_is_null_in_json_output_and_result_file(tmp_path, capsys, m
 
     real_run = wmrsim.run
 
-    def run_with_a_nan_metric(scenario):
-        result = real_run(scenario)
+    def run_with_a_nan_metric(scenario, **options):
+        result = real_run(scenario, **options)
         result.metrics["path_length"] = float("nan")
         result.cases[0].metrics["effort"] = float("inf")
         return result
@@ -173,7 +173,7 @@ def test_two_runs_into_one_output_folder_never_mix(tmp_path, capsys, monkeypatch
     handle = os.open(folder, os.O_RDONLY)
     fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as the first run holds it
     try:
-        monkeypatch.setattr(wmrsim, "run", lambda scenario: pytest.fail("the second run ran"))
+        monkeypatch.setattr(wmrsim, "run", lambda scenario, **options: pytest.fail("the second run ran"))
         assert main(["run", "parking", *SHORT, "--output", str(folder)]) == 2
         err = capsys.readouterr().err
         assert f"--output {folder}: another wmrsim run is writing to this folder now" in err and "Traceback" not in err
