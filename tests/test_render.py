@@ -327,3 +327,36 @@ def test_a_long_render_off_a_terminal_prints_progress_lines(short_run, tmp_path,
     done = render.render_case(scenario, traj, tmp_path / "p.gif", start=scenario.starts[0], options=options)
     err = capsys.readouterr().err
     assert f"render: p.gif {done.frames}/{done.frames} frames" in err and "\r" not in err
+
+
+@pytest.mark.parametrize("name, case", [("goalkeeper_shots", 6), ("parking", 2), ("car_parking", 0)])
+def test_top_down_keeps_the_robot_the_goal_net_and_the_slot_in_the_frame_below_the_text(name, case):
+    """Every point the view must show (the robot's outline at its recorded poses, the ball, a goal's
+    posts and net, a slot's parked cars: render.framed_points), projected through the top-down
+    pinhole camera, lies inside the frame and below the text band."""
+    import wmrsim
+    from wmrsim.runner import simulate
+
+    scenario = wmrsim.load_scenario(name, overrides=["duration=1.0"] + (["task.transient=0.0"] if name != "car_parking" else []))
+    traj, _ = simulate(scenario, scenario.starts[case], case=case)
+    replay = render.Replay(scenario, traj, scenario.starts[case], case)
+    options = render.VideoOptions(width=640, height=400)
+    band = 0.15
+    cam = render._camera(replay, options, band=band)
+    points = render.framed_points(replay)
+    tan = math.tan(math.radians(replay.model.vis.global_.fovy) / 2.0)
+    half_h = (cam.distance - points[:, 2]) * tan  # the view's half-height at each point's height
+    dx, dy = points[:, 0] - cam.lookat[0], points[:, 1] - cam.lookat[1]
+    assert np.all(np.abs(dx) <= half_h * options.width / options.height + 1e-9)
+    assert np.all(dy >= -half_h - 1e-9) and np.all(dy <= half_h * (1.0 - 2.0 * band) + 1e-9)
+    if name == "goalkeeper_shots":  # the goal's posts and net stand off the floor and are framed
+        assert np.any((points[:, 2] > 0.1) & (points[:, 0] < 0.2))
+
+
+def test_the_heading_arrow_runs_from_the_robot_s_middle_out_through_its_front():
+    outline = np.array([[-0.2, -0.15, 0.0], [0.1, 0.15, 0.25]])  # back, front; top at 0.25 m
+    arrow, z = render.heading_arrow(render.Pose(1.0, 2.0, math.pi / 2), outline)
+    assert arrow.pose.x == pytest.approx(1.0) and arrow.pose.y == pytest.approx(2.0 - 0.05)  # the middle
+    assert arrow.pose.theta == pytest.approx(math.pi / 2)
+    assert arrow.length * render.MJ_ARROW_DRAWN == pytest.approx(0.15 + 0.06)  # 6 cm past the front
+    assert z == pytest.approx(0.26)
