@@ -47,6 +47,7 @@ def stop(pool: ProcessPoolExecutor) -> None:
     """Stop ``pool`` now (on Ctrl-C): cancel the cases not started and end the workers running one,
     instead of waiting for the rest of the suite (``shutdown(wait=True)`` runs every queued case)."""
     workers = list((getattr(pool, "_processes", None) or {}).values())  # not public: the executor keeps no other handle
+    manager = getattr(pool, "_executor_manager_thread", None)  # shutdown() drops it
     pool.shutdown(wait=False, cancel_futures=True)
     for process in workers:
         with contextlib.suppress(Exception):
@@ -54,10 +55,19 @@ def stop(pool: ProcessPoolExecutor) -> None:
     for process in workers:
         with contextlib.suppress(Exception):
             process.join(timeout=5)
-    # join the executor's manager thread now that its workers are gone, so that it does not write to
-    # its closed wake-up pipe at interpreter exit ("Exception ignored ... Bad file descriptor")
+    # join the executor's manager thread now that its workers are gone (the first shutdown dropped
+    # the executor's handle on it, so a second shutdown would not), and forget its wake-up pipe:
+    # otherwise the exit hook (concurrent.futures.process._python_exit) can write to that pipe
+    # while the thread closes it ("Exception ignored ... Bad file descriptor"; not public either)
     with contextlib.suppress(Exception):
         pool.shutdown(wait=True)
+    if manager is not None:
+        with contextlib.suppress(Exception):
+            manager.join(timeout=5)
+        with contextlib.suppress(Exception):
+            from concurrent.futures import process as futures_process
+
+            futures_process._threads_wakeups.pop(manager, None)
 
 
 @contextlib.contextmanager
