@@ -242,3 +242,31 @@ def test_an_open_path_projects_onto_its_extensions() -> None:
     assert s[1] == pytest.approx(path.length + 1.0)  # beyond the end
     b_near, s_near = path.signed_distances_near(np.array([2.0]), np.array([3.0]), np.array([path.length]), 2.0)
     assert s_near[0] == pytest.approx(path.length + 1.0)
+
+
+@pytest.mark.parametrize("path", [
+    FigureEightPath((0.5, -0.2), 2.0),
+    PolylinePath([(0, 0), (4, 0), (4, 3), (0, 3)], radius=0.8, closed=True),
+    PolylinePath([(0, 0), (2, 0), (2, 2), (0, 3)], radius=0.5),
+], ids=["figure8", "closed_polyline", "open_polyline"])
+def test_the_one_point_projections_equal_the_array_forms(path) -> None:
+    """project() and near_one(), which a controller calls every period in plain floats, give the
+    array forms' answer (signed_distances, signed_distances_near): to rounding on the figure eight
+    (its Newton steps in math rather than numpy), exactly on a polyline."""
+    from wmrsim.references import Path
+
+    rng = np.random.default_rng(3)
+    exact = isinstance(path, PolylinePath)
+    for _ in range(400):
+        s0 = float(rng.uniform(-1.0, path.length + 1.0))
+        p = path.at(s0)
+        x, y = p.x + float(rng.normal()) * 0.3, p.y + float(rng.normal()) * 0.3
+        window = float(rng.uniform(0.05, 0.8))
+        b_array, s_array = Path.near_one(path, x, y, s0, window)
+        b, s = path.near_one(x, y, s0, window)
+        assert b == pytest.approx(b_array, abs=0 if exact else 1e-12)
+        assert s == pytest.approx(s_array, abs=0 if exact else 1e-9)
+        if exact:
+            point_array, b_array = Path.project(path, x, y)
+            point, b = path.project(x, y)
+            assert (point, b) == (point_array, b_array)

@@ -161,9 +161,15 @@ class Path(ABC):
     def project_near(self, x: float, y: float, s_near: float, window: float) -> tuple[PathPoint, float]:
         """:meth:`project` within ``window`` [m] of arc length ``s_near``: the point D that a robot which
         was at ``s_near`` one control period ago can have reached, never one on another leg or branch."""
+        b, s = self.near_one(x, y, s_near, window)
+        return self.at(s), b
+
+    def near_one(self, x: float, y: float, s_near: float, window: float) -> tuple[float, float]:
+        """(b, s) of one point, :meth:`signed_distances_near`'s rule: what a controller asks every control period
+        (paths may answer it in plain floats)."""
         b, s = self.signed_distances_near(np.array([x], dtype=float), np.array([y], dtype=float),
                                           np.array([s_near], dtype=float), window)
-        return self.at(float(s[0])), float(b[0])
+        return float(b[0]), float(s[0])
 
     def track(self, x: np.ndarray, y: np.ndarray, window: float, *, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """(b, s) along a recorded run: s is kept continuous, each sample projected within ``window`` [m]
@@ -186,7 +192,7 @@ class Path(ABC):
         tracked = np.empty(len(keys))
         s_prev = float(self.signed_distances(x[:1], y[:1])[1][0])
         for n, k in enumerate(keys):
-            s = float(self.signed_distances_near(x[k:k + 1], y[k:k + 1], np.array([s_prev]), window)[1][0])
+            s = self.near_one(float(x[k]), float(y[k]), s_prev, window)[1]
             if math.isfinite(length):  # the unwrapped value nearest the previous one
                 s += length * round((s_prev - s) / length)
             tracked[n] = s_prev = s
@@ -299,6 +305,29 @@ class _Segment:
         x = self.start[0] + (math.sin(h + k * u) - math.sin(h)) / k
         y = self.start[1] - (math.cos(h + k * u) - math.cos(h)) / k
         return x, y, h + k * u
+
+    def closest(self, x: float, y: float, lo: float, hi: float) -> tuple[float, float, float]:
+        """:meth:`arc_distances` (or a line's foot) for one point in plain floats, the local arc length
+        searched within [lo, hi] [m]: (distance, signed b, local u)."""
+        h, k = self.heading, self.curvature
+        if k == 0.0:
+            c, sn = math.cos(h), math.sin(h)
+            dx, dy = x - self.start[0], y - self.start[1]
+            u = min(max(dx * c + dy * sn, lo), hi)
+            ex, ey = dx - u * c, dy - u * sn
+            return math.hypot(ex, ey), -sn * ex + c * ey, u
+        radius, sign = 1.0 / abs(k), math.copysign(1.0, k)
+        cx = self.start[0] - sign * radius * math.sin(h)
+        cy = self.start[1] + sign * radius * math.cos(h)
+        phi0 = math.atan2(self.start[1] - cy, self.start[0] - cx)
+        a, e = lo / radius, hi / radius
+        middle = 0.5 * (a + e)
+        rel = (sign * (math.atan2(y - cy, x - cx) - phi0) - middle + math.pi) % (2.0 * math.pi)
+        rel = min(max(rel - math.pi + middle, a), e)
+        ex = x - (cx + radius * math.cos(phi0 + sign * rel))
+        ey = y - (cy + radius * math.sin(phi0 + sign * rel))
+        tangent = h + sign * rel
+        return math.hypot(ex, ey), -math.sin(tangent) * ex + math.cos(tangent) * ey, rel * radius
 
     def arc_distances(self, x: np.ndarray, y: np.ndarray, lo: Any = None,
                       hi: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -473,6 +502,39 @@ class PolylinePath(Path):
                 s = np.where(closer, seg.s0 + u, s)
         return b, np.mod(s, self.length) if self.closed else s
 
+    def project(self, x: float, y: float) -> tuple[PathPoint, float]:
+        """:meth:`signed_distances` for one point in plain floats (a controller asks it every period):
+        the lines first, then the arcs, the first closest piece kept."""
+        best, b, s = math.inf, 0.0, 0.0
+        for seg, low, high in self._global_pieces:
+            dist, signed, u = seg.closest(x, y, low, high)
+            if dist < best:
+                best, b, s = dist, signed, seg.s0 + u
+        return self.at(s), b
+
+    def near_one(self, x: float, y: float, s_near: float, window: float) -> tuple[float, float]:
+        """:meth:`signed_distances_near` for one point in plain floats."""
+        if self.closed:
+            s_near = s_near % self.length
+        best, b, s = math.inf, 0.0, 0.0
+        for shift in ((-self.length, 0.0, self.length) if self.closed else (0.0,)):
+            centre = s_near + shift
+            for seg, low, high in self._pieces:
+                lo, hi = max(low, centre - window - seg.s0), min(high, centre + window - seg.s0)
+                if lo > hi:
+                    continue
+                dist, signed, u = seg.closest(x, y, lo, hi)
+                if dist < best:
+                    best, b, s = dist, signed, seg.s0 + u
+        return b, s % self.length if self.closed else s
+
+    @functools.cached_property
+    def _global_pieces(self) -> list[tuple[_Segment, float, float]]:
+        """The lines with :meth:`signed_distances`' bounds, then the arcs whole: its search order."""
+        lines = [seg for seg in self.segments if seg.curvature == 0.0]
+        return [*((seg, float(lo), float(hi)) for seg, lo, hi in zip(lines, self._low, self._high)),
+                *((arc, 0.0, arc.length) for arc in self._arcs)]
+
     @functools.cached_property
     def _pieces(self) -> list[tuple[_Segment, float, float]]:
         """Each segment with its local arc-length range (an open path's end lines extend to +-inf)."""
@@ -627,6 +689,9 @@ class FigureEightPath(Path):
         self._phi = phi
         self._s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(phi))])
         self.length = float(self._s[-1])
+        # the table over three laps (-1, 0, 1), so one interp covers a window across the lap's ends
+        self._s_unwrapped = np.concatenate([self._s[:-1] - self.length, self._s[:-1], self._s + self.length])
+        self._phi_unwrapped = np.concatenate([phi[:-1] - 2.0 * math.pi, phi[:-1], phi + 2.0 * math.pi])
         coarse = np.linspace(0.0, 2.0 * math.pi, self._COARSE, endpoint=False)
         self._coarse_phi = coarse
         self._coarse_p = np.column_stack(self.p(coarse))
@@ -710,6 +775,28 @@ class FigureEightPath(Path):
         lo, hi = grid[:, 0], grid[:, -1]
         phi = np.clip(self._refine(grid[rows, nearest], x, y), lo, hi)
         return self._signed(phi, x, y)
+
+    def near_one(self, x: float, y: float, s_near: float, window: float) -> tuple[float, float]:
+        """:meth:`signed_distances_near` for one point: the 33 samples in one numpy pass, Newton's
+        steps and the signed distance in plain floats (a tenth of the array form's time: this runs every
+        control period)."""
+        grid = np.interp(np.mod(s_near, self.length) + np.linspace(-window, window, 33), self._s_unwrapped,
+                         self._phi_unwrapped)
+        px, py = self.p(grid)
+        k = int(np.argmin((px - x) ** 2 + (py - y) ** 2))
+        lo, hi, phi = float(grid[0]), float(grid[-1]), float(grid[k])
+        A, cx, cy = self.size, float(self.center[0]), float(self.center[1])
+        for _ in range(6):  # _refine
+            s1, c1, s2, c2 = math.sin(phi), math.cos(phi), math.sin(2.0 * phi), math.cos(2.0 * phi)
+            ex, ey = cx + A * s1 - x, cy + 0.5 * A * s2 - y
+            dx, dy = A * c1, A * c2
+            hess = dx * dx + dy * dy + ex * (-A * s1) + ey * (-2.0 * A * s2)
+            phi = phi - (ex * dx + ey * dy) / (hess if hess > 1e-12 else 1e-12)
+        phi = min(max(phi, lo), hi)
+        px1, py1 = cx + A * math.sin(phi), cy + 0.5 * A * math.sin(2.0 * phi)
+        dx, dy = A * math.cos(phi), A * math.cos(2.0 * phi)
+        b = (dx * (y - py1) - dy * (x - px1)) / math.hypot(dx, dy)
+        return b, float(np.interp(phi % (2.0 * math.pi), self._phi, self._s))
 
 
 class FigureEightTrajectory(ReferenceTrajectory):
