@@ -19,8 +19,14 @@ commands run the installed ``wmrsim`` script beside the interpreter (``python -m
 without one); the last line says whether wmrsim is an editable install (``pip install -e``) or a
 regular one (``pip install .``, the quickstart's). Both gave the same figures here.
 
+``--jit``: the same run in paired fresh processes with ``WMRSIM_JIT`` unset (the kernel where the
+run pays for numba's load, ``wmrsim.compiled.worth_loading``) and ``WMRSIM_JIT=0``, and their ratio
+(the goal of issue 29: <= 1.2 with ``wmrsim[jit]`` installed). ``--break-even D1,D2,...``: the run of
+each duration D [s] with ``WMRSIM_JIT=1`` (the kernel however short) and ``0``, paired: where the
+kernel's load stops costing more than it saves (``wmrsim.compiled.BREAK_EVEN_STEPS``).
+
 Usage: ``python scripts/startup.py [--repeat 5] [--scenario parking] [--set KEY=VALUE ...]
-[--compile] [--output PATH]``.
+[--compile] [--jit] [--break-even 0.5,1,2,4] [--output PATH]``.
 """
 
 from __future__ import annotations
@@ -54,8 +60,14 @@ def main() -> None:
     parser.add_argument("--scenario", default="parking", help="scenario for the run figure (default parking)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, as for wmrsim run")
     parser.add_argument("--compile", action="store_true", help="write wmrsim's bytecode cache first")
+    parser.add_argument("--jit", action="store_true", help="compare the run with WMRSIM_JIT unset and =0, paired")
+    parser.add_argument("--break-even", metavar="D1,D2,...",
+                        help="durations [s]: the run with WMRSIM_JIT=1 against =0 at each, paired")
     parser.add_argument("--output", type=Path, help="also write the figures as JSON here")
     args = parser.parse_args()
+    if args.jit or args.break_even:
+        _jit_figures(args)
+        return
 
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     py = sys.executable
@@ -112,6 +124,44 @@ def main() -> None:
                                            "overrides": args.set, "load_average": load,
                                            "bytecode_cached": cached, "editable_install": editable},
                                           indent=2) + "\n")
+
+
+def _paired(cmd: list[str], envs: dict[str, dict[str, str]], repeat: int) -> dict[str, float]:
+    """The median wall time [s] of ``cmd`` under each environment, the runs interleaved."""
+    times: dict[str, list[float]] = {name: [] for name in envs}
+    for _ in range(repeat):
+        for name, env in envs.items():
+            times[name].append(_wall(cmd, env)[0])
+    return {name: statistics.median(t) for name, t in times.items()}
+
+
+def _jit_figures(args: argparse.Namespace) -> None:
+    """``--jit`` and ``--break-even``: paired runs with and without the compiled kernel."""
+    base = {k: v for k, v in os.environ.items() if k != "WMRSIM_JIT"}
+    base["MUJOCO_GL"] = base.get("MUJOCO_GL", "egl")
+    script = Path(sys.executable).parent / "wmrsim"
+    wmrsim_cmd = [str(script)] if script.exists() else [sys.executable, "-m", "wmrsim.cli"]
+    out: dict[str, object] = {"repeat": args.repeat, "scenario": args.scenario, "load_average": os.getloadavg()}
+    if args.jit:
+        cmd = [*wmrsim_cmd, "run", args.scenario, "--json", *(x for kv in args.set for x in ("--set", kv))]
+        t = _paired(cmd, {"auto": base, "off": {**base, "WMRSIM_JIT": "0"}}, args.repeat)
+        print(f"{t['auto']:8.3f} s  WMRSIM_JIT unset   {' '.join(cmd[len(wmrsim_cmd):])}")
+        print(f"{t['off']:8.3f} s  WMRSIM_JIT=0")
+        print(f"{t['auto'] / t['off']:8.2f}    ratio (goal <= 1.2)")
+        out["jit"] = {**t, "ratio": t["auto"] / t["off"], "overrides": args.set}
+    if args.break_even:
+        rows = []
+        for duration in (float(x) for x in args.break_even.split(",")):
+            cmd = [*wmrsim_cmd, "run", args.scenario, "--json", "--set", f"duration={duration:g}",
+                   *(x for kv in args.set for x in ("--set", kv))]
+            t = _paired(cmd, {"on": {**base, "WMRSIM_JIT": "1"}, "off": {**base, "WMRSIM_JIT": "0"}}, args.repeat)
+            rows.append({"duration": duration, **t, "saved": t["off"] - t["on"]})
+            print(f"duration {duration:6g} s: kernel {t['on']:6.3f} s, Python path {t['off']:6.3f} s, "
+                  f"saved {t['off'] - t['on']:+.3f} s")
+        out["break_even"] = rows
+    print(f"median of {args.repeat}, paired; load average {os.getloadavg()[0]:.2f}")
+    if args.output:
+        args.output.write_text(json.dumps(out, indent=2) + "\n")
 
 
 if __name__ == "__main__":

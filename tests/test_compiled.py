@@ -146,7 +146,12 @@ def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
     _assert_same(slow, fast)
 
 
-@pytest.mark.parametrize("name", ["car_delay", "line_tracking_odometry"])
+#: the bundled scenarios the kernel does not cover (their loops run on the Python path)
+PYTHON_PATH = {"car_model_error", "car_model_error_delay", "line_tracking_slip", "parking_model_error",
+               "skid_turn_in_place", "skid_turn_in_place_slippery"}
+
+
+@pytest.mark.parametrize("name", sorted(PYTHON_PATH))
 def test_loops_the_kernel_does_not_cover_run_in_python(monkeypatch, name):
     monkeypatch.setenv(compiled.JIT_ENV, "1")
     scenario = _scenario(name, duration=0.2)
@@ -197,19 +202,32 @@ def test_an_unusable_numba_falls_back_with_a_warning(monkeypatch):
     assert len(loop.trajectory) == 101
 
 
-def test_numba_loads_only_for_a_loop_that_uses_it():
-    """A loop off the kernel (a delay) loads no numba, unless it steps slip tyres, whose law the Python
-    path calls compiled too (wmrsim.tyres.compiled_step)."""
-    def loads(overrides: str) -> bool:
-        code = ("import sys, wmrsim; from wmrsim.runner import ClosedLoop; "
-                f"s = wmrsim.load_scenario('car_delay', overrides={overrides}); ClosedLoop(s, s.starts[0]); "
-                "print('numba' in sys.modules)")
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                             env={**os.environ, compiled.JIT_ENV: "1"})
-        return out.stdout.strip() == "True"
+@pytest.mark.parametrize("overrides, jit, expected", [
+    (["duration=0.02", "task.transient=0.01"], None, False),  # a smoke run: no numba (start-up as WMRSIM_JIT=0)
+    (["duration=0.02", "task.transient=0.01", "tyres.model=pacejka"], None, False),  # slip tyres: their law in Python
+    ([], None, True),  # the whole run pays for the load
+    (["duration=0.02", "task.transient=0.01"], "1", True),  # WMRSIM_JIT=1: the kernel however short
+    ([], "0", False),
+])
+def test_numba_loads_only_for_a_run_that_pays_for_it(overrides, jit, expected):
+    """wmrsim.compiled.worth_loading: numba loads where the run's physics steps reach BREAK_EVEN_STEPS
+    (or WMRSIM_JIT=1 asks for it), in a fresh process."""
+    code = ("import sys, wmrsim; from wmrsim.runner import ClosedLoop; "
+            f"s = wmrsim.load_scenario('car_line_tracking', overrides={overrides}); loop = ClosedLoop(s, s.starts[0]); "
+            "print('numba' in sys.modules, loop._kernel is not None)")
+    env = {k: v for k, v in os.environ.items() if k != compiled.JIT_ENV}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**env, **({compiled.JIT_ENV: jit} if jit else {})})
+    assert out.stdout.split() == [str(expected), str(expected)], out.stderr
 
-    assert not loads("['tyres.model=coulomb']")
-    assert loads("[]")
+
+def test_the_break_even_counts_every_case_of_the_run(monkeypatch):
+    monkeypatch.delenv(compiled.JIT_ENV, raising=False)
+    scenario = wmrsim.load_scenario("parking", overrides=["duration=1.0"])  # 8 cases of 1000 steps
+    loop = ClosedLoop(scenario, scenario.starts[0])
+    assert compiled.scenario_steps(loop) == 1000 * len(scenario.starts) == 8000
+    assert not compiled.worth_loading(compiled.BREAK_EVEN_STEPS - 1) or "numba" in sys.modules
+    assert compiled.worth_loading(compiled.BREAK_EVEN_STEPS)
 
 
 @pytest.mark.parametrize("name", ["parking", "car_line_tracking"])
@@ -238,10 +256,7 @@ def test_every_bundled_scenario_records_the_same_with_or_without_the_kernel(monk
     scenario = _scenario(name, duration=0.6)
     monkeypatch.setenv(compiled.JIT_ENV, "1")
     qualifies = compiled._why_not(ClosedLoop(scenario, scenario.starts[0])) is None
-    assert qualifies == (name not in {
-        "car_delay", "car_model_error", "car_model_error_delay",
-        "line_tracking_odometry", "line_tracking_slip", "parking_model_error", "skid_turn_in_place",
-        "skid_turn_in_place_slippery"})
+    assert qualifies == (name not in PYTHON_PATH)
     a = simulate(scenario, scenario.starts[-1])
     monkeypatch.setenv(compiled.JIT_ENV, "0")
     b = simulate(scenario, scenario.starts[-1])

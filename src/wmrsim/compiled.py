@@ -48,7 +48,8 @@ from wmrsim.plants import RUNAWAY_FACTOR, MuJoCoPlant, unstable_state
 if TYPE_CHECKING:
     from wmrsim.runner import ClosedLoop
 
-#: set to "0" to run the Python path even where the kernel applies
+#: "0": the Python path even where the kernel applies; "1": the kernel on every run it applies to,
+#: however short; unset: where it applies and the run pays for numba's load (:func:`worth_loading`)
 JIT_ENV = "WMRSIM_JIT"
 
 # kernel status codes
@@ -71,6 +72,27 @@ def available() -> bool:
     return os.environ.get(JIT_ENV, "1") != "0" and _numba_installed()
 
 
+#: [physics steps] a scenario's run (all its cases) this long pays for loading numba and the kernels
+#: from numba's cache (about 0.5 s, once per process): the kernel saves about 45 us a step over the
+#: Python path (docs/performance.md, "Start-up", measured with scripts/startup.py --break-even)
+BREAK_EVEN_STEPS = 12_000
+
+
+def worth_loading(steps: int) -> bool:
+    """Whether a run of ``steps`` physics steps should use the compiled kernels: :func:`available`,
+    and either numba is loaded in this process already or the run is long enough to pay for its load
+    (:data:`BREAK_EVEN_STEPS`). A short run (a smoke test, ``--set duration=0.02``) starts as fast
+    as with ``WMRSIM_JIT=0``. ``WMRSIM_JIT=1`` uses them on every run, however short."""
+    if not available():
+        return False
+    return os.environ.get(JIT_ENV) == "1" or "numba" in sys.modules or steps >= BREAK_EVEN_STEPS
+
+
+def scenario_steps(loop: "ClosedLoop") -> int:
+    """The physics steps of the whole run ``loop`` belongs to: its steps times the scenario's cases."""
+    return loop.n_steps * max(1, len(loop.scenario.starts))
+
+
 def _why_not(loop: "ClosedLoop") -> str | None:
     """Why ``loop`` cannot use the kernel, or None when it can (cheap; imports nothing)."""
     from wmrsim.dynamics.computed_torque import ComputedTorque
@@ -84,8 +106,6 @@ def _why_not(loop: "ClosedLoop") -> str | None:
         return "not the MuJoCo plant"
     if (sim.motor is not None and sim.motor.lagged) or sim.friction is not None or sim.pushes is not None:
         return "motor lag, friction patches or pushes"
-    if loop.odometer is not None or loop.measurement_delay is not None or loop.command_delay is not None:
-        return "sensing or delay"
     if loop.scenario.limits.profile_limited:
         return "speed-profile limits"
     steering = robot.steering_coefficients()
@@ -225,8 +245,9 @@ def _ready(dispatcher: Any, arguments: tuple) -> None:
 
 
 def plan(loop: "ClosedLoop") -> "Kernel | None":
-    """The kernel for ``loop`` where it qualifies and :func:`available`; None: the Python path."""
-    if not available() or _why_not(loop) is not None:
+    """The kernel for ``loop`` where it qualifies and pays for its load (:func:`worth_loading`); None:
+    the Python path."""
+    if not worth_loading(scenario_steps(loop)) or _why_not(loop) is not None:
         return None
     try:
         return Kernel(loop)
@@ -722,6 +743,8 @@ class Kernel:
         if steered:  # the car's command map state goes in and comes back (observe, the twin and env read it)
             steer[0], steer[1], steer[2] = loop.robot.command_state()
         status, j, self.sensed = self.period(*self.arguments, i, shaper.curvature_saturated)
+        if loop._estimate is not None:  # the odometry estimate of this control instant, held over the period
+            loop._estimate[i:j + 1] = loop.odometer.pose
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
         if steered:
             loop.robot.set_command_state(*steer.tolist())
@@ -762,8 +785,8 @@ def plan_twin(loop: "ClosedLoop") -> "TwinKernel | None":
     """The compiled period of the pose-only kinematic twin (``ClosedLoop._twin_period``) where it
     applies and :func:`available`: a robot that integrates as a unicycle or under the ICR model,
     with no command map or the car's (``CarLike.update_command``, moving at v tan(phi_c) / L), and
-    no speed-profile limits; None: the Python path."""
-    if not available():
+    no speed-profile limits, and that pays for its load (:func:`worth_loading`); None: the Python path."""
+    if not worth_loading(scenario_steps(loop)):
         return None
     from wmrsim.robots.base import Robot
     from wmrsim.robots.carlike import CarLike
@@ -799,21 +822,6 @@ def _remainder(x: float, y: float) -> float:
     else:
         r = m - 2.0 * ((0.5 * (absx - m)) % y)
     return math.copysign(1.0, x) * r
-
-
-def _unicycle(x: float, y: float, theta: float, v: float, omega: float, dt: float) -> tuple[float, float, float]:
-    """``kinematics.integrate_unicycle``, the same operations (and ``wrap_angle``)."""
-    dtheta = omega * dt
-    if abs(dtheta) < 1e-9:
-        mid = theta + 0.5 * dtheta
-        dx = v * dt * math.cos(mid)
-        dy = v * dt * math.sin(mid)
-    else:
-        radius = v / omega
-        dx = radius * (math.sin(theta + dtheta) - math.sin(theta))
-        dy = -radius * (math.cos(theta + dtheta) - math.cos(theta))
-    wrapped = _remainder_jit(theta + dtheta, 2.0 * math.pi)
-    return x + dx, y + dy, (math.pi if wrapped <= -math.pi else wrapped)
 
 
 def _twin(shaper, pose, i, every, n_steps, dt, inner_every, inner_dt, x_icr, limited, t_col, x_col, y_col, theta_col,
@@ -865,9 +873,11 @@ _remainder_jit = _unicycle_jit = None  # the compiled helpers, set by _build_twi
 def _build_twin() -> Any:
     import numba
 
+    from wmrsim.kinematics import unicycle_law
+
     global _remainder_jit, _unicycle_jit
     _remainder_jit = numba.njit(cache=True)(_remainder)
-    _unicycle_jit = numba.njit(cache=True)(_unicycle)
+    _unicycle_jit = numba.njit(cache=True)(unicycle_law(_remainder_jit))
     return numba.njit(cache=True)(_twin)
 
 

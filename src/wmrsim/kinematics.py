@@ -111,23 +111,37 @@ def constraint_matrix(theta: float, *, d: float = 0.0) -> np.ndarray:
     return np.array([[-math.sin(theta), math.cos(theta), -d]])
 
 
+def unicycle_law(remainder):
+    """The exact unicycle step in plain floats, with ``remainder`` standing for ``math.remainder``
+    (numba has none; ``wmrsim.compiled`` passes its operation-for-operation copy and compiles the
+    same function): ``(x, y, theta, v, omega, dt) -> (x', y', theta')``, see :func:`integrate_unicycle`."""
+
+    def unicycle(x: float, y: float, theta: float, v: float, omega: float, dt: float) -> tuple[float, float, float]:
+        dtheta = omega * dt
+        if abs(dtheta) < 1e-9:
+            # sin(a+h)-sin(a) and cos(a+h)-cos(a) expanded to second order in h
+            mid = theta + 0.5 * dtheta
+            dx = v * dt * math.cos(mid)
+            dy = v * dt * math.sin(mid)
+        else:
+            radius = v / omega
+            dx = radius * (math.sin(theta + dtheta) - math.sin(theta))
+            dy = -radius * (math.cos(theta + dtheta) - math.cos(theta))
+        wrapped = remainder(theta + dtheta, 2.0 * math.pi)  # wrap_angle
+        return x + dx, y + dy, (math.pi if wrapped <= -math.pi else wrapped)
+
+    return unicycle
+
+
+unicycle = unicycle_law(math.remainder)
+
+
 def integrate_unicycle(pose: Pose, v: float, omega: float, dt: float) -> Pose:
     """Exact pose after moving dt [s] at constant (v, omega): an arc of radius v/omega.
 
     Straight line when omega ~ 0 (a second-order series keeps it smooth through omega = 0).
     """
-    x, y, theta = pose
-    dtheta = omega * dt
-    if abs(dtheta) < 1e-9:
-        # sin(a+h)-sin(a) and cos(a+h)-cos(a) expanded to second order in h
-        mid = theta + 0.5 * dtheta
-        dx = v * dt * math.cos(mid)
-        dy = v * dt * math.sin(mid)
-    else:
-        radius = v / omega
-        dx = radius * (math.sin(theta + dtheta) - math.sin(theta))
-        dy = -radius * (math.cos(theta + dtheta) - math.cos(theta))
-    return Pose(x + dx, y + dy, wrap_angle(theta + dtheta))
+    return Pose(*unicycle(pose[0], pose[1], pose[2], v, omega, dt))
 
 
 def pose_error_in_robot_frame(pose: Pose, goal: Pose) -> tuple[float, float, float]:

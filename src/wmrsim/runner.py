@@ -23,7 +23,7 @@ from wmrsim import compute_time
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.compiled import plan as plan_kernel
-from wmrsim.compiled import plan_twin
+from wmrsim.compiled import plan_twin, worth_loading
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.disturbances import FrictionPatches, Pushes, decorate_patches
 from wmrsim.dynamics import INNER_LOOPS, InnerLoop
@@ -288,8 +288,9 @@ class ClosedLoop:
             "motor": motor if motor is not None and (motor.lagged or motor.band) else None,
             "friction": FrictionPatches(scenario.surface, model, robot) if scenario.surface.patches else None,
             "pushes": Pushes(scenario.disturbances, robot.base_body_id) if scenario.disturbances.enabled else None,
-            "tyres": TyreLayer(model, data, robot, scenario.tyres) if scenario.tyres is not None and scenario.tyres.slip
-            else None,
+            "tyres": TyreLayer(model, data, robot, scenario.tyres, compiled=worth_loading(
+                round(scenario.duration / scenario.timestep) * len(scenario.starts)))
+            if scenario.tyres is not None and scenario.tyres.slip else None,
         }
 
     @property

@@ -351,9 +351,13 @@ def add_load_sensors(arena: mujoco.MjSpec, robot: Any, floor: str = "floor") -> 
 
 
 class TyreLayer:
-    """The tyres of one robot in one world: the parameter and state tables, stepped by :meth:`step`."""
+    """The tyres of one robot in one world: the parameter and state tables, stepped by :meth:`step`.
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Any, tyres: Tyres) -> None:
+    ``compiled``: step them with the numba-compiled law where the kernel may be used
+    (:func:`compiled_step`); False: the Python function (a run too short to pay for numba's load)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Any, tyres: Tyres, *,
+                 compiled: bool = True) -> None:
         self.tyres = tyres
         rows = []
         mass = float(sum(model.body_mass[b] for b in robot._robot_bodies(model)))
@@ -379,7 +383,7 @@ class TyreLayer:
         self._data, self._model = data, model
         self.views = (data.xipos, data.xaxis, data.cvel, data.subtree_com, model.geom_friction, data.xfrc_applied)
         self._sensordata = data.sensordata
-        self._step, self._loads = compiled_step(), compiled_loads()
+        self._step, self._loads = (compiled_step(), compiled_loads()) if compiled else (tyre_step, tyre_loads)
         self.read_loads()  # the loads of the initial state (build_world's mj_forward)
 
     def step(self, dt: float) -> None:
