@@ -147,7 +147,7 @@ def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
 
 
 #: the bundled scenarios the kernel does not cover (their loops run on the Python path)
-PYTHON_PATH = {"car_model_error", "car_model_error_delay", "line_tracking_slip", "parking_model_error",
+PYTHON_PATH = {"car_model_error", "car_model_error_delay", "parking_model_error",
                "skid_turn_in_place", "skid_turn_in_place_slippery"}
 
 
@@ -205,7 +205,7 @@ def test_an_unusable_numba_falls_back_with_a_warning(monkeypatch):
 @pytest.mark.parametrize("overrides, jit, expected", [
     (["duration=0.02", "task.transient=0.01"], None, False),  # a smoke run: no numba (start-up as WMRSIM_JIT=0)
     (["duration=0.02", "task.transient=0.01", "tyres.model=pacejka"], None, False),  # slip tyres: their law in Python
-    ([], None, True),  # the whole run pays for the load
+    (["duration=25.0"], None, True),  # 25 000 steps: the run pays for the load
     (["duration=0.02", "task.transient=0.01"], "1", True),  # WMRSIM_JIT=1: the kernel however short
     ([], "0", False),
 ])

@@ -386,7 +386,15 @@ def cmd_list(args: argparse.Namespace) -> int:
     return EXIT_PASS
 
 
+def _batch() -> None:
+    """A command that runs many cases (bench, converge, leaderboard, sweep) uses the compiled kernel on
+    all of them (``WMRSIM_JIT=1`` unless set): numba's load, paid once, is small beside the batch
+    (``wmrsim.compiled.worth_loading``). The workers it starts inherit it."""
+    os.environ.setdefault("WMRSIM_JIT", "1")
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    _batch()
     from wmrsim import bench
     from wmrsim.io import atomic_write_text
     from wmrsim.parallel import default_workers
@@ -435,6 +443,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_converge(args: argparse.Namespace) -> int:
+    _batch()
     from wmrsim import bench, convergence
     from wmrsim.io import atomic_write_text
     from wmrsim.parallel import default_workers
@@ -477,6 +486,7 @@ def cmd_converge(args: argparse.Namespace) -> int:
 
 
 def cmd_leaderboard(args: argparse.Namespace) -> int:
+    _batch()
     from wmrsim import bench
     from wmrsim import leaderboard as lb
     from wmrsim.bench import default_baseline, read_baseline
@@ -543,6 +553,7 @@ def _axes(items: list[str]) -> dict:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    _batch()
     from wmrsim import sweep
 
     axes = _axes(args.axis)

@@ -73,9 +73,10 @@ def available() -> bool:
 
 
 #: [physics steps] a scenario's run (all its cases) this long pays for loading numba and the kernels
-#: from numba's cache (about 0.5 s, once per process): the kernel saves about 45 us a step over the
-#: Python path (docs/performance.md, "Start-up", measured with scripts/startup.py --break-even)
-BREAK_EVEN_STEPS = 12_000
+#: from numba's cache, once per process: 0.5 s, or 1.0 s where scipy is installed (numba then imports
+#: scipy.linalg for its BLAS as it loads). The break-even measured on parking (loop and twin) lay
+#: between 16 000 and 32 000 steps (docs/performance.md, "Start-up"; scripts/startup.py --break-even)
+BREAK_EVEN_STEPS = 20_000
 
 
 def worth_loading(steps: int) -> bool:
@@ -104,8 +105,8 @@ def _why_not(loop: "ClosedLoop") -> str | None:
     sim, inner, robot = loop.sim, loop.inner, loop.robot
     if type(sim) is not MuJoCoPlant:
         return "not the MuJoCo plant"
-    if (sim.motor is not None and sim.motor.lagged) or sim.friction is not None or sim.pushes is not None:
-        return "motor lag, friction patches or pushes"
+    if (sim.motor is not None and sim.motor.lagged) or sim.pushes is not None:
+        return "motor lag or pushes"
     if loop.scenario.limits.profile_limited:
         return "speed-profile limits"
     steering = robot.steering_coefficients()
@@ -298,6 +299,10 @@ def _build() -> Any:
     from wmrsim.tyres import compiled_loads, compiled_step
 
     _band_jit, _feedforward_jit = jit(torque_speed_band), jit(coulomb_feedforward)
+    global _patch_jit
+    from wmrsim.disturbances import patch_friction
+
+    _patch_jit = jit(patch_friction)
 
     _tyre_jit, _tyre_loads_jit = compiled_step(), compiled_loads()
     return _sense_jit, jit(_period)
@@ -305,7 +310,7 @@ def _build() -> Any:
 
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
 _step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
-_band_jit = _feedforward_jit = None
+_band_jit = _feedforward_jit = _patch_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -419,9 +424,13 @@ def _servo_torque(sf, set_point, phi, phi_dot):
     return limit if limit < torque else torque
 
 
-def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out):
-    """MuJoCoPlant.sense: mj_step1, the readout into ``out`` and the divergence checks; a status."""
+def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches):
+    """MuJoCoPlant.sense: the friction patches (``patches``: ``FrictionPatches.tables`` and the
+    geom_xpos, geom_friction views; no geoms: none), mj_step1, the readout into ``out`` and the
+    divergence checks; a status."""
     a, dd, base = ints[0], ints[1], ints[5]
+    if patches[0].shape[0]:
+        _patch_jit(patches[0], patches[1], patches[2], patches[3], patches[4], patches[5], patches[6])
     before = clock[0]
     _step1(m, d)
     if clock[0] < before:
@@ -444,7 +453,7 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out):
 
 def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si, steer, maps, powers, shaper, qpos,
             qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, tyres, drive, rmap,
-            i, limited):
+            patches, i, limited):
     """Physics steps from step ``i`` to the next control instant; (status, step reached, sensed).
 
     At the next control instant it also senses the state there (``MuJoCoPlant.sense``: mj_step1,
@@ -461,7 +470,8 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     ``tyres``: the arguments of ``wmrsim.tyres.tyre_step`` but the step, then sensordata (for
     ``tyre_loads`` after each step); no rows: MuJoCo's friction. ``drive``: per input (stall torque,
     1 / no-load speed, Coulomb friction, eps^2) of ``wmrsim.actuators`` (0: none), ``rmap``: each input's
-    transmission rate as weights on the map dofs (the friction feed-forward's target rate).
+    transmission rate as weights on the map dofs (the friction feed-forward's target rate);
+    ``patches``: the friction patches (:func:`_sense`).
     """
     every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
     dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
@@ -475,7 +485,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     for j in range(every):
         # ---- MuJoCoPlant.sense (the first step's state is the one observe() sensed into ``out``)
         if j > 0:
-            status = _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out)
+            status = _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches)
             if status != OK:
                 return status, i, -1
         px, py, theta, v, omega, lateral = out[0], out[1], out[2], out[3], out[4], out[5]
@@ -606,7 +616,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             _tyre_loads_jit(tyres[0], tyres[1], tyres[8])
         i += 1
         t = i * dt
-    return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out)
+    return OK, i, _sense_jit(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches)
 
 
 def _record(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
@@ -705,6 +715,12 @@ class Kernel:
             for k, w in weights:
                 self.rmap[a, k] = w
         self.out = np.zeros(8)
+        patches = sim.friction  # the friction patches' tables, or none (the same types either way)
+        tables = patches.tables if patches is not None else (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2)),
+                                                             np.zeros((0, 2)), np.zeros(0))
+        self.patches = (np.ascontiguousarray(tables[0], dtype=np.int64), *(np.ascontiguousarray(t, dtype=float)
+                                                                          for t in tables[1:]),
+                        data.geom_xpos, model.geom_friction)
         self.shaper = np.zeros(7)
         traj = loop._trajectory
         self.names = ("t", "x", "y", "theta", "v", "omega", "lateral_velocity", "v_cmd", "omega_cmd")  # the kernel's rows
@@ -719,16 +735,17 @@ class Kernel:
                           self.rcount, self.contacts, self.sf, self.sp, self.si, self.steer, self.maps, self.powers,
                           self.shaper, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
                           self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
-                          traj.joint_rates, traj.qpos, self.tyres, self.drive, self.rmap)
+                          traj.joint_rates, traj.qpos, self.tyres, self.drive, self.rmap, self.patches)
         _ready(self.period, (*self.arguments, 0, False))
-        _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock, self.out))
+        _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock, self.out,
+                             self.patches))
 
     def sense(self) -> str | None:
         """``MuJoCoPlant.sense`` compiled: step1, the plant's x, y, theta, v, omega, lateral; the divergence reason or None."""
         status, self.sensed = self.sensed, -1
         if status < 0:  # not sensed by the last period (at the first control instant); else apply() read ``out``
             status = self._sense(self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock,
-                                 self.out)
+                                 self.out, self.patches)
             sim = self.sim
             sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = self.out[:6].tolist()
         return None if status == OK else self.reason(status, None)

@@ -102,15 +102,30 @@ class FrictionPatches:
 
     def update_from(self, data: mujoco.MjData | None) -> None:
         """Set each wheel's sliding friction for where it stands in ``data`` (None: the base value)."""
-        friction = self.base.copy()
-        if data is not None and len(self.mu):
-            xy = data.geom_xpos[self.geoms, :2]
-            inside = np.all(np.abs(xy[:, None, :] - self.centers[None]) <= self.halves[None], axis=2)
-            for k, row in enumerate(inside):
-                hits = np.flatnonzero(row)
-                if len(hits):
-                    friction[k] = self.mu[hits[-1]]  # the last patch listed wins where they overlap
-        self.model.geom_friction[self.geoms, 0] = friction
+        if data is None or not len(self.mu):
+            self.model.geom_friction[self.geoms, 0] = self.base
+            return
+        patch_friction(self.geoms, self.base, self.centers, self.halves, self.mu, data.geom_xpos,
+                       self.model.geom_friction)
+
+    @property
+    def tables(self) -> tuple[np.ndarray, ...]:
+        """:func:`patch_friction`'s tables: tyre geoms, their base friction, patch centres, half sizes, friction."""
+        return self.geoms, self.base, self.centers, self.halves, self.mu
+
+
+def patch_friction(geoms, base, centers, halves, mu, geom_xpos, geom_friction) -> None:
+    """Each tyre geom's sliding friction (``geom_friction[g, 0]``) from the patch its centre stands in
+    (``geom_xpos``; the last patch listed wins where they overlap), else its ``base`` value. Plain loops:
+    the Python path calls it as it is, the compiled kernel (``wmrsim.compiled``) compiles it."""
+    for k in range(geoms.shape[0]):
+        g = geoms[k]
+        x, y = geom_xpos[g, 0], geom_xpos[g, 1]
+        friction = base[k]
+        for p in range(mu.shape[0]):
+            if abs(x - centers[p, 0]) <= halves[p, 0] and abs(y - centers[p, 1]) <= halves[p, 1]:
+                friction = mu[p]
+        geom_friction[g, 0] = friction
 
 
 class Pushes:
