@@ -88,3 +88,29 @@ def test_the_run_table_calls_each_real_shot_what_it_did_and_prints_the_rate_apar
     assert caption.splitlines() == ["shot wide-angle: GOAL",
                                     "scenario: reachable_save_rate = 0.8333 (5 of 6 cases), bound >= 0.8: PASS"]
     assert case_caption(run.scenario, run.result["cases"][5], index=5) == "shot hard-left: GOAL (unreachable)"
+
+
+def test_the_kinematic_twin_faces_the_shot_of_the_mujoco_run():
+    """The twin of a shot (score_case) replays the MuJoCo run's ball (Task.replay): it steps no ball of
+    its own (the lean pose-only twin), and its controller sees the ball where the run's keeper saw it,
+    at every control instant."""
+    from wmrsim.runner import ClosedLoop
+    from wmrsim.scenario import Plant
+
+    scenario = wmrsim.load_scenario("goalkeeper_shots", overrides=["duration=2.0"])
+    loop = ClosedLoop(scenario, scenario.starts[3], case=3)
+    traj, _ = loop.run()
+    twin = ClosedLoop(scenario, scenario.starts[3], case=3, plant=Plant.kinematic, pose_only=True, replay=traj)
+    assert twin._twin and not len(twin.sim.world_v)  # no ball physics in the twin
+    seen = []
+    while not twin.done:
+        obs = twin.observe()
+        seen.append((obs.t, twin.task.ball_position_at(obs.t)))
+        twin.apply(twin.controller.command(obs, obs.t))
+    every = scenario.steps_per_control
+    for k, (t, ball) in enumerate(seen):
+        row = k * every
+        assert t == pytest.approx(row * scenario.timestep)
+        np.testing.assert_array_equal(ball, [traj.extra["ball_x"][row], traj.extra["ball_y"][row]])
+    # the ball moved: the twin did not see a ball at rest
+    assert np.hypot(*(seen[-1][1] - seen[0][1])) > 1.0

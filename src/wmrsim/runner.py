@@ -155,14 +155,16 @@ def make_task(scenario: Scenario, case: int = 0) -> Task:
 
 def simulate(
     scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0, pose_only: bool = False,
-    compiled: mujoco.MjModel | None = None,
+    compiled: mujoco.MjModel | None = None, replay: Trajectory | None = None,
 ) -> tuple[Trajectory, Diverged | None]:
     """Run one case (``start``, and the task's case ``case``); returns its trajectory and the divergence.
 
     ``pose_only`` (kinematic plant only): record the pose, not the joints (the kinematic twin).
     ``compiled``: the case's world compiled before (copied; see :func:`wmrsim.world.build_world`).
+    ``replay``: the MuJoCo run this is the twin of (``Task.replay``: its ball, replayed).
     """
-    return ClosedLoop(scenario, start, plant=plant, case=case, pose_only=pose_only, compiled=compiled).run()
+    return ClosedLoop(scenario, start, plant=plant, case=case, pose_only=pose_only, compiled=compiled,
+                      replay=replay).run()
 
 
 class ClosedLoop:
@@ -183,14 +185,17 @@ class ClosedLoop:
 
     ``inner`` replaces the scenario's inner loop on the MuJoCo plant (an environment's
     :class:`wmrsim.dynamics.held.HeldInputs`, whose inputs it sets itself); None: the scenario's.
+    ``replay``: the finished MuJoCo run this loop is the kinematic twin of (``Task.replay``).
     """
 
     def __init__(self, scenario: Scenario, start: Pose, *, plant: Plant | None = None, case: int = 0,
                  inner: InnerLoop | None = None, pose_only: bool = False,
-                 compiled: mujoco.MjModel | None = None) -> None:
+                 compiled: mujoco.MjModel | None = None, replay: Trajectory | None = None) -> None:
         plant = plant or scenario.plant
         self.scenario, self.start, self.plant, self.case = scenario, start, plant, case
         self.task = task = make_task(scenario, case)
+        if replay is not None:  # the kinematic twin of the MuJoCo run ``replay``
+            task.replay(replay)
         self.robot = robot = ROBOTS.get(scenario.robot)()
         decorate = task.decorate
         if scenario.surface.patches:
@@ -503,7 +508,8 @@ def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Dive
     twin_time = 0.0
     if scenario.plant is Plant.mujoco:
         twin_began = time.perf_counter()
-        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case, pose_only=True, compiled=compiled)
+        twin, _ = simulate(scenario, start, plant=Plant.kinematic, case=case, pose_only=True, compiled=compiled,
+                           replay=traj)
         traj.kinematic = np.column_stack([twin.x, twin.y])
         twin_time = time.perf_counter() - twin_began
     steps = len(traj) - 1 if diverged is None else diverged.steps

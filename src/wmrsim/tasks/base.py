@@ -110,6 +110,11 @@ class Task(ABC):
         """Task columns to add to a finished trajectory (e.g. the ball's path from ``traj.qpos``)."""
         return {}
 
+    def replay(self, traj: Any) -> None:
+        """For the kinematic twin of the MuJoCo run ``traj`` (finished, with its extra columns): a task
+        with free bodies (a ball) may show the twin's controller those bodies as they moved in that
+        run, so that they need no physics of their own (``free_bodies`` then empty). Nothing here."""
+
     @property
     def goal(self) -> Pose | None:
         """The goal pose, for tasks that have one."""

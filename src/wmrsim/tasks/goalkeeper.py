@@ -122,8 +122,12 @@ class GoalkeeperTask(Task):
     def ball_position(self) -> np.ndarray | None:
         return None
 
+    def ball_position_at(self, t: float) -> np.ndarray | None:
+        """The ball's centre (x, y) [m] the camera sees at time t [s]: the world's now."""
+        return self.ball_position()
+
     def observe(self, t: float, pose: Pose) -> dict[str, Any]:
-        reading = reading_from_poses(pose, self.frame.center, self.ball_position(), self.params.arc_radius)
+        reading = reading_from_poses(pose, self.frame.center, self.ball_position_at(t), self.params.arc_radius)
         noise = self.params.noise
         if noise.range_std or noise.bearing_std or noise.ball_dropout:
             rng = self._rng
@@ -305,6 +309,22 @@ class GoalkeeperShotsTask(GoalkeeperTask):
 
     def ball_position(self) -> np.ndarray | None:
         return self._ball_view.position[:2] if self._ball_view is not None else None
+
+    def replay(self, traj: Any) -> None:
+        """The kinematic twin faces the shot as it went in the MuJoCo run ``traj``: the ball's recorded
+        path (``ball_x``, ``ball_y``), seen at each control instant where that run's keeper saw it, rather
+        than a ball of its own bouncing off the twin. The twin then asks what the kinematic keeper does
+        in the very same situation, and steps no physics (docs/performance.md, "The kinematic twin")."""
+        self._replayed = (np.asarray(traj.extra["ball_x"]), np.asarray(traj.extra["ball_y"]), float(traj.dt))
+        self.free_bodies = ()
+
+    def ball_position_at(self, t: float) -> np.ndarray | None:
+        replayed = getattr(self, "_replayed", None)
+        if replayed is None:
+            return self.ball_position()
+        x, y, dt = replayed
+        k = min(int(round(t / dt)), len(x) - 1)  # the row recorded at t (the last one past a divergence)
+        return np.array([x[k], y[k]])
 
     def extra_columns(self, traj: Any) -> dict[str, np.ndarray]:
         """``ball_x``, ``ball_y``, ``ball_z`` [m]: the ball's centre from the recorded qpos."""
