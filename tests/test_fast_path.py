@@ -74,15 +74,31 @@ def test_scalar_readouts_match_the_array_methods(robot_world) -> None:
         assert robot.angle_target(data, data.qpos.tolist()) == Robot.angle_target(robot, data, data.qpos.tolist())
 
 
-@pytest.mark.parametrize("inner", ["computed_torque", "computed_torque_friction"])
-def test_scalar_computed_torque_equals_the_array_law(robot_world, inner: str) -> None:
-    """step_inputs (one mj_mulM on the sparse S) gives the inputs of inputs() (dense S^T M S) to rounding."""
+#: a model error of every kind the robots take (no wheelbase: the differential drive and the skid-steer have none)
+MODEL_ERROR = {"mass": 1.2, "yaw_inertia": 0.8, "com_offset": {"value": 0.01}, "wheel_radius": 1.05, "friction": 1.5}
+
+
+@pytest.mark.parametrize("inner, params", [
+    ("computed_torque", {}), ("computed_torque_friction", {}), ("robust_computed_torque", {}),
+    ("robust_computed_torque", {"switching": "sign"}),
+    # the friction feed-forward off: with it the sparse path maps nu_c to rates with the model's S, the
+    # array law with the plant's
+    ("computed_torque", {"model_error": MODEL_ERROR, "friction_compensation": False}),
+    ("robust_computed_torque", {"model_error": MODEL_ERROR, "friction_compensation": False}),
+])
+def test_scalar_computed_torque_equals_the_array_law(robot_world, inner: str, params: dict) -> None:
+    """step_inputs (one mj_mulM on the sparse S; two for the robust term; a model error's perturbed
+    model at the plant's state) gives the inputs of inputs() (dense S^T M S) to rounding."""
     world, rng = robot_world, np.random.default_rng(11)
     robot = world.robot
     if inner == "computed_torque_friction" and robot.contact_slip_map() is None:
         pytest.skip("the friction loop needs a robot that slides")
-    loop = INNER_LOOPS.get(inner)(None)
-    loop.reset(world.model, world.data, robot)
+    cls = INNER_LOOPS.get(inner)
+    loop = cls(cls.Params(**params))
+    try:
+        loop.reset(world.model, world.data, robot)
+    except NotImplementedError:
+        pytest.skip(f"robot {robot.name!r} takes no model error")
     assert loop._sparse is not None  # the fast path applies to every bundled robot
 
     class State:  # what MuJoCoPlant holds after sense()

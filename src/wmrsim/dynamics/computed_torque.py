@@ -151,6 +151,22 @@ def _input_gains(B: list[list[tuple[int, float]]], col0: list[float], col1: list
     return b00, b01, b10, b11
 
 
+def robust_force(robust: tuple[float, float, float, float, float, bool], i0: float, i1: float, h0: float,
+                 h1: float, e0: float, e1: float) -> tuple[float, float]:
+    """Mbar u + Vbar nu + Fbar + rho sat(e / phi) (or rho sgn(e)), rho = delta (|Mbar u| + |Vbar nu + Fbar|)
+    + eta, per pseudo-velocity, in floats: ``RobustComputedTorque._force`` (Slotine & Li 1991, ch. 7) for
+    Mbar u = (i0, i1), Vbar nu + Fbar = (h0, h1) and the velocity error (e0, e1)."""
+    delta, eta0, eta1, phi0, phi1, sign = robust
+    rho0 = delta * (abs(i0) + abs(h0)) + eta0
+    rho1 = delta * (abs(i1) + abs(h1)) + eta1
+    if sign:
+        s0 = 1.0 if e0 > 0.0 else (-1.0 if e0 < 0.0 else 0.0)
+        s1 = 1.0 if e1 > 0.0 else (-1.0 if e1 < 0.0 else 0.0)
+    else:
+        s0, s1 = min(max(e0 / phi0, -1.0), 1.0), min(max(e1 / phi1, -1.0), 1.0)
+    return (i0 + h0) + rho0 * s0, (i1 + h1) + rho1 * s1
+
+
 @dataclass
 class _SparseModel:
     """What :meth:`ComputedTorque.step_inputs` resolves once per case: the dofs S touches, buffers
@@ -175,6 +191,14 @@ class _SparseModel:
     #: per input: (Coulomb friction [N m], its transmission rate as (map-dof index, weight) pairs)
     feedforward: list[tuple[float, list[tuple[int, float]]]]
     eps2: float
+    #: the loop's own model: the plant's MjModel, MjData and adapter, or a model error's perturbed copies
+    #: (``perturbed``: the plant's state is copied into them and their forward dynamics run each update)
+    model: mujoco.MjModel = None
+    data: mujoco.MjData = None
+    robot: Robot = None
+    perturbed: bool = False
+    #: the robust term's constants (delta, eta_0, eta_1, phi_0, phi_1, sign), or None (``_robust``)
+    robust: tuple[float, float, float, float, float, bool] | None = None
 
 
 @INNER_LOOPS.register("computed_torque")
@@ -236,24 +260,34 @@ class ComputedTorque(InnerLoop):
         return np.array([coulomb_feedforward(float(f), float(r), eps2) if f > 0.0 else 0.0
                          for f, r in zip(self._coulomb, rates)])
 
+    def _robust(self) -> tuple[float, float, float, float, float, bool] | None:
+        """The robust term's constants for the sparse path (``RobustComputedTorque``); None: no robust term."""
+        return None
+
     def _reset_sparse(self, model: mujoco.MjModel, data: mujoco.MjData, robot: Robot) -> None:
-        """Set up :meth:`step_inputs`: the exact MJCF model in plain floats, or None (the array path)."""
+        """Set up :meth:`step_inputs`: the MJCF model (the plant's, or a model error's perturbed copy)
+        in plain floats, or None (the array path: analytic and identified models, plugin forces)."""
         self._sparse = None
-        if (self.params.model is not ModelSource.mjcf or self._perturbed or model.nu != 2
-                or type(self)._force is not ComputedTorque._force):
+        plain_force = type(self)._force is ComputedTorque._force
+        if self.params.model is not ModelSource.mjcf or model.nu != 2 or (
+                not plain_force and type(self)._robust is ComputedTorque._robust):
             return
+        own_model, own_data, own_robot = self._model_model, self._model_data, self._model_robot
         dofs = robot.map_dofs
-        B = robot.input_map()
+        if own_robot.map_dofs != dofs:
+            return
+        B = own_robot.input_map()
         servo, _ = robot.servo_inputs()
         self._sparse = _SparseModel(
             dofs=dofs, dof_index=np.array(dofs, dtype=int), acc=np.zeros(model.nv), Ma=np.zeros(model.nv),
-            bias=data.qfrc_bias, passive=data.qfrc_passive,
+            bias=own_data.qfrc_bias, passive=own_data.qfrc_passive,
             B=[[(k, float(B[dof, a])) for k, dof in enumerate(dofs) if B[dof, a] != 0.0] for a in range(model.nu)],
             servo=int(servo[0]) if len(servo) else -1, k_v=self.params.k_v, k_omega=self.params.k_omega,
             k_position=self.params.k_position, twist=robot.nu_is_twist, Bbar=None,
-            feedforward=self._rate_weights(robot, dofs), eps2=self.params.friction_smoothing ** 2)
-        if robot.constant_input_gains:
-            col0, col1, _ = robot.sparse_maps(data, data.qpos.tolist(), 0.0, (0.0, 0.0))
+            feedforward=self._rate_weights(own_robot, dofs), eps2=self.params.friction_smoothing ** 2,
+            model=own_model, data=own_data, robot=own_robot, perturbed=self._perturbed, robust=self._robust())
+        if own_robot.constant_input_gains:
+            col0, col1, _ = own_robot.sparse_maps(own_data, data.qpos.tolist(), 0.0, (0.0, 0.0))
             self._sparse.Bbar = _input_gains(self._sparse.B, col0, col1)
 
     def _rate_weights(self, robot: Robot, dofs: tuple[int, ...]) -> list[tuple[float, list[tuple[int, float]]]]:
@@ -324,7 +358,10 @@ class ComputedTorque(InnerLoop):
 
     def _sparse_terms(self, v_c: float, omega_c: float, dv_c: float, domega_c: float, plant: "MuJoCoPlant"
                       ) -> tuple[tuple[float, float], tuple[float, float, float, float], tuple[float, float]]:
-        """(Mbar u + Vbar nu + Fbar, Bbar as (b00, b01, b10, b11), nu_c) at the current state, in floats."""
+        """(Mbar u + Vbar nu + Fbar [+ the robust term], Bbar as (b00, b01, b10, b11), nu_c) at the current
+        state, in floats. The targets and the measured nu are the plant's (its adapter's); M, the bias, S,
+        S_dot nu and B are the loop's own model's (a model error's perturbed copy at the plant's state),
+        and so is the S that maps nu_c to the friction feed-forward's rates (:meth:`_add_feedforward`)."""
         sparse, robot, data, q = self._sparse, self.robot, self.data, plant.q
         if sparse.twist:  # nu = (v, omega): the command is the target, no angle target
             t0, t1, r0, r1, n0, n1 = v_c, omega_c, dv_c, domega_c, plant.v, plant.omega
@@ -340,17 +377,39 @@ class ComputedTorque(InnerLoop):
                     t0 += sparse.k_position * (target - measured)
         u0 = r0 + sparse.k_v * (t0 - n0)
         u1 = r1 + sparse.k_omega * (t1 - n1)
-        col0, col1, rate = robot.sparse_maps(data, q, plant.theta, (n0, n1))
+        own = sparse.data
+        if sparse.perturbed:  # the model's M and bias at the plant's state
+            own.qpos[:], own.qvel[:] = data.qpos, data.qvel
+            mujoco.mj_fwdPosition(sparse.model, own)
+            mujoco.mj_fwdVelocity(sparse.model, own)
+        col0, col1, rate = sparse.robot.sparse_maps(own, q, plant.theta, (n0, n1))
         self._last_cols = (col0, col1)
-        acc, Ma = sparse.acc, sparse.Ma
-        acc.put(sparse.dof_index, [a * u0 + b * u1 + c for a, b, c in zip(col0, col1, rate)])
-        mujoco.mj_mulM(self.model, data, Ma, acc)
-        Ma, bias, passive = Ma.tolist(), sparse.bias.tolist(), sparse.passive.tolist()
-        f0 = f1 = 0.0
-        for a, b, dof in zip(col0, col1, sparse.dofs):
-            g = Ma[dof] + bias[dof] - passive[dof]
-            f0 += a * g
-            f1 += b * g
+        acc, Ma, index = sparse.acc, sparse.Ma, sparse.dof_index
+        bias, passive = sparse.bias.tolist(), sparse.passive.tolist()
+        if sparse.robust is None:
+            acc.put(index, [a * u0 + b * u1 + c for a, b, c in zip(col0, col1, rate)])
+            mujoco.mj_mulM(sparse.model, own, Ma, acc)
+            Ma = Ma.tolist()
+            f0 = f1 = 0.0
+            for a, b, dof in zip(col0, col1, sparse.dofs):
+                g = Ma[dof] + bias[dof] - passive[dof]
+                f0 += a * g
+                f1 += b * g
+        else:  # RobustComputedTorque._force: Mbar u and Vbar nu + Fbar apart, then the robust term
+            acc.put(index, [a * u0 + b * u1 for a, b in zip(col0, col1)])
+            mujoco.mj_mulM(sparse.model, own, Ma, acc)
+            Mu = Ma.tolist()
+            acc.put(index, rate)
+            mujoco.mj_mulM(sparse.model, own, Ma, acc)
+            Mr = Ma.tolist()
+            i0 = i1 = h0 = h1 = 0.0
+            for a, b, dof in zip(col0, col1, sparse.dofs):
+                g = Mr[dof] + bias[dof] - passive[dof]
+                i0 += a * Mu[dof]
+                i1 += b * Mu[dof]
+                h0 += a * g
+                h1 += b * g
+            f0, f1 = robust_force(sparse.robust, i0, i1, h0, h1, t0 - n0, t1 - n1)
         return (f0, f1), sparse.Bbar or _input_gains(sparse.B, col0, col1), (t0, t1)
 
     def _solve(self, force: tuple[float, float], Bbar: tuple[float, float, float, float]) -> list[float]:

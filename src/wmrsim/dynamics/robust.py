@@ -56,6 +56,12 @@ class RobustComputedTorque(ComputedTorque):
     description = ("robust computed torque: tau = Bbar^-1 (Mbar u + Vbar v + Fbar - gamma), gamma = -rho sat(e/phi) "
                    "(Slotine & Li 1991)")
 
+    def _robust(self) -> tuple[float, float, float, float, float, bool]:
+        """(delta, eta, phi, sign) for the sparse path and the compiled kernel (``robust_force``)."""
+        p = self.params
+        return (float(p.uncertainty), float(p.margin[0]), float(p.margin[1]), float(p.boundary_layer[0]),
+                float(p.boundary_layer[1]), p.switching is Switching.sign)
+
     def _force(self, inertial: np.ndarray, bias: np.ndarray, error: np.ndarray) -> np.ndarray:
         p = self.params
         rho = p.uncertainty * (np.abs(inertial) + np.abs(bias)) + np.asarray(p.margin)
