@@ -116,6 +116,8 @@ def _why_not(loop: "ClosedLoop") -> str | None:
         return f"inner loop {type(inner).__name__}"
     if inner._sparse is None or inner._theta is not None or loop.model.nu != 2:
         return "not the exact MJCF model with two inputs"
+    if inner._sparse.perturbed or inner._sparse.robust is not None:
+        return "a model error or the robust term"
     servo = steering is not None and int(steering[2][_SERVO]) == 1
     if inner._sparse.servo != (1 if servo else -1):
         return "a position-servo input the kernel does not know"
