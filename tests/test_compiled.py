@@ -97,6 +97,27 @@ def test_kernel_records_the_python_trajectory_of_the_car(monkeypatch, name, robo
         assert 1e-3 < np.abs(fast.inputs[:, 1]).max() <= loop.robot.servo_torque
 
 
+@pytest.mark.parametrize("name, overrides", [
+    ("parking_model_error", []),
+    ("parking_model_error", ["inner_loop.switching=sign"]),  # the ideal sliding mode: it chatters
+    ("parking_model_error", ["inner_loop={type: computed_torque, model_error: {mass: 1.3, wheel_radius: 0.95}}"]),
+    ("car_model_error", []),
+    ("car_model_error", ["robot=carlike_servo", "inner_loop.model_error={wheelbase: 1.1, mass: 0.8}"]),
+    ("parking", ["inner_loop={type: robust_computed_torque}"]),  # the robust term on the true model
+])
+def test_kernel_records_the_python_trajectory_of_a_model_error(monkeypatch, name, overrides):
+    """A model error (its perturbed MjModel stepped forward at the plant's state each update) and the
+    robust term, on the kernel: bit for bit the Python path's."""
+    scenario = dataclasses.replace(wmrsim.load_scenario(name, overrides=overrides), duration=1.5)
+    loop, fast, diverged, _ = _run(monkeypatch, scenario, True)
+    assert loop._kernel is not None, compiled._why_not(loop)
+    slow_loop, slow, reference, _ = _run(monkeypatch, scenario, False)
+    assert slow_loop._kernel is None and diverged is None and reference is None
+    _assert_identical(slow, fast)
+    assert loop.inner._sparse.perturbed == (name != "parking")
+    assert np.abs(fast.inputs[:, 0]).max() > 0.05  # it drove [N m]
+
+
 def test_a_wrong_steering_table_is_refused(monkeypatch):
     monkeypatch.setenv(compiled.JIT_ENV, "1")
     scenario = _scenario("car_line_tracking", duration=0.2)
@@ -147,8 +168,7 @@ def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
 
 
 #: the bundled scenarios the kernel does not cover (their loops run on the Python path)
-PYTHON_PATH = {"car_model_error", "car_model_error_delay", "parking_model_error",
-               "skid_turn_in_place", "skid_turn_in_place_slippery"}
+PYTHON_PATH = {"skid_turn_in_place", "skid_turn_in_place_slippery"}
 
 
 @pytest.mark.parametrize("name", sorted(PYTHON_PATH))

@@ -99,8 +99,10 @@ def _why_not(loop: "ClosedLoop") -> str | None:
     from wmrsim.dynamics.computed_torque import ComputedTorque
     from wmrsim.robots.base import Robot
 
-    friction = sys.modules.get("wmrsim.dynamics.friction_torque")  # loaded when a scenario names it
-    kernel_loops = (ComputedTorque, *([friction.FrictionComputedTorque] if friction else []))
+    # loaded when a scenario names them
+    friction, robust = sys.modules.get("wmrsim.dynamics.friction_torque"), sys.modules.get("wmrsim.dynamics.robust")
+    kernel_loops = (ComputedTorque, *([friction.FrictionComputedTorque] if friction else []),
+                    *([robust.RobustComputedTorque] if robust else []))
 
     sim, inner, robot = loop.sim, loop.inner, loop.robot
     if type(sim) is not MuJoCoPlant:
@@ -116,16 +118,17 @@ def _why_not(loop: "ClosedLoop") -> str | None:
         return f"inner loop {type(inner).__name__}"
     if inner._sparse is None or inner._theta is not None or loop.model.nu != 2:
         return "not the exact MJCF model with two inputs"
-    if inner._sparse.perturbed or inner._sparse.robust is not None:
-        return "a model error or the robust term"
     servo = steering is not None and int(steering[2][_SERVO]) == 1
     if inner._sparse.servo != (1 if servo else -1):
         return "a position-servo input the kernel does not know"
     if (sim._mapped_torques or type(robot).input_torques is not Robot.input_torques) and not servo:
         return "robot maps its recorded torques"
+    own = inner._sparse.robot  # the loop's own model's adapter (a model error's perturbed one)
     if steering is not None:
-        return None if _steering_matches(loop, steering) else "the steering tables disagree with the robot's methods"
-    if robot.sparse_coefficients() is None:
+        if (own.steering_coefficients() is None) or not _steering_matches(loop, steering):
+            return "the steering tables disagree with the robot's methods"
+        return None
+    if robot.sparse_coefficients() is None or own.sparse_coefficients() is None:
         return f"robot {robot.name!r} has no coefficient table"
     if not _table_matches(loop):
         return "the coefficient table disagrees with sparse_maps"
@@ -133,9 +136,12 @@ def _why_not(loop: "ClosedLoop") -> str | None:
 
 
 def _table_matches(loop: "ClosedLoop") -> bool:
-    """Check the robot's table against its Python maps (``sparse_maps``, ``rates``, identity nu) at a few states."""
+    """Check the loop's own model's table against its Python maps (``sparse_maps``) and the robot's
+    ``rates`` and identity nu at a few states."""
     robot, data = loop.robot, loop.data
-    K, rate_dofs = robot.sparse_coefficients()
+    own, own_data = loop.inner._sparse.robot, loop.inner._sparse.data
+    K, _ = own.sparse_coefficients()
+    _, rate_dofs = robot.sparse_coefficients()
     if K.shape != (len(robot.map_dofs), 10) or len(rate_dofs) != 2:
         return False
     rng = np.random.default_rng(0)
@@ -143,7 +149,7 @@ def _table_matches(loop: "ClosedLoop") -> bool:
     q = data.qpos.tolist()
     for theta, n0, n1 in ((0.3, 0.7, -1.3), (-2.9, -0.2, 2.1), (1.7, 1.1, 0.4)):
         c, s = math.cos(theta), math.sin(theta)
-        col0, col1, rate = robot.sparse_maps(data, q, theta, (n0, n1))
+        col0, col1, rate = own.sparse_maps(own_data, q, theta, (n0, n1))
         vw, w2 = n0 * n1, n1 * n1
         for k, row in enumerate(K.tolist()):
             if ((row[0] + row[1] * c) + row[2] * s != col0[k] or (row[3] + row[4] * c) + row[5] * s != col1[k]
@@ -187,18 +193,21 @@ def _steering_matches(loop: "ClosedLoop", steering: tuple) -> bool:
     return [_mean(qd, dofs) for dofs in rate_dofs] == robot.rates(qd)
 
 
-def _steering_mismatch(loop: "ClosedLoop", sf: np.ndarray, sp: np.ndarray, si: np.ndarray) -> str | None:
+def _steering_mismatch(loop: "ClosedLoop", sf: np.ndarray, sp: np.ndarray, si: np.ndarray, msf: np.ndarray,
+                       msp: np.ndarray, msi: np.ndarray) -> str | None:
     """The first of the compiled command map, maps and servo torque that differs from the robot's
-    own (``update_command``, ``sparse_maps``, ``input_torques``) at a few states, bit for bit; None."""
+    own (``update_command``, ``input_torques``; ``sparse_maps`` of the loop's own model, whose tables
+    are ``msf``, ``msp``, ``msi``) at a few states, bit for bit; None."""
     robot, data, dt = loop.robot, loop.data, loop.inner_dt
+    own, own_data = loop.inner._sparse.robot, loop.inner._sparse.data
     steer_qpos, steer_dof = int(si[_STEER_QPOS]), int(si[_STEER_DOF])
-    maps, powers = np.zeros((3, len(robot.map_dofs))), np.zeros(sp.shape[1])
+    maps, powers = np.zeros((3, len(robot.map_dofs))), np.zeros(msp.shape[1])
     q = data.qpos.tolist()
     for phi, theta, n0, n1 in ((0.0, 0.3, 0.7, 0.0), (0.31, -2.9, -1.2, 2.3), (-0.419, 1.7, 2.0, -3.1),
                                (0.05, 3.0, -0.01, 0.4)):
         q[steer_qpos] = phi
-        expected = [list(column) for column in robot.sparse_maps(data, q, theta, (n0, n1))]
-        _steer_maps_jit(sf, sp, si, phi, math.cos(theta), math.sin(theta), n0, n1, powers, maps)
+        expected = [list(column) for column in own.sparse_maps(own_data, q, theta, (n0, n1))]
+        _steer_maps_jit(msf, msp, msi, phi, math.cos(theta), math.sin(theta), n0, n1, powers, maps)
         if maps.tolist() != expected:
             return "sparse_maps"
     from wmrsim.kinematics import Twist
@@ -278,6 +287,9 @@ def _build() -> Any:
     _step2 = types.ExternalFunction("mj_step2", types.void(types.uintp, types.uintp))
     _step = types.ExternalFunction("mj_step", types.void(types.uintp, types.uintp))
     _mul_m = types.ExternalFunction("mj_mulM", types.void(types.uintp, types.uintp, types.uintp, types.uintp))
+    global _fwd_position, _fwd_velocity, _robust_jit
+    _fwd_position = types.ExternalFunction("mj_fwdPosition", types.void(types.uintp, types.uintp))
+    _fwd_velocity = types.ExternalFunction("mj_fwdVelocity", types.void(types.uintp, types.uintp))
     # libm's pow under its _Float64 name (the same function in glibc), which LLVM does not rewrite:
     # pow(x, 2.0) becomes x * x when called as "pow", and CPython's float ** int calls pow itself
     # (glibc >= 2.27; elsewhere the steering branch is off, the affine one still runs)
@@ -305,6 +317,9 @@ def _build() -> Any:
     from wmrsim.disturbances import patch_friction
 
     _patch_jit = jit(patch_friction)
+    from wmrsim.dynamics.computed_torque import robust_force
+
+    _robust_jit = jit(robust_force)
 
     _tyre_jit, _tyre_loads_jit = compiled_step(), compiled_loads()
     return _sense_jit, jit(_period)
@@ -312,7 +327,7 @@ def _build() -> Any:
 
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
 _step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
-_band_jit = _feedforward_jit = _patch_jit = None
+_band_jit = _feedforward_jit = _patch_jit = _fwd_position = _fwd_velocity = _robust_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -455,7 +470,7 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches):
 
 def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si, steer, maps, powers, shaper, qpos,
             qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, tyres, drive, rmap,
-            patches, i, limited):
+            patches, own, i, limited):
     """Physics steps from step ``i`` to the next control instant; (status, step reached, sensed).
 
     At the next control instant it also senses the state there (``MuJoCoPlant.sense``: mj_step1,
@@ -473,13 +488,20 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     ``tyre_loads`` after each step); no rows: MuJoCo's friction. ``drive``: per input (stall torque,
     1 / no-load speed, Coulomb friction, eps^2) of ``wmrsim.actuators`` (0: none), ``rmap``: each input's
     transmission rate as weights on the map dofs (the friction feed-forward's target rate);
-    ``patches``: the friction patches (:func:`_sense`).
+    ``patches``: the friction patches (:func:`_sense`); ``own``: the loop's own model (m, d addresses,
+    its qpos and qvel views, its steering tables msf, msp, msi, a scratch row): the plant's, or a model
+    error's perturbed copy (``ints[9]``: the plant's state copied in and its forward dynamics run at each
+    update), whose M, bias (``bias``, ``passive``) and maps (K, ``bgain``, msf...) the inner loop uses;
+    ``ints[10]``: the robust term (0 none, 1 saturated, 2 sign) with delta, eta, phi in ``fl[17:22]``.
     """
     every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
     dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
     mu, eps2, k_f, at_command, dv_max, dw_max = fl[5], fl[6], fl[7], fl[8], fl[9], fl[10]
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
     steer_qpos, steer_dof, servo = si[_STEER_QPOS], si[_STEER_DOF], si[_SERVO] == 1
+    perturbed, robust = ints[9] == 1, ints[10]
+    m2, d2, qpos2, qvel2, msf, msp, msi, mu_row = own
+    rob = (fl[17], fl[18], fl[19], fl[20], fl[21], robust == 2)
     nmap = dofs.shape[0]
     t = i * dt
     # the last inner-loop update's command, inputs and saturation (every period starts with an update)
@@ -506,6 +528,13 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             shaper[0], shaper[1] = v_c, omega_c
             dv_c, domega_c = (v_c - pv) / inner_dt, (omega_c - pw) / inner_dt
             # ---- ComputedTorque._sparse_terms: u = dnu_c/dt + K (nu_c - nu), S and S_dot nu on the map dofs
+            if perturbed:  # the model's M and bias at the plant's state
+                for k in range(qpos.shape[0]):
+                    qpos2[k] = qpos[k]
+                for k in range(qvel.shape[0]):
+                    qvel2[k] = qvel[k]
+                _fwd_position(m2, d2)
+                _fwd_velocity(m2, d2)
             command_limited = limited
             t1 = omega_c
             if kind == STEERED:
@@ -516,25 +545,46 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
                 t1 = steer[1] + k_position * (steer[0] - phi)
                 u0 = dv_c + k_v * (v_c - n0)
                 u1 = steer[2] + k_omega * (t1 - n1)
-                _steer_maps_jit(sf, sp, si, phi, c, s, n0, n1, powers, maps)
+                e0, e1 = v_c - n0, t1 - n1
+                _steer_maps_jit(msf, msp, msi, phi, c, s, n0, n1, powers, maps)
             else:  # nu = (v, omega), the command its target
                 u0 = dv_c + k_v * (v_c - v)
                 u1 = domega_c + k_omega * (omega_c - omega)
+                e0, e1 = v_c - v, omega_c - omega
                 vw, w2 = v * omega, omega * omega
                 for k in range(nmap):
                     maps[0, k] = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
                     maps[1, k] = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
                     maps[2, k] = (K[k, 6] * vw * c + K[k, 7] * vw * s) + (K[k, 8] * w2 * c + K[k, 9] * w2 * s)
-            for k in range(nmap):
-                acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
-            _mul_m(m, d, Ma.ctypes.data, acc.ctypes.data)
             f0 = f1 = 0.0
+            if robust == 0:
+                for k in range(nmap):
+                    acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
+                _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                for k in range(nmap):
+                    dof = dofs[k]
+                    g = Ma[dof] + bias[dof] - passive[dof]
+                    f0 += maps[0, k] * g
+                    f1 += maps[1, k] * g
+            else:  # RobustComputedTorque: Mbar u and Vbar nu + Fbar apart (computed_torque.robust_force)
+                for k in range(nmap):
+                    acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1
+                _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                for k in range(nmap):
+                    mu_row[k] = Ma[dofs[k]]
+                for k in range(nmap):
+                    acc[dofs[k]] = maps[2, k]
+                _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                i0 = i1 = h0 = h1 = 0.0
+                for k in range(nmap):
+                    dof = dofs[k]
+                    g = Ma[dof] + bias[dof] - passive[dof]
+                    i0 += maps[0, k] * mu_row[k]
+                    i1 += maps[1, k] * mu_row[k]
+                    h0 += maps[0, k] * g
+                    h1 += maps[1, k] * g
+                f0, f1 = _robust_jit(rob, i0, i1, h0, h1, e0, e1)
             b00 = b01 = b10 = b11 = 0.0
-            for k in range(nmap):
-                dof = dofs[k]
-                g = Ma[dof] + bias[dof] - passive[dof]
-                f0 += maps[0, k] * g
-                f1 += maps[1, k] * g
             for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
                 if bgain[0, k] != 0.0:
                     b00 += maps[0, k] * bgain[0, k]
@@ -650,23 +700,30 @@ class Kernel:
             _kernel = _build()
         self._sense, self.period = _kernel
         model, data, robot, sim, inner = loop.model, loop.data, loop.robot, loop.sim, loop.inner
+        own = inner._sparse  # the loop's own model: M, bias, S and B come from it (a model error's copy)
         steering = robot.steering_coefficients()
         self.kind = AFFINE if steering is None else STEERED
         nmap = len(robot.map_dofs)
         if steering is None:
-            K, rate_dofs = robot.sparse_coefficients()
+            K, rate_dofs = own.robot.sparse_coefficients()[0], robot.sparse_coefficients()[1]
             self.sf, self.sp, self.si = np.zeros(10), np.zeros((6, 1)), np.zeros(19, dtype=np.int64)
+            msf, msp, msi = self.sf, self.sp, self.si
         else:
             F, P, I, rate_dofs = steering
             K = np.zeros((nmap, 10))
             self.sf, self.sp = np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(P, dtype=float)
             self.si = np.ascontiguousarray(I, dtype=np.int64)
+            mF, mP, mI, _ = own.robot.steering_coefficients()
+            msf, msp = np.ascontiguousarray(mF, dtype=float), np.ascontiguousarray(mP, dtype=float)
+            msi = np.ascontiguousarray(mI, dtype=np.int64)
             if not _steering_available:
                 raise _Unsupported("libm has no powf64 (glibc >= 2.27): the steering branch is off")
-            problem = _steering_mismatch(loop, self.sf, self.sp, self.si)
+            problem = _steering_mismatch(loop, self.sf, self.sp, self.si, msf, msp, msi)
             if problem is not None:
                 raise RuntimeError(f"the steering tables disagree with the robot's {problem}")
-        self.steer, self.maps, self.powers = np.zeros(3), np.zeros((3, nmap)), np.zeros(self.sp.shape[1])
+        self.steer, self.maps, self.powers = np.zeros(3), np.zeros((3, nmap)), np.zeros(max(self.sp.shape[1],
+                                                                                             msp.shape[1]))
+        self.own = (own.model._address, own.data._address, own.data.qpos, own.data.qvel, msf, msp, msi, np.zeros(nmap))
         self.K = np.ascontiguousarray(K, dtype=float)
         self.dofs = np.array(robot.map_dofs, dtype=np.int64)
         self.bgain = np.zeros((2, len(self.dofs)))
@@ -682,7 +739,8 @@ class Kernel:
         p = inner.params
         limits = loop.scenario.limits
         self.ints = np.array([sim._free_qpos, sim._free_dof, loop.every, loop.n_steps, int(friction),
-                              robot.base_body_id, self.kind, loop.inner_every, int(sim._whole_step)], dtype=np.int64)
+                              robot.base_body_id, self.kind, loop.inner_every, int(sim._whole_step),
+                              int(own.perturbed), 0 if own.robust is None else 1 + int(own.robust[5])], dtype=np.int64)
         from wmrsim.dynamics.friction_torque import FrictionAt
 
         self.floats = np.array([
@@ -690,10 +748,10 @@ class Kernel:
             inner.mu if friction else 0.0, p.slip_velocity ** 2 if friction else 0.0,
             p.friction_scale if friction else 0.0, float(friction and p.friction_at is FrictionAt.command),
             loop.shaper._dv_max, loop.shaper._dw_max, sim.low[0], sim.high[0], sim.low[1], sim.high[1],
-            p.k_position, loop.inner_dt])
+            p.k_position, loop.inner_dt, *(own.robust[:5] if own.robust is not None else (0.0,) * 5)])
         self.m, self.d, self.sim, self.data = model._address, data._address, sim, data
         self.qpos, self.qvel, self.ctrl = data.qpos, data.qvel, data.ctrl
-        self.bias, self.passive, self.xmat = data.qfrc_bias, data.qfrc_passive, data.xmat.reshape(-1)
+        self.bias, self.passive, self.xmat = own.bias, own.passive, data.xmat.reshape(-1)
         # data.time is a float property: view it in place (mjData keeps ``time`` just before ``energy``)
         self.clock = np.ctypeslib.as_array((ctypes.c_double * 1).from_address(data.energy.ctypes.data - 8))
         now, data.time = data.time, 1234.5678  # check the view with a value it cannot hold by chance
@@ -737,7 +795,7 @@ class Kernel:
                           self.rcount, self.contacts, self.sf, self.sp, self.si, self.steer, self.maps, self.powers,
                           self.shaper, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
                           self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
-                          traj.joint_rates, traj.qpos, self.tyres, self.drive, self.rmap, self.patches)
+                          traj.joint_rates, traj.qpos, self.tyres, self.drive, self.rmap, self.patches, self.own)
         _ready(self.period, (*self.arguments, 0, False))
         _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock, self.out,
                              self.patches))
