@@ -149,11 +149,12 @@ def test_a_run_on_the_fast_path_follows_the_array_path(name: str, overrides: lis
 
 @pytest.mark.parametrize("name, overrides", [
     ("parking", []), ("car_line_tracking", ["task.transient=0.5"]), ("line_tracking_odometry", ["task.transient=0.5"]),
-    ("goalkeeper_shots", []),
+    ("line_tracking_slip", ["task.transient=0.5"]), ("goalkeeper_shots", []),
 ])
 def test_the_pose_only_twin_follows_the_full_kinematic_plant(name: str, overrides: list[str]) -> None:
     """The kinematic twin skips the joints only where nothing reads them: its path is the full
-    kinematic plant's exactly, odometry (which reads the wheels) and a ball included."""
+    kinematic plant's exactly, a ball included, and odometry too, whose encoders (the wheels) the lean
+    twin advances once a control period by S times the twist's integral (ClosedLoop.move_wheels)."""
     from wmrsim.runner import simulate
     from wmrsim.scenario import Plant
 

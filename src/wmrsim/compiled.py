@@ -1007,6 +1007,12 @@ class TwinKernel:
 
         if self.car:
             self.robot.set_command_state(*self.steer.tolist())
+        if loop._twin_encoders:  # ClosedLoop._twin_period's sums, in its order
+            dt, moved_v, moved_omega = loop.dt, 0.0, 0.0
+            for v, omega in zip(traj.v[loop.step:i].tolist(), traj.omega[loop.step:i].tolist()):
+                moved_v += v * dt
+                moved_omega += omega * dt
+            loop.move_wheels(Pose(*pose.tolist()), moved_v, moved_omega)
         last = i if done else i - 1  # the row of the period's last step, whose twist the robot moves at
         sim._pose, sim._twist = Pose(*pose.tolist()), Twist(shaper.v, float(traj.omega[last]))
         sim.x, sim.y, sim.theta = sim._pose

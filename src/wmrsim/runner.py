@@ -257,6 +257,8 @@ class ClosedLoop:
         self._map_command = robot.update_command if type(robot).update_command is not Robot.update_command else None
         #: the pose-only kinematic twin with nothing physical in its world takes a lean loop
         self._twin = kinematic and self.sim.pose_only and not len(self.sim.world_v)
+        #: ... and with odometry its wheels advance once a period, for the encoders observe() reads
+        self._twin_encoders = self._twin and scenario.sensing.enabled
         self.shaper = CommandShaper(limits, steps_per_update=self.every // self.inner_every, dt=self.inner_dt)
         # what the controller senses (docs/robustness.md): the odometry estimate, the delays
         self.odometer = (Odometer(scenario.sensing, robot, data, start, period=scenario.control_period, case=case)
@@ -276,12 +278,21 @@ class ClosedLoop:
         self._twin_kernel = plan_twin(self) if self._twin else None
 
     def _pose_only_suffices(self) -> bool:
-        """Whether nothing reads the twin's joints: no odometry (its encoders are the wheels'
-        angles) and a task that reads only the pose it is given (``Task.reads_robot_state``)."""
+        """Whether the twin may integrate the pose alone: a task that reads only the pose it is given
+        (``Task.reads_robot_state``), and either no odometry or a robot whose encoders it can set
+        once a period (:meth:`_wheels_per_period`)."""
         reads = self.task.reads_robot_state
         if reads is None:
             reads = type(self.task).bind is not Task.bind
-        return not reads and not self.scenario.sensing.enabled
+        return not reads and (not self.scenario.sensing.enabled or self._wheels_per_period())
+
+    def _wheels_per_period(self) -> bool:
+        """Whether the twin's wheels (the odometry's encoders) can be advanced once a control period,
+        by S times the integral of nu over it: S's wheel rows do not depend on the state (no steering
+        angle, no command map)."""
+        robot = self.robot
+        return (type(robot).update_command is Robot.update_command
+                and type(robot).kinematic_twist is Robot.kinematic_twist)
 
     @staticmethod
     def _realism(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData, robot: Any, input_limits: np.ndarray) -> dict[str, Any]:
@@ -426,6 +437,7 @@ class ClosedLoop:
         kinematic_twist = robot.kinematic_twist if sim._maps_twist else None
         record, record_inputs, record_rates, zeros = self._rows.append, self._inputs.append, self._rates.append, sim._zeros
         pose, twist = sim._pose, sim._twist
+        moved_v = moved_omega = 0.0  # the integral of the twist over the period [m, rad]
         for j in range(self.every):
             if j % inner_every == 0:  # an inner-loop update; the twist is held in between
                 shape()
@@ -441,13 +453,23 @@ class ClosedLoop:
                 self.step, self.done = i, True
                 break
             pose = integrate(pose, twist, dt)
+            moved_v += twist.v * dt
+            moved_omega += twist.omega * dt
             i += 1
             t = i * dt
         else:
             self.step = i
+        if self._twin_encoders:
+            self.move_wheels(pose, moved_v, moved_omega)
         sim._pose, sim._twist = pose, twist
         sim.x, sim.y, sim.theta = pose
         sim.v, sim.omega = twist
+
+    def move_wheels(self, pose: Pose, moved_v: float, moved_omega: float) -> None:
+        """The twin's joints at the end of a period: the base at ``pose``, the wheels advanced by S times
+        the twist's integral over the period (``moved_v`` [m], ``moved_omega`` [rad]), S's wheel rows
+        being constant (:meth:`_wheels_per_period`): what the odometry's encoders read."""
+        self.robot.set_kinematic_state(self.data, pose, Twist(moved_v, moved_omega), 1.0)
 
     def run(self) -> tuple[Trajectory, Diverged | None]:
         """Drive the loop with the scenario's controller to the end; :meth:`finish`'s result.
