@@ -307,6 +307,10 @@ def _build() -> Any:
     _ipow_jit, _poly_at_jit, _front_jit = jit(_ipow), jit(_poly_at), jit(_front)
     _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
     _sense_jit = jit(_sense)
+    global _accumulate_jit
+    from wmrsim.trajectory import accumulate
+
+    _accumulate_jit = jit(accumulate)
     _record_jit = jit(_record)
     global _tyre_jit, _tyre_loads_jit, _band_jit, _feedforward_jit
     from wmrsim.actuators import coulomb_feedforward, torque_speed_band
@@ -327,7 +331,7 @@ def _build() -> Any:
 
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
 _step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
-_band_jit = _feedforward_jit = _patch_jit = _fwd_position = _fwd_velocity = _robust_jit = None
+_band_jit = _feedforward_jit = _patch_jit = _fwd_position = _fwd_velocity = _robust_jit = _accumulate_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -470,7 +474,7 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches):
 
 def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si, steer, maps, powers, shaper, qpos,
             qvel, ctrl, bias, passive, xmat, clock, acc, Ma, out, cols, saturated, inputs, rates, qrows, tyres, drive, rmap,
-            patches, own, i, limited):
+            patches, own, record, i, limited):
     """Physics steps from step ``i`` to the next control instant; (status, step reached, sensed).
 
     At the next control instant it also senses the state there (``MuJoCoPlant.sense``: mj_step1,
@@ -492,14 +496,15 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     its qpos and qvel views, its steering tables msf, msp, msi, a scratch row): the plant's, or a model
     error's perturbed copy (``ints[9]``: the plant's state copied in and its forward dynamics run at each
     update), whose M, bias (``bias``, ``passive``) and maps (K, ``bgain``, msf...) the inner loop uses;
-    ``ints[10]``: the robust term (0 none, 1 saturated, 2 sign) with delta, eta, phi in ``fl[17:22]``.
+    ``ints[10]``: the robust term (0 none, 1 saturated, 2 sign) with delta, eta, phi in ``fl[17:22]``;
+    ``ints[11]``: physics steps per recorded row, ``record``: :func:`_record`'s totals.
     """
     every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
     dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
     mu, eps2, k_f, at_command, dv_max, dw_max = fl[5], fl[6], fl[7], fl[8], fl[9], fl[10]
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
     steer_qpos, steer_dof, servo = si[_STEER_QPOS], si[_STEER_DOF], si[_SERVO] == 1
-    perturbed, robust = ints[9] == 1, ints[10]
+    perturbed, robust, rec = ints[9] == 1, ints[10], ints[11]
     m2, d2, qpos2, qvel2, msf, msp, msi, mu_row = own
     rob = (fl[17], fl[18], fl[19], fl[20], fl[21], robust == 2)
     nmap = dofs.shape[0]
@@ -650,7 +655,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             ctrl[0], ctrl[1] = d0, d1
             delivered_saturated = held or d0 != tau0 or d1 != tau1
         _record_jit(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
-                lateral, v_c, omega_c, delivered_saturated, d0, d1, servo, steer_qpos, steer_dof)
+                    lateral, v_c, omega_c, delivered_saturated, d0, d1, servo, steer_qpos, steer_dof, rec, n_steps, record)
         if i == n_steps:
             return DONE, i, -1
         # ---- MuJoCoPlant.advance: the tyres' slip forces, then the step (RK4 whole: mj_step2 would
@@ -672,19 +677,33 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
 
 
 def _record(cols, saturated, inputs, rates, qrows, rdofs, rcount, qpos, qvel, sf, i, t, px, py, theta, v, omega,
-            lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof):
-    """Record row ``i`` (a servo's input as the torque it applies: CarLikeServo.input_torques)."""
-    cols[0, i], cols[1, i], cols[2, i], cols[3, i], cols[4, i] = t, px, py, theta, v
-    cols[5, i], cols[6, i], cols[7, i], cols[8, i] = omega, lateral, v_c, omega_c
-    saturated[i] = held
-    inputs[i, 0] = tau0
-    inputs[i, 1] = _servo_torque_jit(sf, tau1, qpos[steer_qpos], qvel[steer_dof]) if servo else tau1
+            lateral, v_c, omega_c, held, tau0, tau1, servo, steer_qpos, steer_dof, rec, n_steps, record):
+    """Step ``i``: counted into the totals of a decimated recording (``record``: totals, scratch, the
+    transient; ``trajectory.accumulate``), and recorded in its row when it has one (every ``rec``-th step
+    and the last; a servo's input as the torque it applies: CarLikeServo.input_torques)."""
+    totals, scratch, transient = record
+    recorded1 = _servo_torque_jit(sf, tau1, qpos[steer_qpos], qvel[steer_dof]) if servo else tau1
     for r in range(2):
         total = qvel[rdofs[r, 0]]
         for e in range(1, rcount[r]):
             total += qvel[rdofs[r, e]]
-        rates[i, r] = total / rcount[r] if rcount[r] > 1 else total
-    qrows[i, :] = qpos
+        scratch[2 + r] = total / rcount[r] if rcount[r] > 1 else total
+    if totals.shape[0]:
+        scratch[0], scratch[1] = tau0, recorded1
+        _accumulate_jit(totals, t, transient, held, scratch[0:2], scratch[2:4], lateral)
+    if i % rec == 0:
+        row = i // rec
+    elif i == n_steps:
+        row = cols.shape[1] - 1
+    else:
+        return
+    cols[0, row], cols[1, row], cols[2, row], cols[3, row], cols[4, row] = t, px, py, theta, v
+    cols[5, row], cols[6, row], cols[7, row], cols[8, row] = omega, lateral, v_c, omega_c
+    saturated[row] = held
+    inputs[row, 0] = tau0
+    inputs[row, 1] = recorded1
+    rates[row, 0], rates[row, 1] = scratch[2], scratch[3]
+    qrows[row, :] = qpos
 
 
 class Kernel:
@@ -740,7 +759,8 @@ class Kernel:
         limits = loop.scenario.limits
         self.ints = np.array([sim._free_qpos, sim._free_dof, loop.every, loop.n_steps, int(friction),
                               robot.base_body_id, self.kind, loop.inner_every, int(sim._whole_step),
-                              int(own.perturbed), 0 if own.robust is None else 1 + int(own.robust[5])], dtype=np.int64)
+                              int(own.perturbed), 0 if own.robust is None else 1 + int(own.robust[5]),
+                              loop.record_every], dtype=np.int64)
         from wmrsim.dynamics.friction_torque import FrictionAt
 
         self.floats = np.array([
@@ -795,7 +815,8 @@ class Kernel:
                           self.rcount, self.contacts, self.sf, self.sp, self.si, self.steer, self.maps, self.powers,
                           self.shaper, self.qpos, self.qvel, self.ctrl, self.bias, self.passive, self.xmat,
                           self.clock, self.acc, self.Ma, self.out, self.cols, traj.saturated, traj.inputs,
-                          traj.joint_rates, traj.qpos, self.tyres, self.drive, self.rmap, self.patches, self.own)
+                          traj.joint_rates, traj.qpos, self.tyres, self.drive, self.rmap, self.patches, self.own,
+                          (traj.totals if traj.totals is not None else np.zeros(0), np.zeros(4), loop.transient))
         _ready(self.period, (*self.arguments, 0, False))
         _ready(self._sense, (self.m, self.d, self.ints, self.floats, self.qpos, self.qvel, self.xmat, self.clock, self.out,
                              self.patches))
@@ -821,7 +842,7 @@ class Kernel:
             steer[0], steer[1], steer[2] = loop.robot.command_state()
         status, j, self.sensed = self.period(*self.arguments, i, shaper.curvature_saturated)
         if loop._estimate is not None:  # the odometry estimate of this control instant, held over the period
-            loop._estimate[i:j + 1] = loop.odometer.pose
+            loop._estimate[loop.rows_through(i, j)] = loop.odometer.pose
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
         if steered:
             loop.robot.set_command_state(*steer.tolist())
@@ -902,17 +923,19 @@ def _remainder(x: float, y: float) -> float:
 
 
 def _twin(shaper, pose, i, every, n_steps, dt, inner_every, inner_dt, x_icr, limited, t_col, x_col, y_col, theta_col,
-          v_col, omega_col, v_cmd, omega_cmd, saturated, car, sf, steer):  # pragma: no cover - compiled
+          v_col, omega_col, v_cmd, omega_cmd, saturated, car, sf, steer, rec):  # pragma: no cover - compiled
     """One period of ``ClosedLoop._twin_period``; shaper = (v, omega, from v, from omega, target v,
-    target omega, step, steps per update, dv_max, dw_max), pose = (x, y, theta), both updated in
-    place. ``car``: the car's command map (:func:`_steer_command` with its table ``sf`` and state
-    ``steer``, updated) and its kinematic twist (v, v tan(phi_c) / L). Returns (step reached, 1 if
-    the case ended)."""
+    target omega, step, steps per update, dv_max, dw_max), pose = (x, y, theta, then out: the last
+    step's turn rate, the twist's integral over the period), both updated in place. ``car``: the car's
+    command map (:func:`_steer_command` with its table ``sf`` and state ``steer``, updated) and its
+    kinematic twist (v, v tan(phi_c) / L). Rows every ``rec`` steps and the last. Returns (step
+    reached, 1 if the case ended)."""
     v, omega, v0, w0, v1, w1 = shaper[0], shaper[1], shaper[2], shaper[3], shaper[4], shaper[5]
     step, per, dv_max, dw_max = int(shaper[6]), int(shaper[7]), shaper[8], shaper[9]
     x, y, theta = pose[0], pose[1], pose[2]
     done = 0
     moving, held = omega, limited
+    moved_v = moved_omega = 0.0
     for j in range(every):
         if j % inner_every == 0:  # an inner-loop update; the twist is held in between
             step += 1
@@ -928,8 +951,10 @@ def _twin(shaper, pose, i, every, n_steps, dt, inner_every, inner_dt, x_icr, lim
                 if _steer_command_jit(sf, v, omega, inner_dt, steer):
                     held = True
                 moving = v * math.tan(steer[0]) / sf[0]
-        t_col[i], x_col[i], y_col[i], theta_col[i] = i * dt, x, y, theta
-        v_col[i], omega_col[i], v_cmd[i], omega_cmd[i], saturated[i] = v, moving, v, omega, held
+        row = i // rec if i % rec == 0 else (t_col.shape[0] - 1 if i == n_steps else -1)
+        if row >= 0:
+            t_col[row], x_col[row], y_col[row], theta_col[row] = i * dt, x, y, theta
+            v_col[row], omega_col[row], v_cmd[row], omega_cmd[row], saturated[row] = v, moving, v, omega, held
         if i == n_steps:
             done = 1
             break
@@ -938,9 +963,11 @@ def _twin(shaper, pose, i, every, n_steps, dt, inner_every, inner_dt, x_icr, lim
         else:  # kinematics.integrate_skid
             qx, qy, qtheta = _unicycle_jit(x + x_icr * math.cos(theta), y + x_icr * math.sin(theta), theta, v, moving, dt)
             x, y, theta = qx - x_icr * math.cos(qtheta), qy - x_icr * math.sin(qtheta), qtheta
+        moved_v += v * dt
+        moved_omega += moving * dt
         i += 1
     shaper[0], shaper[1], shaper[6] = v, omega, step
-    pose[0], pose[1], pose[2] = x, y, theta
+    pose[0], pose[1], pose[2], pose[3], pose[4], pose[5] = x, y, theta, moving, moved_v, moved_omega
     return i, done
 
 
@@ -982,12 +1009,12 @@ class TwinKernel:
         self.x_icr = float(loop.robot.params.x_icr) if type(loop.robot).integrate is SkidSteer.integrate else 0.0
         self.state = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, shaper.steps_per_update, shaper._dv_max,
                                shaper._dw_max])
-        self.pose = np.zeros(3)
+        self.pose = np.zeros(6)
         traj = loop._trajectory
         _ready(self.period, (self.state, self.pose, 0, loop.every, loop.n_steps, loop.dt, loop.inner_every,
                              loop.inner_dt, self.x_icr, False, traj.t,
                              traj.x, traj.y, traj.theta, traj.v, traj.omega, traj.v_cmd, traj.omega_cmd, traj.saturated,
-                             self.car, self.sf, self.steer))
+                             self.car, self.sf, self.steer, loop.record_every))
 
     def apply(self, loop: "ClosedLoop") -> None:
         """The physics steps of one control period from ``loop.step`` (the shaper's target set)."""
@@ -1001,20 +1028,17 @@ class TwinKernel:
         i, done = self.period(state, pose, loop.step, loop.every, loop.n_steps, loop.dt, loop.inner_every,
                               loop.inner_dt, self.x_icr,
                               shaper.curvature_saturated, traj.t, traj.x, traj.y, traj.theta, traj.v, traj.omega,
-                              traj.v_cmd, traj.omega_cmd, traj.saturated, self.car, self.sf, self.steer)
+                              traj.v_cmd, traj.omega_cmd, traj.saturated, self.car, self.sf, self.steer,
+                              loop.record_every)
         shaper.v, shaper.omega, shaper._step = float(state[0]), float(state[1]), int(state[6])
         from wmrsim.kinematics import Pose, Twist
 
         if self.car:
             self.robot.set_command_state(*self.steer.tolist())
+        x, y, theta, moving, moved_v, moved_omega = pose.tolist()
         if loop._twin_encoders:  # ClosedLoop._twin_period's sums, in its order
-            dt, moved_v, moved_omega = loop.dt, 0.0, 0.0
-            for v, omega in zip(traj.v[loop.step:i].tolist(), traj.omega[loop.step:i].tolist()):
-                moved_v += v * dt
-                moved_omega += omega * dt
-            loop.move_wheels(Pose(*pose.tolist()), moved_v, moved_omega)
-        last = i if done else i - 1  # the row of the period's last step, whose twist the robot moves at
-        sim._pose, sim._twist = Pose(*pose.tolist()), Twist(shaper.v, float(traj.omega[last]))
+            loop.move_wheels(Pose(x, y, theta), moved_v, moved_omega)
+        sim._pose, sim._twist = Pose(x, y, theta), Twist(shaper.v, moving)
         sim.x, sim.y, sim.theta = sim._pose
         sim.v, sim.omega = sim._twist
         loop.step, loop.done = i, bool(done)

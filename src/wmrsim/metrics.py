@@ -19,7 +19,8 @@ import numpy as np
 from wmrsim.kinematics import Pose
 from wmrsim.registry import Registry
 from wmrsim.tasks import Task
-from wmrsim.trajectory import Trajectory
+from wmrsim.trajectory import (ABS_POWER, AFTER, LATERAL, LATERAL_AFTER, PEAK_INPUT, SATURATED_STEPS,
+                               SQUARED_INPUTS, STEP, STEPS, Trajectory)
 
 MetricFn = Callable[[Trajectory, Task], "float | None"]
 #: which way a metric improves; ``none``: neither (compared on both sides)
@@ -241,6 +242,8 @@ def kinematic_deviation(traj: Trajectory, task: Task) -> float:
 @metric("max_lateral_slip", "m/s")
 def max_lateral_slip(traj: Trajectory, task: Task) -> float:
     """Largest |sideways velocity of P| after the transient: violation of the rolling constraint."""
+    if traj.totals is not None:  # a decimated recording: counted at every physics step
+        return float(traj.totals[LATERAL_AFTER] if traj.totals[AFTER] else traj.totals[LATERAL])
     mask = _after_transient(traj, task)
     return float(np.max(np.abs(traj.lateral_velocity[mask])))
 
@@ -248,18 +251,24 @@ def max_lateral_slip(traj: Trajectory, task: Task) -> float:
 @metric("effort", "N^2 m^2 s")
 def effort(traj: Trajectory, task: Task) -> float:
     """Integral of the sum of squared actuator inputs, sum(tau^2) dt."""
+    if traj.totals is not None:
+        return float(traj.totals[SQUARED_INPUTS] * traj.totals[STEP])
     return float(np.sum(np.square(traj.inputs)) * traj.dt)
 
 
 @metric("peak_torque", "N m")
 def peak_torque(traj: Trajectory, task: Task) -> float:
     """Largest |actuator input| over the run."""
+    if traj.totals is not None:
+        return float(traj.totals[PEAK_INPUT])
     return float(np.max(np.abs(traj.inputs))) if traj.inputs.size else 0.0
 
 
 @metric("energy", "J")
 def energy(traj: Trajectory, task: Task) -> float:
     """Integral of sum |tau * joint rate| dt: mechanical work the motors deliver or absorb."""
+    if traj.totals is not None:
+        return float(traj.totals[ABS_POWER] * traj.totals[STEP])
     return float(np.sum(np.abs(traj.inputs * traj.joint_rates)) * traj.dt)
 
 
@@ -272,6 +281,8 @@ def path_length(traj: Trajectory, task: Task) -> float:
 @metric("saturation_fraction", "-")
 def saturation_fraction(traj: Trajectory, task: Task) -> float:
     """Fraction of physics steps at which any actuator input was clipped to its limit."""
+    if traj.totals is not None:
+        return float(traj.totals[SATURATED_STEPS] / traj.totals[STEPS]) if traj.totals[STEPS] else 0.0
     return float(np.mean(traj.saturated)) if len(traj) else 0.0
 
 

@@ -180,15 +180,17 @@ def step_problems(*, robot: str, timestep: float, mujoco_plant: bool) -> list[tu
              f"to 2 steps, which changes the robot's physics); use a timestep of at most {timeconst / 2:g} s")]
 
 
-def recording_bytes(*, duration: float, timestep: float, nq: int, nu: int, mujoco_plant: bool) -> float:
-    """Estimated memory [bytes] of one case's recording (``Trajectory.allocate``), twin included."""
-    rows = duration / timestep + 1
+def recording_bytes(*, duration: float, timestep: float, nq: int, nu: int, mujoco_plant: bool,
+                    record_period: float | None = None) -> float:
+    """Estimated memory [bytes] of one case's recording (``Trajectory.allocate``), twin included:
+    one row per ``record_period`` [s] (None: per physics step)."""
+    rows = duration / (record_period or timestep) + (1 if record_period is None else 2)
     columns = len(BASE_COLUMNS) + 2 * nu + nq  # base columns, inputs, joint rates, qpos
     return rows * (8 * columns + 1) * (2 if mujoco_plant else 1)
 
 
 def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: float, timestep: float,
-                   mujoco_plant: bool) -> list[tuple[str, str]]:
+                   mujoco_plant: bool, record_period: float | None = None) -> list[tuple[str, str]]:
     """(key path, message) for a recording too large for memory, for starts inside an obstacle and
     for a free body (a ball) inside the robot at its case's start. Bounded: one compile of the task's
     world (cached) and one ``mj_forward`` per start and per case with a free body (module docstring).
@@ -199,12 +201,14 @@ def world_problems(*, robot: str, task: Any, starts: Sequence[Pose], duration: f
         return [("task", f"cannot build the world for this task: {exc}")]
     model = probe.model
     problems: list[tuple[str, str]] = []
-    need = recording_bytes(duration=duration, timestep=timestep, nq=model.nq, nu=model.nu, mujoco_plant=mujoco_plant)
+    need = recording_bytes(duration=duration, timestep=timestep, nq=model.nq, nu=model.nu, mujoco_plant=mujoco_plant,
+                           record_period=record_period)
     if need > MAX_RECORDING_BYTES:
-        rows = duration / timestep + 1
+        rows = duration / (record_period or timestep) + 1
         problems.append(("duration", f"got {duration} s at timestep {timestep} s: the recording of one case "
-                         f"({rows:.3g} steps) would need {_size(need)} of memory, more than the limit of "
-                         f"{_size(MAX_RECORDING_BYTES)}; shorten duration or lengthen timestep"))
+                         f"({rows:.3g} rows) would need {_size(need)} of memory, more than the limit of "
+                         f"{_size(MAX_RECORDING_BYTES)}; shorten duration, or record fewer rows with "
+                         f"record_period (e.g. {max(timestep, duration / 1e6):.3g} s)"))
     data = mujoco.MjData(model)
     placed = [max(abs(start.x), abs(start.y)) <= MAX_START_COORDINATE for start in starts]
     problems += _free_bodies_on_the_robot(probe, task, starts, data, placed)

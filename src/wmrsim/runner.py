@@ -34,7 +34,7 @@ from wmrsim.robots.base import WHEEL_TORQUE, Robot
 from wmrsim.scenario import Plant, Scenario
 from wmrsim.sensing import DelayLine, Odometer
 from wmrsim.tasks import TASKS, Task
-from wmrsim.trajectory import Trajectory
+from wmrsim.trajectory import STEP, Trajectory, accumulate
 from wmrsim.tyres import TyreLayer
 from wmrsim.plants import RUNAWAY_FACTOR, KinematicPlant, MuJoCoPlant, PlantDiverged, SimPlant  # noqa: F401
 from wmrsim.world import WorldView, build_world
@@ -246,8 +246,16 @@ class ClosedLoop:
         #: physics steps per inner-loop update, and its period [s]: the shaper, the robot's command
         #: map and the inner loop run once per update and hold their outputs in between
         self.inner_every, self.inner_dt = scenario.steps_per_inner, scenario.inner_period
-        self._trajectory = Trajectory.allocate(self.n_steps + 1, nq=model.nq, input_names=input_names,
-                                               input_limits=robot.torque_limits(input_limits), dt=dt)
+        #: physics steps per recorded row (``record_period``): rows at steps 0, k, 2k, ... and the last step
+        self.record_every = rec = scenario.steps_per_record
+        self.n_rows = self.n_steps // rec + 1 + (1 if self.n_steps % rec else 0)
+        self._trajectory = Trajectory.allocate(self.n_rows, nq=model.nq, input_names=input_names,
+                                               input_limits=robot.torque_limits(input_limits), dt=dt * rec)
+        if rec > 1:  # what the every-step metrics need, counted at every step (trajectory.accumulate)
+            self._trajectory.totals = np.zeros(9)
+            self._trajectory.totals[STEP] = dt
+        #: [s] from when the task scores (max_lateral_slip's transient, counted in ``totals``)
+        self.transient = float(getattr(task.params, "transient", 0.0) or 0.0)
         # each step appends its row here (cheaper than writing a dozen arrays); flushed on reading
         self._rows: list[tuple] = []
         self._inputs: list[list[float]] = []
@@ -263,7 +271,7 @@ class ClosedLoop:
         # what the controller senses (docs/robustness.md): the odometry estimate, the delays
         self.odometer = (Odometer(scenario.sensing, robot, data, start, period=scenario.control_period, case=case)
                          if scenario.sensing.enabled else None)
-        self._estimate = np.zeros((self.n_steps + 1, 3)) if self.odometer is not None else None
+        self._estimate = np.zeros((self.n_rows, 3)) if self.odometer is not None else None
         delay = scenario.delay
         self.measurement_delay = DelayLine(delay.measurement) if delay.measurement else None
         self.command_delay = DelayLine(delay.command, Twist(0.0, 0.0)) if delay.command else None
@@ -338,8 +346,21 @@ class ClosedLoop:
         self._inputs.clear()
         self._rates.clear()
 
+    def row_of(self, step: int) -> int:
+        """The row that records physics step ``step``, or -1 (a step between rows, ``record_period``)."""
+        rec = self.record_every
+        if step % rec == 0:
+            return step // rec
+        return self.n_rows - 1 if step == self.n_steps else -1
+
+    def rows_through(self, first: int, last: int) -> slice:
+        """The rows that record the steps ``first`` to ``last`` [inclusive]."""
+        rec = self.record_every
+        end = last // rec + 1 if last < self.n_steps else self.n_rows
+        return slice(-(-first // rec), end)
+
     def _diverge(self, reason: str, t: float, steps: int) -> None:
-        self.trajectory.truncate(steps)
+        self.trajectory.truncate(-(-steps // self.record_every))  # the rows of the steps before ``steps``
         self.diverged, self.done = Diverged(reason, t, steps), True
 
     def observe(self) -> Observation | None:
@@ -390,6 +411,7 @@ class ClosedLoop:
         record, record_inputs, record_rates = self._rows.append, self._inputs.append, self._rates.append
         qpos_rows, qpos = (self._trajectory.qpos, self.data.qpos) if self._record_qpos else (None, None)
         estimate, odometer = self._estimate, self.odometer
+        rec, totals, transient = self.record_every, self._trajectory.totals, self.transient
         for j in range(self.every):
             if i != self.step:  # the first step was sensed by observe()
                 problem = sense()
@@ -409,13 +431,17 @@ class ClosedLoop:
                     return
             else:  # the inputs held (zero-order hold) between updates
                 torques, saturated, rates = hold()
-            record((t, sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral, v_c, omega_c, saturated))
-            record_inputs(torques)
-            record_rates(rates)
-            if qpos_rows is not None:
-                qpos_rows[i] = qpos
-            if estimate is not None:
-                estimate[i] = odometer.pose
+            if totals is not None:
+                accumulate(totals, t, transient, saturated, torques, rates, sim.lateral)
+            if rec == 1 or i % rec == 0 or i == n_steps:
+                record((t, sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral, v_c, omega_c, saturated))
+                record_inputs(torques)
+                record_rates(rates)
+                row = i // rec if i % rec == 0 else self.n_rows - 1
+                if qpos_rows is not None:
+                    qpos_rows[row] = qpos
+                if estimate is not None:
+                    estimate[row] = odometer.pose
             if i == n_steps:
                 self.step, self.done = i, True
                 return
@@ -438,6 +464,7 @@ class ClosedLoop:
         record, record_inputs, record_rates, zeros = self._rows.append, self._inputs.append, self._rates.append, sim._zeros
         pose, twist = sim._pose, sim._twist
         moved_v = moved_omega = 0.0  # the integral of the twist over the period [m, rad]
+        rec = self.record_every
         for j in range(self.every):
             if j % inner_every == 0:  # an inner-loop update; the twist is held in between
                 shape()
@@ -446,9 +473,10 @@ class ClosedLoop:
                 if map_command is not None:
                     limited = map_command(Twist(v_c, omega_c), inner_dt) or limited
                 twist = kinematic_twist(Twist(v_c, omega_c)) if kinematic_twist is not None else Twist(v_c, omega_c)
-            record((t, pose.x, pose.y, pose.theta, twist.v, twist.omega, 0.0, v_c, omega_c, limited))
-            record_inputs(zeros)
-            record_rates(zeros)
+            if rec == 1 or i % rec == 0 or i == n_steps:
+                record((t, pose.x, pose.y, pose.theta, twist.v, twist.omega, 0.0, v_c, omega_c, limited))
+                record_inputs(zeros)
+                record_rates(zeros)
             if i == n_steps:
                 self.step, self.done = i, True
                 break

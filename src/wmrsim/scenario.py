@@ -217,12 +217,19 @@ class Scenario:
     #: [Hz] the inner loop's rate (``inner_loop.rate``); its period is a whole number of physics steps
     inner_rate: float = INNER_RATE
     integrator: Integrator = Integrator.rk4
+    #: [s] the recorded trajectory's row spacing (``record_period``; None: every physics step)
+    record_period: float | None = None
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def steps_per_control(self) -> int:
         """Physics steps per control period."""
         return round(self.control_period / self.timestep)
+
+    @property
+    def steps_per_record(self) -> int:
+        """Physics steps per recorded row (``record_period``; 1: every step)."""
+        return 1 if self.record_period is None else round(self.record_period / self.timestep)
 
     @property
     def steps_per_inner(self) -> int:
@@ -252,6 +259,9 @@ class _Top(BaseModel):
     timestep: float = Field(0.001, gt=0, description="physics step [s]")
     control_period: float = Field(0.01, gt=0, description="kinematic controller period [s]")
     integrator: Integrator = Field(Integrator.rk4, description="MuJoCo's physics integrator")
+    record_period: float | None = Field(None, gt=0, description="recorded trajectory's row spacing [s], a whole "
+                                        "multiple of timestep (null: every physics step); maxima, saturation, "
+                                        "effort and energy still count every step")
     start: Any
     task: dict[str, Any]
     controller: dict[str, Any]
@@ -644,6 +654,10 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
                          f"({top.timestep}){shorter}"))
     if top.duration < top.control_period:
         problems.append(("duration", f"got {top.duration}: must be at least one control_period ({top.control_period} s)"))
+    if top.record_period is not None and (not _whole(top.record_period / top.timestep)
+                                          or top.record_period > top.duration):
+        problems.append(("record_period", f"got {top.record_period}: must be a whole multiple of timestep "
+                         f"({top.timestep}) and at most duration ({top.duration} s)"))
     inner_section = dict(top.inner_loop) if isinstance(top.inner_loop, dict) else top.inner_loop
     if isinstance(inner_section, dict) and "type" not in inner_section:  # e.g. --set inner_loop.rate=500 alone
         inner_section["type"] = "computed_torque"
@@ -803,7 +817,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
 
     if not problems and check_world:
         problems = world_problems(robot=top.robot, task=task, starts=starts, duration=top.duration,
-                                  timestep=top.timestep, mujoco_plant=top.plant is Plant.mujoco)
+                                  timestep=top.timestep, record_period=top.record_period, mujoco_plant=top.plant is Plant.mujoco)
     if problems:
         raise ScenarioError(origin, problems)
     return Scenario(
@@ -826,6 +840,7 @@ def validate(raw: dict[str, Any], origin: str, *, force: bool = False, check_wor
         raw=raw,
         inner_rate=float(inner_rate),
         integrator=top.integrator,
+        record_period=top.record_period,
         tyres=tyres,
         drive=drive,
         **realism,

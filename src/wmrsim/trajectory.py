@@ -1,4 +1,5 @@
-"""The recorded trajectory of one case: plain arrays, one row per physics step (plus the last state)."""
+"""The recorded trajectory of one case: plain arrays, one row per physics step (plus the last state),
+or per ``record_period`` with the figures that need every step accumulated apart (:func:`accumulate`)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,33 @@ import numpy as np
 
 BASE_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd", "lateral_velocity")
 
+#: indices into ``Trajectory.totals``: what a decimated recording still counts at every physics step
+STEPS, SATURATED_STEPS, PEAK_INPUT, SQUARED_INPUTS, ABS_POWER, LATERAL_AFTER, LATERAL, AFTER, STEP = range(9)
+
+
+def accumulate(totals, t, transient, saturated, tau, rates, lateral):
+    """Count one physics step at time t [s] into ``totals`` (indices above): its saturation, the largest
+    |input| [N m], sum tau^2 and sum |tau * rate| (for effort and energy), the largest |lateral
+    velocity| [m/s] from ``transient`` [s] on and over all. Plain loops: the Python path calls it as it
+    is, the compiled kernel (``wmrsim.compiled``) compiles it."""
+    totals[STEPS] += 1.0
+    if saturated:
+        totals[SATURATED_STEPS] += 1.0
+    squares = power = 0.0
+    for k in range(len(tau)):
+        if abs(tau[k]) > totals[PEAK_INPUT]:
+            totals[PEAK_INPUT] = abs(tau[k])
+        squares += tau[k] * tau[k]
+        power += abs(tau[k] * rates[k])
+    totals[SQUARED_INPUTS] += squares
+    totals[ABS_POWER] += power
+    if abs(lateral) > totals[LATERAL]:
+        totals[LATERAL] = abs(lateral)
+    if t >= transient:
+        totals[AFTER] = 1.0
+        if abs(lateral) > totals[LATERAL_AFTER]:
+            totals[LATERAL_AFTER] = abs(lateral)
+
 
 @dataclass
 class Trajectory:
@@ -16,7 +44,9 @@ class Trajectory:
 
     ``qpos`` is MuJoCo's full generalized position (n, nq), for replay and rendering.
     ``saturated`` is True at a step where any input was clipped to its limit. ``kinematic`` holds the
-    (x, y) path [m] of the same case on the kinematic plant, for ``kinematic_deviation``.
+    (x, y) path [m] of the same case on the kinematic plant, for ``kinematic_deviation``. ``dt`` [s] is
+    the rows' spacing: the physics step, or the ``record_period`` of a decimated recording, whose
+    ``totals`` (:func:`accumulate`; None when every step is a row) the every-step metrics read.
     """
 
     t: np.ndarray
@@ -37,6 +67,7 @@ class Trajectory:
     dt: float
     kinematic: np.ndarray | None = None
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    totals: np.ndarray | None = None
 
     @classmethod
     def allocate(cls, n: int, *, nq: int, input_names: tuple[str, ...], input_limits: np.ndarray, dt: float) -> "Trajectory":
