@@ -118,6 +118,25 @@ def test_kernel_records_the_python_trajectory_of_a_model_error(monkeypatch, name
     assert np.abs(fast.inputs[:, 0]).max() > 0.05  # it drove [N m]
 
 
+@pytest.mark.parametrize("name, overrides", [
+    ("skid_turn_in_place", []), ("skid_turn_in_place_slippery", []),
+    ("parking", ["inner_loop={type: pid, k_p: 2.0, k_i: 20.0}", "limits.wheel_torque=0.4"]),  # anti-windup acts
+])
+def test_kernel_records_the_python_trajectory_of_the_pi_loops(monkeypatch, name, overrides):
+    """The wheel-speed PI loops (dynamics.pid.speed_pi, its integral and anti-windup) on the kernel: bit
+    for bit the Python path's, the integral handed back included."""
+    scenario = dataclasses.replace(wmrsim.load_scenario(name, overrides=overrides), duration=2.0)
+    loop, fast, diverged, _ = _run(monkeypatch, scenario, True)
+    assert loop._kernel is not None, compiled._why_not(loop)
+    slow_loop, slow, reference, _ = _run(monkeypatch, scenario, False)
+    assert slow_loop._kernel is None and diverged is None and reference is None
+    _assert_identical(slow, fast)
+    np.testing.assert_array_equal(loop.inner._integral, slow_loop.inner._integral)
+    assert np.abs(fast.inputs).max() > 0.05 and np.abs(loop.inner._integral).max() > 0
+    if "wheel_torque" in str(overrides):
+        assert fast.saturated.any()
+
+
 def test_a_wrong_steering_table_is_refused(monkeypatch):
     monkeypatch.setenv(compiled.JIT_ENV, "1")
     scenario = _scenario("car_line_tracking", duration=0.2)
@@ -167,14 +186,17 @@ def test_kernel_diverges_like_the_python_path(monkeypatch, poke, reason):
     _assert_same(slow, fast)
 
 
-#: the bundled scenarios the kernel does not cover (their loops run on the Python path)
-PYTHON_PATH = {"skid_turn_in_place", "skid_turn_in_place_slippery"}
+#: the bundled scenarios the kernel does not cover (their loops run on the Python path): none
+PYTHON_PATH: set[str] = set()
 
 
-@pytest.mark.parametrize("name", sorted(PYTHON_PATH))
-def test_loops_the_kernel_does_not_cover_run_in_python(monkeypatch, name):
+@pytest.mark.parametrize("name, overrides", [
+    ("parking", ["inner_loop={type: computed_torque, model: analytic}"]),  # the closed form: the array path
+    ("car_line_tracking", ["inner_loop={type: pid}", "task.transient=0.1"]),  # the PI loops with a steering PD
+])
+def test_loops_the_kernel_does_not_cover_run_in_python(monkeypatch, name, overrides):
     monkeypatch.setenv(compiled.JIT_ENV, "1")
-    scenario = _scenario(name, duration=0.2)
+    scenario = dataclasses.replace(wmrsim.load_scenario(name, overrides=overrides), duration=0.2)
     loop = ClosedLoop(scenario, scenario.starts[0])
     assert loop._kernel is None and compiled._why_not(loop) is not None
 

@@ -38,6 +38,7 @@ import math
 import os
 import sys
 import warnings
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import mujoco
@@ -114,6 +115,10 @@ def _why_not(loop: "ClosedLoop") -> str | None:
     steering = robot.steering_coefficients()
     if loop._map_command is not None and steering is None:
         return "a robot command map without steering tables"
+    if _is_pid(inner):
+        if steering is not None or robot.sparse_coefficients() is None or not _table_matches(loop):
+            return "the PI loops on a robot without a coefficient table"
+        return None
     if type(inner) not in kernel_loops:
         return f"inner loop {type(inner).__name__}"
     if inner._sparse is None or inner._theta is not None or loop.model.nu != 2:
@@ -135,11 +140,18 @@ def _why_not(loop: "ClosedLoop") -> str | None:
     return None
 
 
+def _is_pid(inner: Any) -> bool:
+    """Whether ``inner`` is the wheel-speed PI loop on its scalar path (``SpeedPI._weights``)."""
+    pid = sys.modules.get("wmrsim.dynamics.pid")
+    return pid is not None and type(inner) is pid.SpeedPI and inner._weights is not None
+
+
 def _table_matches(loop: "ClosedLoop") -> bool:
     """Check the loop's own model's table against its Python maps (``sparse_maps``) and the robot's
     ``rates`` and identity nu at a few states."""
     robot, data = loop.robot, loop.data
-    own, own_data = loop.inner._sparse.robot, loop.inner._sparse.data
+    sparse = getattr(loop.inner, "_sparse", None)
+    own, own_data = (sparse.robot, sparse.data) if sparse is not None else (robot, data)
     K, _ = own.sparse_coefficients()
     _, rate_dofs = robot.sparse_coefficients()
     if K.shape != (len(robot.map_dofs), 10) or len(rate_dofs) != 2:
@@ -324,6 +336,10 @@ def _build() -> Any:
     from wmrsim.dynamics.computed_torque import robust_force
 
     _robust_jit = jit(robust_force)
+    global _pid_jit
+    from wmrsim.dynamics.pid import speed_pi
+
+    _pid_jit = jit(speed_pi)
 
     _tyre_jit, _tyre_loads_jit = compiled_step(), compiled_loads()
     return _sense_jit, jit(_period)
@@ -332,6 +348,7 @@ def _build() -> Any:
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
 _step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
 _band_jit = _feedforward_jit = _patch_jit = _fwd_position = _fwd_velocity = _robust_jit = _accumulate_jit = None
+_pid_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -497,15 +514,17 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     error's perturbed copy (``ints[9]``: the plant's state copied in and its forward dynamics run at each
     update), whose M, bias (``bias``, ``passive``) and maps (K, ``bgain``, msf...) the inner loop uses;
     ``ints[10]``: the robust term (0 none, 1 saturated, 2 sign) with delta, eta, phi in ``fl[17:22]``;
-    ``ints[11]``: physics steps per recorded row, ``record``: :func:`_record`'s totals.
+    ``ints[11]``: physics steps per recorded row, ``record``: :func:`_record`'s totals; ``ints[12]``:
+    the inner loop is ``pid`` (SpeedPI: k_p, k_i, its period in ``fl[22:25]``, its integral in ``own``,
+    the per-input rate weights in ``rmap``) rather than the computed torque.
     """
     every, n_steps, friction, kind, inner_every, whole = ints[2], ints[3], ints[4], ints[6], ints[7], ints[8] == 1
     dt, k_v, k_omega, k_position, inner_dt = fl[0], fl[1], fl[2], fl[15], fl[16]
     mu, eps2, k_f, at_command, dv_max, dw_max = fl[5], fl[6], fl[7], fl[8], fl[9], fl[10]
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
     steer_qpos, steer_dof, servo = si[_STEER_QPOS], si[_STEER_DOF], si[_SERVO] == 1
-    perturbed, robust, rec = ints[9] == 1, ints[10], ints[11]
-    m2, d2, qpos2, qvel2, msf, msp, msi, mu_row = own
+    perturbed, robust, rec, pid = ints[9] == 1, ints[10], ints[11], ints[12] == 1
+    m2, d2, qpos2, qvel2, msf, msp, msi, mu_row, pid_integral = own
     rob = (fl[17], fl[18], fl[19], fl[20], fl[21], robust == 2)
     nmap = dofs.shape[0]
     t = i * dt
@@ -561,75 +580,94 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
                     maps[0, k] = (K[k, 0] + K[k, 1] * c) + K[k, 2] * s
                     maps[1, k] = (K[k, 3] + K[k, 4] * c) + K[k, 5] * s
                     maps[2, k] = (K[k, 6] * vw * c + K[k, 7] * vw * s) + (K[k, 8] * w2 * c + K[k, 9] * w2 * s)
-            f0 = f1 = 0.0
-            if robust == 0:
+            if pid:  # SpeedPI: the wheel-speed PI loops on the rates S nu_c asks for (dynamics.pid.speed_pi)
+                target0 = target1 = 0.0
                 for k in range(nmap):
-                    acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
-                _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                    if rmap[0, k] != 0.0:
+                        target0 += rmap[0, k] * (maps[0, k] * v_c + maps[1, k] * omega_c)
                 for k in range(nmap):
-                    dof = dofs[k]
-                    g = Ma[dof] + bias[dof] - passive[dof]
-                    f0 += maps[0, k] * g
-                    f1 += maps[1, k] * g
-            else:  # RobustComputedTorque: Mbar u and Vbar nu + Fbar apart (computed_torque.robust_force)
-                for k in range(nmap):
-                    acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1
-                _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
-                for k in range(nmap):
-                    mu_row[k] = Ma[dofs[k]]
-                for k in range(nmap):
-                    acc[dofs[k]] = maps[2, k]
-                _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
-                i0 = i1 = h0 = h1 = 0.0
-                for k in range(nmap):
-                    dof = dofs[k]
-                    g = Ma[dof] + bias[dof] - passive[dof]
-                    i0 += maps[0, k] * mu_row[k]
-                    i1 += maps[1, k] * mu_row[k]
-                    h0 += maps[0, k] * g
-                    h1 += maps[1, k] * g
-                f0, f1 = _robust_jit(rob, i0, i1, h0, h1, e0, e1)
-            b00 = b01 = b10 = b11 = 0.0
-            for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
-                if bgain[0, k] != 0.0:
-                    b00 += maps[0, k] * bgain[0, k]
-                    b10 += maps[1, k] * bgain[0, k]
-            for k in range(nmap):
-                if bgain[1, k] != 0.0:
-                    b01 += maps[0, k] * bgain[1, k]
-                    b11 += maps[1, k] * bgain[1, k]
-            # ---- FrictionComputedTorque: minus the smoothed Coulomb friction Q_f
-            if friction:
-                a0, a1 = (v_c, omega_c) if at_command != 0.0 else (v, omega)
-                q0 = q1 = 0.0
-                for n in range(contacts.shape[0]):
-                    j00, j01, j10, j11 = contacts[n, 0], contacts[n, 1], contacts[n, 2], contacts[n, 3]
-                    load = contacts[n, 4]
-                    s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
-                    fs = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
-                    g0, g1 = s0 * fs, s1 * fs
-                    q0 += j00 * g0 + j10 * g1
-                    q1 += j01 * g0 + j11 * g1
-                f0, f1 = f0 - k_f * q0, f1 - k_f * q1
-            # ---- ComputedTorque._solve (Cramer's rule; beside the steering servo, which gets its set
-            # point phi_c, the drive torque from its own row), MuJoCoPlant.actuate
-            if servo:
-                raw0, raw1 = f0 / b00, steer[0]
+                    if rmap[1, k] != 0.0:
+                        target1 += rmap[1, k] * (maps[0, k] * v_c + maps[1, k] * omega_c)
+                rate0 = qvel[rdofs[0, 0]]
+                for e in range(1, rcount[0]):
+                    rate0 += qvel[rdofs[0, e]]
+                rate0 = rate0 / rcount[0] if rcount[0] > 1 else rate0
+                rate1 = qvel[rdofs[1, 0]]
+                for e in range(1, rcount[1]):
+                    rate1 += qvel[rdofs[1, e]]
+                rate1 = rate1 / rcount[1] if rcount[1] > 1 else rate1
+                raw0, raw1 = _pid_jit(fl[22], fl[23], fl[24], pid_integral, target0, target1, rate0, rate1,
+                                      lo0, hi0, lo1, hi1)
             else:
-                det = b00 * b11 - b01 * b10
-                raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
-            if drive[0, 2] > 0.0 or drive[1, 2] > 0.0:  # ComputedTorque: the transmissions' Coulomb friction
-                t0 = v_c
-                for a in range(2):
-                    if drive[a, 2] > 0.0:
-                        rate = 0.0
-                        for k in range(nmap):
-                            if rmap[a, k] != 0.0:
-                                rate += rmap[a, k] * (maps[0, k] * t0 + maps[1, k] * t1)
-                        if a == 0:
-                            raw0 += _feedforward_jit(drive[a, 2], rate, drive[a, 3])
-                        else:
-                            raw1 += _feedforward_jit(drive[a, 2], rate, drive[a, 3])
+                f0 = f1 = 0.0
+                if robust == 0:
+                    for k in range(nmap):
+                        acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
+                    _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                    for k in range(nmap):
+                        dof = dofs[k]
+                        g = Ma[dof] + bias[dof] - passive[dof]
+                        f0 += maps[0, k] * g
+                        f1 += maps[1, k] * g
+                else:  # RobustComputedTorque: Mbar u and Vbar nu + Fbar apart (computed_torque.robust_force)
+                    for k in range(nmap):
+                        acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1
+                    _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                    for k in range(nmap):
+                        mu_row[k] = Ma[dofs[k]]
+                    for k in range(nmap):
+                        acc[dofs[k]] = maps[2, k]
+                    _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
+                    i0 = i1 = h0 = h1 = 0.0
+                    for k in range(nmap):
+                        dof = dofs[k]
+                        g = Ma[dof] + bias[dof] - passive[dof]
+                        i0 += maps[0, k] * mu_row[k]
+                        i1 += maps[1, k] * mu_row[k]
+                        h0 += maps[0, k] * g
+                        h1 += maps[1, k] * g
+                    f0, f1 = _robust_jit(rob, i0, i1, h0, h1, e0, e1)
+                b00 = b01 = b10 = b11 = 0.0
+                for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
+                    if bgain[0, k] != 0.0:
+                        b00 += maps[0, k] * bgain[0, k]
+                        b10 += maps[1, k] * bgain[0, k]
+                for k in range(nmap):
+                    if bgain[1, k] != 0.0:
+                        b01 += maps[0, k] * bgain[1, k]
+                        b11 += maps[1, k] * bgain[1, k]
+                # ---- FrictionComputedTorque: minus the smoothed Coulomb friction Q_f
+                if friction:
+                    a0, a1 = (v_c, omega_c) if at_command != 0.0 else (v, omega)
+                    q0 = q1 = 0.0
+                    for n in range(contacts.shape[0]):
+                        j00, j01, j10, j11 = contacts[n, 0], contacts[n, 1], contacts[n, 2], contacts[n, 3]
+                        load = contacts[n, 4]
+                        s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
+                        fs = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
+                        g0, g1 = s0 * fs, s1 * fs
+                        q0 += j00 * g0 + j10 * g1
+                        q1 += j01 * g0 + j11 * g1
+                    f0, f1 = f0 - k_f * q0, f1 - k_f * q1
+                # ---- ComputedTorque._solve (Cramer's rule; beside the steering servo, which gets its set
+                # point phi_c, the drive torque from its own row), MuJoCoPlant.actuate
+                if servo:
+                    raw0, raw1 = f0 / b00, steer[0]
+                else:
+                    det = b00 * b11 - b01 * b10
+                    raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
+                if drive[0, 2] > 0.0 or drive[1, 2] > 0.0:  # ComputedTorque: the transmissions' Coulomb friction
+                    t0 = v_c
+                    for a in range(2):
+                        if drive[a, 2] > 0.0:
+                            rate = 0.0
+                            for k in range(nmap):
+                                if rmap[a, k] != 0.0:
+                                    rate += rmap[a, k] * (maps[0, k] * t0 + maps[1, k] * t1)
+                            if a == 0:
+                                raw0 += _feedforward_jit(drive[a, 2], rate, drive[a, 3])
+                            else:
+                                raw1 += _feedforward_jit(drive[a, 2], rate, drive[a, 3])
             out[6], out[7] = raw0, raw1
             if not math.isfinite(raw0 + raw1):
                 return BAD_INPUTS, i, -1
@@ -719,7 +757,11 @@ class Kernel:
             _kernel = _build()
         self._sense, self.period = _kernel
         model, data, robot, sim, inner = loop.model, loop.data, loop.robot, loop.sim, loop.inner
-        own = inner._sparse  # the loop's own model: M, bias, S and B come from it (a model error's copy)
+        pid = _is_pid(inner)
+        # the loop's own model: M, bias, S and B come from it (a model error's copy); the plant for the PI loops
+        own = inner._sparse if not pid else SimpleNamespace(
+            robot=robot, model=model, data=data, perturbed=False, robust=None, B=[[], []], bias=data.qfrc_bias,
+            passive=data.qfrc_passive, feedforward=[(0.0, []), (0.0, [])], eps2=0.0)
         steering = robot.steering_coefficients()
         self.kind = AFFINE if steering is None else STEERED
         nmap = len(robot.map_dofs)
@@ -742,11 +784,12 @@ class Kernel:
                 raise RuntimeError(f"the steering tables disagree with the robot's {problem}")
         self.steer, self.maps, self.powers = np.zeros(3), np.zeros((3, nmap)), np.zeros(max(self.sp.shape[1],
                                                                                              msp.shape[1]))
-        self.own = (own.model._address, own.data._address, own.data.qpos, own.data.qvel, msf, msp, msi, np.zeros(nmap))
+        self.own = (own.model._address, own.data._address, own.data.qpos, own.data.qvel, msf, msp, msi, np.zeros(nmap),
+                    inner._integral if pid else np.zeros(2))
         self.K = np.ascontiguousarray(K, dtype=float)
         self.dofs = np.array(robot.map_dofs, dtype=np.int64)
         self.bgain = np.zeros((2, len(self.dofs)))
-        for a, entries in enumerate(inner._sparse.B):
+        for a, entries in enumerate(own.B):
             for k, gain in entries:
                 self.bgain[a, k] = gain
         width = max(len(r) for r in rate_dofs)
@@ -760,15 +803,17 @@ class Kernel:
         self.ints = np.array([sim._free_qpos, sim._free_dof, loop.every, loop.n_steps, int(friction),
                               robot.base_body_id, self.kind, loop.inner_every, int(sim._whole_step),
                               int(own.perturbed), 0 if own.robust is None else 1 + int(own.robust[5]),
-                              loop.record_every], dtype=np.int64)
+                              loop.record_every, int(pid)], dtype=np.int64)
         from wmrsim.dynamics.friction_torque import FrictionAt
 
+        gains = (0.0, 0.0, 0.0) if pid else (p.k_v, p.k_omega, p.k_position)
         self.floats = np.array([
-            loop.dt, p.k_v, p.k_omega, sim._runaway[0], sim._runaway[1],
+            loop.dt, gains[0], gains[1], sim._runaway[0], sim._runaway[1],
             inner.mu if friction else 0.0, p.slip_velocity ** 2 if friction else 0.0,
             p.friction_scale if friction else 0.0, float(friction and p.friction_at is FrictionAt.command),
             loop.shaper._dv_max, loop.shaper._dw_max, sim.low[0], sim.high[0], sim.low[1], sim.high[1],
-            p.k_position, loop.inner_dt, *(own.robust[:5] if own.robust is not None else (0.0,) * 5)])
+            gains[2], loop.inner_dt, *(own.robust[:5] if own.robust is not None else (0.0,) * 5),
+            *((p.k_p, p.k_i, inner._dt) if pid else (0.0, 0.0, 0.0))])
         self.m, self.d, self.sim, self.data = model._address, data._address, sim, data
         self.qpos, self.qvel, self.ctrl = data.qpos, data.qvel, data.ctrl
         self.bias, self.passive, self.xmat = own.bias, own.passive, data.xmat.reshape(-1)
@@ -789,10 +834,10 @@ class Kernel:
         if motor is not None:
             self.drive[:, 0], self.drive[:, 1] = motor.stall, motor.inv_w0
         self.rmap = np.zeros((2, nmap))
-        ff = inner._sparse.feedforward
-        for a, (friction_a, weights) in enumerate(ff):
-            self.drive[a, 2], self.drive[a, 3] = friction_a, inner._sparse.eps2
-            for k, w in weights:
+        # per input: the friction feed-forward's (computed torque), or the PI loops' rate weights
+        for a, (friction_a, weights) in enumerate(own.feedforward):
+            self.drive[a, 2], self.drive[a, 3] = friction_a, own.eps2
+            for k, w in (inner._weights[a] if pid else weights):
                 self.rmap[a, k] = w
         self.out = np.zeros(8)
         patches = sim.friction  # the friction patches' tables, or none (the same types either way)

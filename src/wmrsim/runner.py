@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -275,8 +276,8 @@ class ClosedLoop:
         delay = scenario.delay
         self.measurement_delay = DelayLine(delay.measurement) if delay.measurement else None
         self.command_delay = DelayLine(delay.command, Twist(0.0, 0.0)) if delay.command else None
-        #: [s] the wall time of each controller ``command()`` call (:meth:`run` fills it)
-        self.controller_times: list[float] = []
+        #: [s] the wall time of each controller ``command()`` call (:meth:`run` fills it; 8 bytes a call)
+        self.controller_times: array[float] = array("d")
         #: index of the physics step the loop is at; its time is ``step * dt`` [s]
         self.step = 0
         self.done = False
@@ -562,7 +563,8 @@ def score_case(scenario: Scenario, start: Pose, traj: Trajectory, diverged: Dive
                            replay=traj)
         traj.kinematic = np.column_stack([twin.x, twin.y])
         twin_time = time.perf_counter() - twin_began
-    steps = len(traj) - 1 if diverged is None else diverged.steps
+    # physics steps (a decimated recording's rows are fewer): the last row is the last step
+    steps = (round(float(traj.t[-1]) / scenario.timestep) if len(traj) else 0) if diverged is None else diverged.steps
     names = task.metrics
     if scenario.sensing.enabled:
         names = (*names, *metric_fns.estimation_metrics(names))
