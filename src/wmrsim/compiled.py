@@ -316,6 +316,13 @@ def _build() -> Any:
     _powf64 = types.ExternalFunction("powf64" if _steering_available else "pow",
                                      types.float64(types.float64, types.float64))
     jit = numba.njit(cache=True)
+    global _steering_command_jit, _servo_law_jit, _hold_jit, _rate_limited_jit, _readout_jit
+    from wmrsim.limits import first_order_hold, rate_limited
+    from wmrsim.plants import free_body_readout
+    from wmrsim.robots.carlike import servo_torque, steering_command
+
+    _steering_command_jit, _servo_law_jit = jit(steering_command), jit(servo_torque)
+    _hold_jit, _rate_limited_jit, _readout_jit = jit(first_order_hold), jit(rate_limited), jit(free_body_readout)
     _ipow_jit, _poly_at_jit, _front_jit = jit(_ipow), jit(_poly_at), jit(_front)
     _steer_command_jit, _steer_maps_jit, _servo_torque_jit = jit(_steer_command), jit(_steer_maps), jit(_servo_torque)
     _sense_jit = jit(_sense)
@@ -348,7 +355,7 @@ def _build() -> Any:
 # MuJoCo's C functions, libm's pow and the compiled helpers, set by _build
 _step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
 _band_jit = _feedforward_jit = _patch_jit = _fwd_position = _fwd_velocity = _robust_jit = _accumulate_jit = None
-_pid_jit = None
+_pid_jit = _steering_command_jit = _servo_law_jit = _hold_jit = _rate_limited_jit = _readout_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -378,31 +385,11 @@ def _ipow(x, n):
 
 
 def _steer_command(sf, v, omega, dt, state):
-    """CarLike.update_command for the command (v, omega) [m/s, rad/s] over dt [s]: ``state`` (phi_c,
-    its rate, its acceleration) updated; whether the angle or the rate limit acted."""
-    L, limit, rate_limit, accel, hold = sf[0], sf[3], sf[4], sf[5], sf[6]
-    phi_c, rate_c = state[0], state[1]
-    wanted = phi_c if abs(v) < hold else math.atan(L * omega / v)  # kinematics.steering_for_twist
-    x = -limit if -limit > wanted else wanted  # min(max(wanted, -limit), limit), as Python's min/max pick
-    limited = limit if limit < x else x
-    error = limited - phi_c
-    step = accel * dt * dt
-    braking = accel * dt * 0.5 * (math.sqrt(1.0 + 8.0 * abs(error) / step) - 1.0)
-    if abs(error) <= step and abs(rate_c) <= accel * dt:
-        new = limited
-    else:
-        rate_wanted = math.copysign(braking if braking < rate_limit else rate_limit, error)
-        change, lo, hi = rate_wanted - rate_c, -accel * dt, accel * dt
-        change = lo if lo > change else change
-        change = hi if hi < change else change
-        rate = rate_c + change
-        x = phi_c + rate * dt
-        x = -limit if -limit > x else x
-        new = limit if limit < x else x
-    rate = (new - phi_c) / dt
-    state[2] = (rate - rate_c) / dt
-    state[1], state[0] = rate, new
-    return limited != wanted or rate_limit < braking
+    """``robots.carlike.steering_command`` with the car's table ``sf`` (L, ..., the limits, the hold
+    speed) on the command state ``state`` (phi_c, its rate, its acceleration; updated): whether limited."""
+    state[0], state[1], state[2], limited = _steering_command_jit(sf[0], sf[3], sf[4], sf[5], sf[6], v, omega, dt,
+                                                                  state[0], state[1])
+    return limited
 
 
 def _poly_at(sp, si, j, powers):
@@ -455,11 +442,8 @@ def _steer_maps(sf, sp, si, phi, c, s, n0, n1, powers, maps):
 
 
 def _servo_torque(sf, set_point, phi, phi_dot):
-    """CarLikeServo.input_torques: the position servo's torque [N m] for its set point [rad]."""
-    kp, kv, limit = sf[7], sf[8], sf[9]
-    torque = kp * (set_point - phi) - kv * phi_dot
-    torque = -limit if -limit > torque else torque
-    return limit if limit < torque else torque
+    """``robots.carlike.servo_torque`` with the servo's gains and limit from the car's table ``sf``."""
+    return _servo_law_jit(sf[7], sf[8], sf[9], set_point, phi, phi_dot)
 
 
 def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches):
@@ -473,13 +457,8 @@ def _sense(m, d, ints, fl, qpos, qvel, xmat, clock, out, patches):
     _step1(m, d)
     if clock[0] < before:
         return RESET_IN_SENSE
-    w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
-    theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    c, s = math.cos(theta), math.sin(theta)
-    vx, vy = qvel[dd], qvel[dd + 1]
-    px, py = qpos[a], qpos[a + 1]
-    v, omega = c * vx + s * vy, qvel[dd + 5]
-    out[0], out[1], out[2], out[3], out[4], out[5] = px, py, theta, v, omega, -s * vx + c * vy
+    px, py, theta, v, omega, lateral = _readout_jit(qpos, qvel, a, dd)
+    out[0], out[1], out[2], out[3], out[4], out[5] = px, py, theta, v, omega, lateral
     if not math.isfinite(v + omega + px + py + theta):
         return NOT_FINITE
     if not xmat[base * 9 + 8] >= 0.5:
@@ -541,14 +520,9 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
             c, s = math.cos(theta), math.sin(theta)
             # ---- CommandShaper.advance (first-order hold, rate limit)
             shaper[6] += 1.0
-            fraction = shaper[6] / (every // inner_every)
-            v0, w0, v1, w1 = shaper[2], shaper[3], shaper[4], shaper[5]
-            if fraction < 1.0:
-                v1, w1 = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+            v1, w1 = _hold_jit(shaper[2], shaper[3], shaper[4], shaper[5], shaper[6] / (every // inner_every))
             pv, pw = shaper[0], shaper[1]
-            dv, dw = v1 - pv, w1 - pw
-            scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
-            v_c, omega_c = pv + dv / scale, pw + dw / scale
+            v_c, omega_c = _rate_limited_jit(v1, w1, pv, pw, dv_max, dw_max)
             shaper[0], shaper[1] = v_c, omega_c
             dv_c, domega_c = (v_c - pv) / inner_dt, (omega_c - pw) / inner_dt
             # ---- ComputedTorque._sparse_terms: u = dnu_c/dt + K (nu_c - nu), S and S_dot nu on the map dofs
@@ -984,13 +958,8 @@ def _twin(shaper, pose, i, every, n_steps, dt, inner_every, inner_dt, x_icr, lim
     for j in range(every):
         if j % inner_every == 0:  # an inner-loop update; the twist is held in between
             step += 1
-            fraction = step / per
-            tv, tw = v1, w1
-            if fraction < 1.0:
-                tv, tw = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
-            dv, dw = tv - v, tw - omega
-            scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
-            v, omega = v + dv / scale, omega + dw / scale
+            tv, tw = _hold_jit(v0, w0, v1, w1, step / per)
+            v, omega = _rate_limited_jit(tv, tw, v, omega, dv_max, dw_max)
             moving, held = omega, limited
             if car:  # CarLike.update_command, then CarLike.kinematic_twist
                 if _steer_command_jit(sf, v, omega, inner_dt, steer):

@@ -14,6 +14,22 @@ from dataclasses import dataclass
 from wmrsim.kinematics import Twist
 
 
+def first_order_hold(v0: float, w0: float, v1: float, w1: float, fraction: float) -> tuple[float, float]:
+    """The point ``fraction`` [-] of the way from (v0, w0) to the target (v1, w1) [m/s, rad/s]; the target
+    itself from fraction 1 on. Plain floats: the Python path and the compiled kernel run this function."""
+    if fraction < 1.0:
+        return v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+    return v1, w1
+
+
+def rate_limited(v1: float, w1: float, pv: float, pw: float, dv_max: float, dw_max: float) -> tuple[float, float]:
+    """(pv, pw) moved toward (v1, w1) by at most (dv_max, dw_max) in one step, both by one factor (so the
+    command moves along a straight line in the (v, omega) plane): ``CommandLimits.rate_limit`` in floats."""
+    dv, dw = v1 - pv, w1 - pw
+    scale = max(abs(dv) / dv_max, abs(dw) / dw_max, 1.0)
+    return pv + dv / scale, pw + dw / scale
+
+
 @dataclass(frozen=True)
 class CommandLimits:
     """Bounds on the commanded twist.
@@ -145,18 +161,14 @@ class CommandShaper:
     def advance(self) -> tuple[float, float]:
         """:meth:`step` in plain floats: (dv_c/dt, domega_c/dt) over the step; ``v``, ``omega`` are v_c."""
         self._step += 1
-        fraction = self._step / self.steps_per_update
         (v0, w0), (v1, w1) = self._from, self._target
-        if fraction < 1.0:
-            v1, w1 = v0 + fraction * (v1 - v0), w0 + fraction * (w1 - w0)
+        v1, w1 = first_order_hold(v0, w0, v1, w1, self._step / self.steps_per_update)
         pv, pw = self.v, self.omega
         dt = self.dt
         if self._profile:
             command, self.profile_saturated = self.limits.profile_limit(Twist(v1, w1), Twist(pv, pw), self._accel, dt)
             self.v, self.omega = command
             self._accel = (self.v - pv) / dt
-        else:  # CommandLimits.rate_limit, inlined
-            dv, dw = v1 - pv, w1 - pw
-            scale = max(abs(dv) / self._dv_max, abs(dw) / self._dw_max, 1.0)
-            self.v, self.omega = pv + dv / scale, pw + dw / scale
+        else:  # CommandLimits.rate_limit
+            self.v, self.omega = rate_limited(v1, w1, pv, pw, self._dv_max, self._dw_max)
         return (self.v - pv) / dt, (self.omega - pw) / dt

@@ -46,6 +46,18 @@ def unstable_state(data: mujoco.MjData) -> str:
     return f"MuJoCo found an unstable state ({bad or 'unknown'}) and reset it"
 
 
+def free_body_readout(q, qd, a: int, d: int) -> tuple[float, float, float, float, float, float]:
+    """P's pose and velocities from the base's free joint (qpos address ``a``, dof address ``d``): x, y [m],
+    the heading theta [rad] of its quaternion (``Robot.pose``), v, omega (``Robot.body_velocity``) and the
+    sideways velocity [m/s]. ``q``, ``qd``: qpos and qvel as lists (the Python path) or arrays (the
+    compiled kernel, which compiles this function)."""
+    w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
+    theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    c, s = math.cos(theta), math.sin(theta)
+    vx, vy = qd[d], qd[d + 1]
+    return q[a], q[a + 1], theta, c * vx + s * vy, qd[d + 5], -s * vx + c * vy
+
+
 class PlantDiverged(Exception):
     """The plant's state is unusable (``reason``); ``steps_done`` steps were recorded."""
 
@@ -134,15 +146,9 @@ class MuJoCoPlant(SimPlant):
             return unstable_state(data)
         q = self.q = self._qpos.tolist()
         qd = self.qd = self._qvel.tolist()
-        a, d = self._free_qpos, self._free_dof
-        w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
-        theta = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))  # Robot.pose
-        c, s = math.cos(theta), math.sin(theta)
-        vx, vy = qd[d], qd[d + 1]
-        self.x, self.y, self.theta = q[a], q[a + 1], theta
-        v, omega = self.v, self.omega = c * vx + s * vy, qd[d + 5]  # Robot.body_velocity
-        self.lateral = -s * vx + c * vy
-        if not math.isfinite(v + omega + q[a] + q[a + 1] + theta):
+        self.x, self.y, theta, v, omega, self.lateral = free_body_readout(q, qd, self._free_qpos, self._free_dof)
+        self.theta, self.v, self.omega = theta, v, omega
+        if not math.isfinite(v + omega + self.x + self.y + theta):
             return "state is not finite (NaN or inf)"
         if not self._base_xmat[8] >= 0.5:  # Robot.is_upright
             return "robot tipped over (base tilted more than 60 degrees)"

@@ -21,6 +21,43 @@ from wmrsim.limits import CommandLimits
 from wmrsim.tyres import TyreSpec
 from wmrsim.tyres import resolve as resolve_tyres
 
+
+def steering_command(L: float, limit: float, rate_limit: float, accel: float, hold: float, v: float, omega: float,
+                     dt: float, phi_c: float, rate_c: float) -> tuple[float, float, float, bool]:
+    """One step dt [s] of the car's command map (``CarLike.update_command``) in plain floats: the wanted
+    angle atan(L omega / v) (``steering_for_twist``: held below ``hold`` [m/s]) clipped to +-``limit``
+    [rad], approached from phi_c at a rate within ``rate_limit`` [rad/s] whose change is within ``accel``
+    dt, braking in time. Returns (phi_c, its rate, its acceleration, limited). Comparisons stand for
+    Python's min and max, which pick the same; the compiled kernel (``wmrsim.compiled``) compiles it."""
+    wanted = phi_c if abs(v) < hold else math.atan(L * omega / v)  # steering_for_twist
+    x = -limit if -limit > wanted else wanted  # min(max(wanted, -limit), limit)
+    target = limit if limit < x else x
+    error = target - phi_c
+    # the fastest rate from which steps of accel * dt still stop on the target: k accel dt with
+    # accel dt^2 k (k + 1) / 2 = |error| (the discrete form of sqrt(2 accel |error|))
+    step = accel * dt * dt
+    braking = accel * dt * 0.5 * (math.sqrt(1.0 + 8.0 * abs(error) / step) - 1.0)
+    if abs(error) <= step and abs(rate_c) <= accel * dt:
+        new = target  # on the target (within one step of the acceleration limit): land
+    else:
+        rate_wanted = math.copysign(braking if braking < rate_limit else rate_limit, error)
+        change, lo, hi = rate_wanted - rate_c, -accel * dt, accel * dt
+        change = lo if lo > change else change
+        change = hi if hi < change else change
+        x = phi_c + (rate_c + change) * dt
+        x = -limit if -limit > x else x
+        new = limit if limit < x else x
+    rate = (new - phi_c) / dt
+    return new, rate, (rate - rate_c) / dt, target != wanted or rate_limit < braking
+
+
+def servo_torque(kp: float, kv: float, limit: float, set_point: float, phi: float, phi_dot: float) -> float:
+    """The steering position servo's torque [N m]: kp (set point - phi) - kv phi_dot within +-``limit``
+    (``CarLikeServo.input_torques``; plain floats, compiled by the kernel)."""
+    torque = kp * (set_point - phi) - kv * phi_dot
+    torque = -limit if -limit > torque else torque
+    return limit if limit < torque else torque
+
 from wmrsim.robots.base import (
     COULOMB_EPS,
     FRONT_AXLE,
@@ -550,25 +587,10 @@ class CarLike(Robot):
         limit acted.
         """
         L = self.params.L if self._bound else 0.33
-        wanted = steering_for_twist(command.v, command.omega, wheelbase=L, previous=self._phi_c,
-                                    min_speed=self.hold_speed)
-        limit, rate_limit, accel = self.steering_limit, self.steering_rate_limit, self.steering_accel_limit
-        limited = min(max(wanted, -limit), limit)
-        error = limited - self._phi_c
-        # the fastest rate from which steps of accel * dt still stop on the target: k accel dt with
-        # accel dt^2 k (k + 1) / 2 = |error| (the discrete form of sqrt(2 accel |error|))
-        step = accel * dt * dt
-        braking = accel * dt * 0.5 * (math.sqrt(1.0 + 8.0 * abs(error) / step) - 1.0)
-        if abs(error) <= step and abs(self._phi_rate_c) <= accel * dt:
-            new = limited  # on the target (within one step of the acceleration limit): land
-        else:
-            rate_wanted = math.copysign(min(rate_limit, braking), error)
-            rate = self._phi_rate_c + min(max(rate_wanted - self._phi_rate_c, -accel * dt), accel * dt)
-            new = min(max(self._phi_c + rate * dt, -limit), limit)
-        rate = (new - self._phi_c) / dt
-        self._phi_accel_c = (rate - self._phi_rate_c) / dt
-        self._phi_rate_c, self._phi_c = rate, new
-        return limited != wanted or rate_limit < braking
+        self._phi_c, self._phi_rate_c, self._phi_accel_c, limited = steering_command(
+            L, self.steering_limit, self.steering_rate_limit, self.steering_accel_limit, self.hold_speed,
+            command.v, command.omega, dt, self._phi_c, self._phi_rate_c)
+        return limited
 
     @property
     def steering_target(self) -> float:
@@ -659,8 +681,8 @@ class CarLikeServo(CarLike):
 
     def input_torques(self, data: mujoco.MjData, inputs: np.ndarray) -> np.ndarray:
         out = inputs.copy()
-        torque = self.servo_kp * (inputs[1] - self.steering_angle(data)) - self.servo_kv * data.qvel[self.steer_dof]
-        out[1] = min(max(torque, -self.servo_torque), self.servo_torque)
+        out[1] = servo_torque(self.servo_kp, self.servo_kv, self.servo_torque, float(inputs[1]),
+                              float(self.steering_angle(data)), float(data.qvel[self.steer_dof]))
         return out
 
     def torque_limits(self, input_limits: np.ndarray) -> np.ndarray:
@@ -669,4 +691,5 @@ class CarLikeServo(CarLike):
         return out
 
 
-__all__ = ["CarLike", "CarLikeServo", "CarParams", "STEERING_LIMIT", "STEERING_RATE_LIMIT"]
+__all__ = ["CarLike", "CarLikeServo", "CarParams", "STEERING_LIMIT", "STEERING_RATE_LIMIT", "servo_torque",
+           "steering_command"]
