@@ -39,15 +39,16 @@ import os
 import sys
 import warnings
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from wmrsim.plants import RUNAWAY_FACTOR, MuJoCoPlant, unstable_state
 
-if TYPE_CHECKING:
-    from wmrsim.runner import ClosedLoop
+#: a ``wmrsim.runner.ClosedLoop``, which plans its kernel here: the runner imports this module, not
+#: the other way round
+ClosedLoop = Any
 
 #: "0": the Python path even where the kernel applies; "1": the kernel on every run it applies to,
 #: however short; unset: where it applies and the run pays for numba's load (:func:`worth_loading`)
@@ -90,12 +91,12 @@ def worth_loading(steps: int) -> bool:
     return os.environ.get(JIT_ENV) == "1" or "numba" in sys.modules or steps >= BREAK_EVEN_STEPS
 
 
-def scenario_steps(loop: "ClosedLoop") -> int:
+def scenario_steps(loop: ClosedLoop) -> int:
     """The physics steps of the whole run ``loop`` belongs to: its steps times the scenario's cases."""
     return loop.n_steps * max(1, len(loop.scenario.starts))
 
 
-def _why_not(loop: "ClosedLoop") -> str | None:
+def _why_not(loop: ClosedLoop) -> str | None:
     """Why ``loop`` cannot use the kernel, or None when it can (cheap; imports nothing)."""
     from wmrsim.dynamics.computed_torque import ComputedTorque
     from wmrsim.robots.base import Robot
@@ -146,7 +147,7 @@ def _is_pid(inner: Any) -> bool:
     return pid is not None and type(inner) is pid.SpeedPI and inner._weights is not None
 
 
-def _table_matches(loop: "ClosedLoop") -> bool:
+def _table_matches(loop: ClosedLoop) -> bool:
     """Check the loop's own model's table against its Python maps (``sparse_maps``) and the robot's
     ``rates`` and identity nu at a few states."""
     robot, data = loop.robot, loop.data
@@ -174,7 +175,7 @@ def _table_matches(loop: "ClosedLoop") -> bool:
     return rates == robot.rates(qd)
 
 
-def _steering_matches(loop: "ClosedLoop", steering: tuple) -> bool:
+def _steering_matches(loop: ClosedLoop, steering: tuple) -> bool:
     """Check what the steering branch takes as given against the robot's Python methods at a few
     states: nu_target, measured_nu, angle_target, the servo's set point and the joint rates. (The
     compiled command map, maps and servo torque are checked when the kernel is built:
@@ -205,7 +206,7 @@ def _steering_matches(loop: "ClosedLoop", steering: tuple) -> bool:
     return [_mean(qd, dofs) for dofs in rate_dofs] == robot.rates(qd)
 
 
-def _steering_mismatch(loop: "ClosedLoop", sf: np.ndarray, sp: np.ndarray, si: np.ndarray, msf: np.ndarray,
+def _steering_mismatch(loop: ClosedLoop, sf: np.ndarray, sp: np.ndarray, si: np.ndarray, msf: np.ndarray,
                        msp: np.ndarray, msi: np.ndarray) -> str | None:
     """The first of the compiled command map, maps and servo torque that differs from the robot's
     own (``update_command``, ``input_torques``; ``sparse_maps`` of the loop's own model, whose tables
@@ -268,7 +269,7 @@ def _ready(dispatcher: Any, arguments: tuple) -> None:
         dispatcher.compile(tuple(numba.typeof(a) for a in arguments))
 
 
-def plan(loop: "ClosedLoop") -> "Kernel | None":
+def plan(loop: ClosedLoop) -> "Kernel | None":
     """The kernel for ``loop`` where it qualifies and pays for its load (:func:`worth_loading`); None:
     the Python path."""
     if not worth_loading(scenario_steps(loop)) or _why_not(loop) is not None:
@@ -725,7 +726,7 @@ class Kernel:
     trajectory's base columns become rows of one (9, n) buffer the kernel writes.
     """
 
-    def __init__(self, loop: "ClosedLoop") -> None:
+    def __init__(self, loop: ClosedLoop) -> None:
         global _kernel
         if _kernel is None:
             _kernel = _build()
@@ -850,7 +851,7 @@ class Kernel:
             sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral = self.out[:6].tolist()
         return None if status == OK else self.reason(status, None)
 
-    def apply(self, loop: "ClosedLoop") -> None:
+    def apply(self, loop: ClosedLoop) -> None:
         """Run the physics steps of one control period from ``loop.step`` (the shaper's target set)."""
         shaper, state, sim, i = loop.shaper, self.shaper, loop.sim, loop.step
         state[0], state[1] = shaper.v, shaper.omega
@@ -875,7 +876,7 @@ class Kernel:
             loop._diverge(self.reason(status, loop), j * loop.dt + loop.dt if status == RESET else j * loop.dt,
                           j + 1 if status == RESET else j)
 
-    def reason(self, status: int, loop: "ClosedLoop | None") -> str:
+    def reason(self, status: int, loop: ClosedLoop | None) -> str:
         """The divergence reason, worded as the Python path's (``MuJoCoPlant``)."""
         out = self.out.tolist()
         v, omega, raw0, raw1 = out[3], out[4], out[6], out[7]
@@ -898,7 +899,7 @@ class Kernel:
 _twin_kernel: Any = None  # the compiled twin period, built on first use
 
 
-def plan_twin(loop: "ClosedLoop") -> "TwinKernel | None":
+def plan_twin(loop: ClosedLoop) -> "TwinKernel | None":
     """The compiled period of the pose-only kinematic twin (``ClosedLoop._twin_period``) where it
     applies and :func:`available`: a robot that integrates as a unicycle or under the ICR model,
     with no command map or the car's (``CarLike.update_command``, moving at v tan(phi_c) / L), and
@@ -1003,7 +1004,7 @@ class TwinKernel:
     """The compiled period of one pose-only kinematic twin (:func:`plan_twin`); it writes the
     trajectory's columns in place (inputs and joint rates stay zero, as on the kinematic plant)."""
 
-    def __init__(self, loop: "ClosedLoop", *, car: bool = False) -> None:
+    def __init__(self, loop: ClosedLoop, *, car: bool = False) -> None:
         global _kernel, _twin_kernel
         if _kernel is None:
             _kernel = _build()  # the car's command map (_steer_command) is the period kernel's
@@ -1030,7 +1031,7 @@ class TwinKernel:
                              traj.x, traj.y, traj.theta, traj.v, traj.omega, traj.v_cmd, traj.omega_cmd, traj.saturated,
                              self.car, self.sf, self.steer, loop.record_every))
 
-    def apply(self, loop: "ClosedLoop") -> None:
+    def apply(self, loop: ClosedLoop) -> None:
         """The physics steps of one control period from ``loop.step`` (the shaper's target set)."""
         shaper, sim, traj, state, pose = loop.shaper, loop.sim, loop._trajectory, self.state, self.pose
         state[0], state[1] = shaper.v, shaper.omega

@@ -284,26 +284,16 @@ class ComputedTorque(InnerLoop):
             B=[[(k, float(B[dof, a])) for k, dof in enumerate(dofs) if B[dof, a] != 0.0] for a in range(model.nu)],
             servo=int(servo[0]) if len(servo) else -1, k_v=self.params.k_v, k_omega=self.params.k_omega,
             k_position=self.params.k_position, twist=robot.nu_is_twist, Bbar=None,
-            feedforward=self._rate_weights(own_robot, dofs), eps2=self.params.friction_smoothing ** 2,
+            feedforward=self._rate_weights(own_robot), eps2=self.params.friction_smoothing ** 2,
             model=own_model, data=own_data, robot=own_robot, perturbed=self._perturbed, robust=self._robust())
         if own_robot.constant_input_gains:
             col0, col1, _ = own_robot.sparse_maps(own_data, data.qpos.tolist(), 0.0, (0.0, 0.0))
             self._sparse.Bbar = _input_gains(self._sparse.B, col0, col1)
 
-    def _rate_weights(self, robot: Robot, dofs: tuple[int, ...]) -> list[tuple[float, list[tuple[int, float]]]]:
-        """Per input: its friction and its transmission rate as weights on the map dofs (the rate of a
-        tendon input is the mean of its joints', ``Robot.rates``), for the sparse path and the kernel."""
-        out = []
-        for a in range(len(self._coulomb)):
-            weights = []
-            for k, dof in enumerate(dofs):  # the rate's weight on dof k: rates of the unit vector on it
-                probe = [0.0] * robot.nv
-                probe[dof] = 1.0
-                w = robot.rates(probe)[a]
-                if w != 0.0:
-                    weights.append((k, float(w)))
-            out.append((float(self._coulomb[a]), weights if self._coulomb[a] > 0.0 else []))
-        return out
+    def _rate_weights(self, robot: Robot) -> list[tuple[float, list[tuple[int, float]]]]:
+        """Per input: its friction and its transmission rate as weights on the map dofs
+        (``Robot.rate_weights``; none where it has no friction), for the sparse path and the kernel."""
+        return [(float(f), weights if f > 0.0 else []) for f, weights in zip(self._coulomb, robot.rate_weights())]
 
     def _model_state(self) -> mujoco.MjData:
         """The perturbed model's MjData at the plant's state (positions and velocities copied)."""

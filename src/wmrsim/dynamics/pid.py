@@ -60,16 +60,7 @@ class SpeedPI(InnerLoop):
         servo, _ = robot.servo_inputs()
         if model.nu == 2 and robot.nu_is_twist and not self._angle.any() and not len(servo) \
                 and type(robot).update_command is Robot.update_command:
-            self._weights = []
-            for a in range(model.nu):
-                weights = []
-                for k, dof in enumerate(robot.map_dofs):
-                    probe = [0.0] * robot.nv
-                    probe[dof] = 1.0
-                    w = robot.rates(probe)[a]
-                    if w != 0.0:
-                        weights.append((k, float(w)))
-                self._weights.append(weights)
+            self._weights = robot.rate_weights()
 
     def step_inputs(self, v_c: float, omega_c: float, dv_c: float, domega_c: float, plant) -> list[float]:
         """:meth:`inputs` in plain floats (nu = (v, omega): the command is the target), for the runner's

@@ -478,6 +478,22 @@ class Robot(ABC):
         """:meth:`actuator_rates` of qvel ``qd``, as a list [rad/s]."""
         return self.actuator_rates(np.array(qd)).tolist()
 
+    def rate_weights(self) -> list[list[tuple[int, float]]]:
+        """Per input, its transmission rate as (index into :attr:`map_dofs`, weight) pairs: the rate of a
+        joint velocity that is nonzero on the map dofs alone is sum(weight * qvel[map_dofs[index]])
+        (:meth:`rates` of the unit vector on each; a tendon input's is the mean of its joints')."""
+        out = []
+        for a in range(len(self.input_kinds)):
+            weights = []
+            for k, dof in enumerate(self.map_dofs):
+                probe = [0.0] * self.nv
+                probe[dof] = 1.0
+                w = self.rates(probe)[a]
+                if w != 0.0:
+                    weights.append((k, float(w)))
+            out.append(weights)
+        return out
+
     def sparse_coefficients(self) -> tuple[np.ndarray, tuple[tuple[int, ...], ...]] | None:
         """:meth:`sparse_maps` and :meth:`rates` as tables for the compiled kernel (``wmrsim.compiled``), or None.
 
