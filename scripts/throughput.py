@@ -11,13 +11,13 @@ repetitions of physics steps/s of:
   untimed warm-up run, so numba's one-time load is not counted), and ``py/raw`` the same loop on
   the Python path, measured beside it;
 - ``case``: ``wmrsim.runner.run_case`` (the loop, the kinematic twin and the metrics), per MuJoCo
-  physics step;
+  physics step, and ``twin``: the kinematic twin's wall time over the loop's in that case;
 - ``dm_control``: the same model, controller and computed torque as a dm_control
   ``control.Environment`` task (``scripts/dm_control_reference.py``; torque-driven robots only).
 
 Prints a table with the ratios to raw and the machine's load average, and writes
 ``benchmarks/throughput.json`` (``--output``). Usage:
-``python scripts/throughput.py [SCENARIO ...] [--repeat 5] [--inner-loop NAME] [--jit | --no-jit] [--output PATH]``
+``python scripts/throughput.py [SCENARIO ... | --all] [--repeat 5] [--inner-loop NAME] [--jit | --no-jit] [--output PATH]``
 (``--jit``/``--no-jit`` set ``WMRSIM_JIT``: the optional compiled kernel, ``wmrsim.compiled``, on or off).
 """
 
@@ -59,17 +59,18 @@ def loop_steps_per_second(scenario: wmrsim.Scenario, *, jit: bool) -> tuple[floa
     return (len(traj) - 1) / (time.perf_counter() - began), len(traj) - 1
 
 
-def case_steps_per_second(scenario: wmrsim.Scenario) -> float:
+def case_steps_per_second(scenario: wmrsim.Scenario) -> tuple[float, float]:
+    """The whole case's physics steps/s, and the kinematic twin's time over the loop's."""
     began = time.perf_counter()
     case = run_case(scenario, scenario.starts[0])
-    return case.sim_steps / (time.perf_counter() - began)
+    return case.sim_steps / (time.perf_counter() - began), case.twin_wall_time_s / case.loop_wall_time_s
 
 
 def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool, overrides: tuple[str, ...] = ()) -> dict:
     overrides = [*([f"inner_loop.type={inner_loop}"] if inner_loop else []), *overrides]
     scenario = wmrsim.load_scenario(name, overrides=overrides)
     torque_only = all(kind == WHEEL_TORQUE for kind in ROBOTS.get(scenario.robot).input_kinds)
-    loop, python, case, raw, ref = [], [], [], [], []
+    loop, python, case, raw, ref, twin = [], [], [], [], [], []
     loop_steps_per_second(scenario, jit=jit)  # warm-up: the kernel's one-time load (numba's cache) is not timed
     steps = 0
     for _ in range(repeat):  # interleaved, so a load change affects every column alike
@@ -79,14 +80,16 @@ def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool, overri
         if jit:  # the Python path beside it
             python.append(loop_steps_per_second(scenario, jit=False)[0])
             os.environ["WMRSIM_JIT"] = "1"
-        case.append(case_steps_per_second(scenario))
+        rate, share = case_steps_per_second(scenario)
+        case.append(rate)
+        twin.append(share)
         if torque_only and scenario.inner_loop.type == "computed_torque":
             ref.append(dm_control_reference.steps_per_second(scenario)[0])
     row = {"scenario": name, "robot": scenario.robot, "inner_loop": scenario.inner_loop.type, "steps": steps,
            "kernel": jit and ClosedLoop(scenario, scenario.starts[0])._kernel is not None,
            "raw": statistics.median(raw), "loop": statistics.median(loop), "case": statistics.median(case),
            "python_loop": statistics.median(python) if python else statistics.median(loop),
-           "dm_control": statistics.median(ref) if ref else None}
+           "dm_control": statistics.median(ref) if ref else None, "twin_share": statistics.median(twin)}
     row["loop_ratio"] = row["loop"] / row["raw"]
     row["python_ratio"] = row["python_loop"] / row["raw"]
     row["case_ratio"] = row["case"] / row["raw"]
@@ -96,7 +99,9 @@ def measure(name: str, *, repeat: int, inner_loop: str | None, jit: bool, overri
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenarios", nargs="*", default=list(DEFAULT_SCENARIOS))
+    parser.add_argument("scenarios", nargs="*", default=list(DEFAULT_SCENARIOS),
+                        help="scenario names (default: five of them); --all: every bundled one")
+    parser.add_argument("--all", action="store_true", help="every bundled scenario")
     parser.add_argument("--inner-loop", default=None, help="override inner_loop.type")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scenario key, as `wmrsim run --set` (e.g. tyres.model=linear)")
@@ -107,6 +112,8 @@ def main() -> None:
     args = parser.parse_args()
     jit = args.jit if args.jit is not None else (os.environ.get("WMRSIM_JIT", "1") != "0"
                                                   and importlib.util.find_spec("numba") is not None)
+    if args.all:
+        args.scenarios = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml"))
     load_before = os.getloadavg()
     rows = [measure(name, repeat=args.repeat, inner_loop=args.inner_loop, jit=jit, overrides=tuple(args.set))
             for name in args.scenarios]
@@ -114,12 +121,13 @@ def main() -> None:
     print(f"mujoco {mujoco.__version__}, wmrsim {wmrsim.__version__}, median of {args.repeat}, "
           f"load average {load_before[0]:.2f} before, {load_after[0]:.2f} after, {os.cpu_count()} cpus, "
           f"compiled kernel {'on where it applies' if jit else 'off'}")
-    print(f"{'scenario':<20} {'raw/s':>9} {'loop/s':>9} {'loop/raw':>8} {'kernel':>6} {'py/raw':>7} {'case/s':>9} "
-          f"{'case/raw':>8} {'dm_ctl/s':>9} {'loop/dm':>7}")
+    print(f"{'scenario':<34} {'raw/s':>9} {'loop/s':>9} {'loop/raw':>8} {'kernel':>6} {'py/raw':>7} {'case/s':>9} "
+          f"{'case/raw':>8} {'twin':>6} {'dm_ctl/s':>9} {'loop/dm':>7}")
     for r in rows:
         ref = f"{r['dm_control']:9.0f} {r['over_dm_control']:7.2f}" if r["dm_control"] else f"{'-':>9} {'-':>7}"
-        print(f"{r['scenario']:<20} {r['raw']:9.0f} {r['loop']:9.0f} {r['loop_ratio']:8.3f} "
-              f"{'yes' if r['kernel'] else 'no':>6} {r['python_ratio']:7.3f} {r['case']:9.0f} {r['case_ratio']:8.3f} {ref}")
+        print(f"{r['scenario']:<34} {r['raw']:9.0f} {r['loop']:9.0f} {r['loop_ratio']:8.3f} "
+              f"{'yes' if r['kernel'] else 'no':>6} {r['python_ratio']:7.3f} {r['case']:9.0f} {r['case_ratio']:8.3f} "
+              f"{r['twin_share']:6.1%} {ref}")
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps({
         "mujoco": mujoco.__version__, "wmrsim": wmrsim.__version__, "python": platform.python_version(),

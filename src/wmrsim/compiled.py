@@ -341,9 +341,12 @@ def _build() -> Any:
     from wmrsim.disturbances import patch_friction
 
     _patch_jit = jit(patch_friction)
-    from wmrsim.dynamics.computed_torque import robust_force
+    from wmrsim.dynamics.computed_torque import cramer, input_gains, reduced_force, robust_force, robust_parts
+    from wmrsim.dynamics.friction_torque import friction_term
 
-    _robust_jit = jit(robust_force)
+    global _reduced_force_jit, _robust_parts_jit, _input_gains_jit, _cramer_jit, _friction_jit
+    _robust_jit, _reduced_force_jit, _robust_parts_jit = jit(robust_force), jit(reduced_force), jit(robust_parts)
+    _input_gains_jit, _cramer_jit, _friction_jit = jit(input_gains), jit(cramer), jit(friction_term)
     global _pid_jit
     from wmrsim.dynamics.pid import speed_pi
 
@@ -357,6 +360,7 @@ def _build() -> Any:
 _step1 = _step2 = _step = _mul_m = _sense_jit = _record_jit = _powf64 = _tyre_jit = _tyre_loads_jit = None
 _band_jit = _feedforward_jit = _patch_jit = _fwd_position = _fwd_velocity = _robust_jit = _accumulate_jit = None
 _pid_jit = _steering_command_jit = _servo_law_jit = _hold_jit = _rate_limited_jit = _readout_jit = None
+_reduced_force_jit = _robust_parts_jit = _input_gains_jit = _cramer_jit = _friction_jit = None
 _ipow_jit = _poly_at_jit = _front_jit = _steer_command_jit = _steer_maps_jit = _servo_torque_jit = None
 _steering_available = False  # libm's powf64 found (the steering branch's condition)
 
@@ -504,7 +508,7 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
     lo0, hi0, lo1, hi1 = fl[11], fl[12], fl[13], fl[14]
     steer_qpos, steer_dof, servo = si[_STEER_QPOS], si[_STEER_DOF], si[_SERVO] == 1
     perturbed, robust, rec, pid = ints[9] == 1, ints[10], ints[11], ints[12] == 1
-    m2, d2, qpos2, qvel2, msf, msp, msi, mu_row, pid_integral = own
+    m2, d2, qpos2, qvel2, msf, msp, msi, mu_full, pid_integral = own
     rob = (fl[17], fl[18], fl[19], fl[20], fl[21], robust == 2)
     nmap = dofs.shape[0]
     t = i * dt
@@ -579,58 +583,29 @@ def _period(m, d, ints, fl, K, dofs, bgain, rdofs, rcount, contacts, sf, sp, si,
                     for k in range(nmap):
                         acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1 + maps[2, k]
                     _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
-                    for k in range(nmap):
-                        dof = dofs[k]
-                        g = Ma[dof] + bias[dof] - passive[dof]
-                        f0 += maps[0, k] * g
-                        f1 += maps[1, k] * g
+                    f0, f1 = _reduced_force_jit(maps[0], maps[1], Ma, bias, passive, dofs)
                 else:  # RobustComputedTorque: Mbar u and Vbar nu + Fbar apart (computed_torque.robust_force)
                     for k in range(nmap):
                         acc[dofs[k]] = maps[0, k] * u0 + maps[1, k] * u1
                     _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
-                    for k in range(nmap):
-                        mu_row[k] = Ma[dofs[k]]
+                    mu_full[:] = Ma
                     for k in range(nmap):
                         acc[dofs[k]] = maps[2, k]
                     _mul_m(m2, d2, Ma.ctypes.data, acc.ctypes.data)
-                    i0 = i1 = h0 = h1 = 0.0
-                    for k in range(nmap):
-                        dof = dofs[k]
-                        g = Ma[dof] + bias[dof] - passive[dof]
-                        i0 += maps[0, k] * mu_row[k]
-                        i1 += maps[1, k] * mu_row[k]
-                        h0 += maps[0, k] * g
-                        h1 += maps[1, k] * g
+                    i0, i1, h0, h1 = _robust_parts_jit(maps[0], maps[1], mu_full, Ma, bias, passive, dofs)
                     f0, f1 = _robust_jit(rob, i0, i1, h0, h1, e0, e1)
-                b00 = b01 = b10 = b11 = 0.0
-                for k in range(nmap):  # Bbar = S^T B, input by input as in the Python path
-                    if bgain[0, k] != 0.0:
-                        b00 += maps[0, k] * bgain[0, k]
-                        b10 += maps[1, k] * bgain[0, k]
-                for k in range(nmap):
-                    if bgain[1, k] != 0.0:
-                        b01 += maps[0, k] * bgain[1, k]
-                        b11 += maps[1, k] * bgain[1, k]
+                b00, b01, b10, b11 = _input_gains_jit(bgain, maps[0], maps[1])  # Bbar = S^T B
                 # ---- FrictionComputedTorque: minus the smoothed Coulomb friction Q_f
                 if friction:
                     a0, a1 = (v_c, omega_c) if at_command != 0.0 else (v, omega)
-                    q0 = q1 = 0.0
-                    for n in range(contacts.shape[0]):
-                        j00, j01, j10, j11 = contacts[n, 0], contacts[n, 1], contacts[n, 2], contacts[n, 3]
-                        load = contacts[n, 4]
-                        s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
-                        fs = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
-                        g0, g1 = s0 * fs, s1 * fs
-                        q0 += j00 * g0 + j10 * g1
-                        q1 += j01 * g0 + j11 * g1
+                    q0, q1 = _friction_jit(contacts, mu, eps2, a0, a1)
                     f0, f1 = f0 - k_f * q0, f1 - k_f * q1
                 # ---- ComputedTorque._solve (Cramer's rule; beside the steering servo, which gets its set
                 # point phi_c, the drive torque from its own row), MuJoCoPlant.actuate
                 if servo:
                     raw0, raw1 = f0 / b00, steer[0]
                 else:
-                    det = b00 * b11 - b01 * b10
-                    raw0, raw1 = (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
+                    raw0, raw1 = _cramer_jit(f0, f1, b00, b01, b10, b11)
                 if drive[0, 2] > 0.0 or drive[1, 2] > 0.0:  # ComputedTorque: the transmissions' Coulomb friction
                     t0 = v_c
                     for a in range(2):
@@ -759,7 +734,7 @@ class Kernel:
                 raise RuntimeError(f"the steering tables disagree with the robot's {problem}")
         self.steer, self.maps, self.powers = np.zeros(3), np.zeros((3, nmap)), np.zeros(max(self.sp.shape[1],
                                                                                              msp.shape[1]))
-        self.own = (own.model._address, own.data._address, own.data.qpos, own.data.qvel, msf, msp, msi, np.zeros(nmap),
+        self.own = (own.model._address, own.data._address, own.data.qpos, own.data.qvel, msf, msp, msi, np.zeros(model.nv),
                     inner._integral if pid else np.zeros(2))
         self.K = np.ascontiguousarray(K, dtype=float)
         self.dofs = np.array(robot.map_dofs, dtype=np.int64)
@@ -770,9 +745,8 @@ class Kernel:
         width = max(len(r) for r in rate_dofs)
         self.rdofs = np.array([list(r) + [r[0]] * (width - len(r)) for r in rate_dofs], dtype=np.int64)
         self.rcount = np.array([len(r) for r in rate_dofs], dtype=np.int64)
-        friction = hasattr(inner, "_flat")
-        self.contacts = (np.array([[*J, N] for J, N in inner._flat], dtype=float) if friction
-                         else np.zeros((0, 5)))
+        friction = hasattr(inner, "_contacts")
+        self.contacts = np.array(inner._contacts, dtype=float).reshape(-1, 5) if friction else np.zeros((0, 5))
         p = inner.params
         limits = loop.scenario.limits
         self.ints = np.array([sim._free_qpos, sim._free_dof, loop.every, loop.n_steps, int(friction),

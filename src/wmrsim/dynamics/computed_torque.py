@@ -138,17 +138,52 @@ def reduced_dynamics_mjcf(
     return Mbar, bias, S.T @ robot.input_map()
 
 
-def _input_gains(B: list[list[tuple[int, float]]], col0: list[float], col1: list[float]
-                 ) -> tuple[float, float, float, float]:
-    """Bbar = S^T B as (b00, b01, b10, b11), from B per input on the map dofs and S's columns there."""
+def input_gains(bgain, col0, col1) -> tuple[float, float, float, float]:
+    """Bbar = S^T B as (b00, b01, b10, b11), from B per input on the map dofs (``bgain``: two rows) and
+    S's columns there, input by input. Plain loops over sequences (lists on the Python path, arrays in
+    the compiled kernel, which compiles this function)."""
     b00 = b10 = b01 = b11 = 0.0
-    for k, gain in B[0]:
-        b00 += col0[k] * gain
-        b10 += col1[k] * gain
-    for k, gain in B[1]:
-        b01 += col0[k] * gain
-        b11 += col1[k] * gain
+    for k in range(len(col0)):
+        if bgain[0][k] != 0.0:
+            b00 += col0[k] * bgain[0][k]
+            b10 += col1[k] * bgain[0][k]
+    for k in range(len(col0)):
+        if bgain[1][k] != 0.0:
+            b01 += col0[k] * bgain[1][k]
+            b11 += col1[k] * bgain[1][k]
     return b00, b01, b10, b11
+
+
+def reduced_force(col0, col1, Ma, bias, passive, dofs) -> tuple[float, float]:
+    """S^T (M a + c - passive) on the map dofs ``dofs``: the reduced generalized force [N, N m] from the
+    product ``Ma`` (``mj_mulM``) and MuJoCo's bias and passive forces (full-length sequences)."""
+    f0 = f1 = 0.0
+    for k in range(len(dofs)):
+        dof = dofs[k]
+        g = Ma[dof] + bias[dof] - passive[dof]
+        f0 += col0[k] * g
+        f1 += col1[k] * g
+    return f0, f1
+
+
+def robust_parts(col0, col1, Mu, Mr, bias, passive, dofs) -> tuple[float, float, float, float]:
+    """Mbar u = S^T (M S u) and Vbar nu + Fbar = S^T (M S_dot nu + c - passive) apart, from the two
+    products ``Mu``, ``Mr``: what :func:`robust_force` sizes its term by."""
+    i0 = i1 = h0 = h1 = 0.0
+    for k in range(len(dofs)):
+        dof = dofs[k]
+        g = Mr[dof] + bias[dof] - passive[dof]
+        i0 += col0[k] * Mu[dof]
+        i1 += col1[k] * Mu[dof]
+        h0 += col0[k] * g
+        h1 += col1[k] * g
+    return i0, i1, h0, h1
+
+
+def cramer(f0: float, f1: float, b00: float, b01: float, b10: float, b11: float) -> tuple[float, float]:
+    """Bbar^-1 (f0, f1) for the 2x2 Bbar = [[b00, b01], [b10, b11]] by Cramer's rule: the two inputs."""
+    det = b00 * b11 - b01 * b10
+    return (b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det
 
 
 def robust_force(robust: tuple[float, float, float, float, float, bool], i0: float, i1: float, h0: float,
@@ -180,6 +215,8 @@ class _SparseModel:
     bias: np.ndarray
     passive: np.ndarray
     B: list[list[tuple[int, float]]]
+    #: B per input on the map dofs, dense (two rows): :func:`input_gains`
+    bgain: list[list[float]]
     servo: int
     k_v: float
     k_omega: float
@@ -282,13 +319,14 @@ class ComputedTorque(InnerLoop):
             dofs=dofs, dof_index=np.array(dofs, dtype=int), acc=np.zeros(model.nv), Ma=np.zeros(model.nv),
             bias=own_data.qfrc_bias, passive=own_data.qfrc_passive,
             B=[[(k, float(B[dof, a])) for k, dof in enumerate(dofs) if B[dof, a] != 0.0] for a in range(model.nu)],
+            bgain=[[float(B[dof, a]) for dof in dofs] for a in range(model.nu)],
             servo=int(servo[0]) if len(servo) else -1, k_v=self.params.k_v, k_omega=self.params.k_omega,
             k_position=self.params.k_position, twist=robot.nu_is_twist, Bbar=None,
             feedforward=self._rate_weights(own_robot), eps2=self.params.friction_smoothing ** 2,
             model=own_model, data=own_data, robot=own_robot, perturbed=self._perturbed, robust=self._robust())
         if own_robot.constant_input_gains:
             col0, col1, _ = own_robot.sparse_maps(own_data, data.qpos.tolist(), 0.0, (0.0, 0.0))
-            self._sparse.Bbar = _input_gains(self._sparse.B, col0, col1)
+            self._sparse.Bbar = input_gains(self._sparse.bgain, col0, col1)
 
     def _rate_weights(self, robot: Robot) -> list[tuple[float, list[tuple[int, float]]]]:
         """Per input: its friction and its transmission rate as weights on the map dofs
@@ -379,28 +417,16 @@ class ComputedTorque(InnerLoop):
         if sparse.robust is None:
             acc.put(index, [a * u0 + b * u1 + c for a, b, c in zip(col0, col1, rate)])
             mujoco.mj_mulM(sparse.model, own, Ma, acc)
-            Ma = Ma.tolist()
-            f0 = f1 = 0.0
-            for a, b, dof in zip(col0, col1, sparse.dofs):
-                g = Ma[dof] + bias[dof] - passive[dof]
-                f0 += a * g
-                f1 += b * g
+            f0, f1 = reduced_force(col0, col1, Ma.tolist(), bias, passive, sparse.dofs)
         else:  # RobustComputedTorque._force: Mbar u and Vbar nu + Fbar apart, then the robust term
             acc.put(index, [a * u0 + b * u1 for a, b in zip(col0, col1)])
             mujoco.mj_mulM(sparse.model, own, Ma, acc)
             Mu = Ma.tolist()
             acc.put(index, rate)
             mujoco.mj_mulM(sparse.model, own, Ma, acc)
-            Mr = Ma.tolist()
-            i0 = i1 = h0 = h1 = 0.0
-            for a, b, dof in zip(col0, col1, sparse.dofs):
-                g = Mr[dof] + bias[dof] - passive[dof]
-                i0 += a * Mu[dof]
-                i1 += b * Mu[dof]
-                h0 += a * g
-                h1 += b * g
+            i0, i1, h0, h1 = robust_parts(col0, col1, Mu, Ma.tolist(), bias, passive, sparse.dofs)
             f0, f1 = robust_force(sparse.robust, i0, i1, h0, h1, t0 - n0, t1 - n1)
-        return (f0, f1), sparse.Bbar or _input_gains(sparse.B, col0, col1), (t0, t1)
+        return (f0, f1), sparse.Bbar or input_gains(sparse.bgain, col0, col1), (t0, t1)
 
     def _solve(self, force: tuple[float, float], Bbar: tuple[float, float, float, float]) -> list[float]:
         """The inputs for the generalized force: Bbar^-1 force (Cramer's rule), or beside a servo
@@ -410,8 +436,7 @@ class ComputedTorque(InnerLoop):
         if servo >= 0:
             set_point = float(self.robot.servo_inputs()[1][0])
             return [set_point, f1 / b11] if servo == 0 else [f0 / b00, set_point]
-        det = b00 * b11 - b01 * b10
-        return [(b11 * f0 - b01 * f1) / det, (b00 * f1 - b10 * f0) / det]
+        return list(cramer(f0, f1, b00, b01, b10, b11))
 
     def _force(self, inertial: np.ndarray, bias: np.ndarray, error: np.ndarray) -> np.ndarray:
         """The generalized force the loop asks for: Mbar u + Vbar nu + Fbar (the robust loop adds gamma)."""

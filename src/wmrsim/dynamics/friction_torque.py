@@ -76,6 +76,21 @@ def friction_force(J: np.ndarray, N: np.ndarray, mu: float, nu: np.ndarray, eps:
     return np.einsum("ikj,ik->j", J, s * scale[:, None])
 
 
+def friction_term(contacts, mu: float, eps2: float, a0: float, a1: float) -> tuple[float, float]:
+    """Q_f = sum_i J_i^T F_i [N, N m] at the pseudo-velocities (a0, a1), contact by contact
+    (:func:`friction_force` in plain floats): each row of ``contacts`` is J_i (2x2, row-major) and the
+    load N_i [N]. Lists on the Python path, an array in the compiled kernel, which compiles it."""
+    q0 = q1 = 0.0
+    for n in range(len(contacts)):
+        j00, j01, j10, j11, load = contacts[n][0], contacts[n][1], contacts[n][2], contacts[n][3], contacts[n][4]
+        s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
+        scale = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
+        w0, w1 = s0 * scale, s1 * scale
+        q0 += j00 * w0 + j10 * w1
+        q1 += j01 * w0 + j11 * w1
+    return q0, q1
+
+
 @INNER_LOOPS.register("computed_torque_friction")
 class FrictionComputedTorque(ComputedTorque):
     """Computed torque plus the tyres' sliding friction (Kozlowski & Pazderski 2004), smoothed sign."""
@@ -93,7 +108,8 @@ class FrictionComputedTorque(ComputedTorque):
             raise ValueError(f"computed_torque_friction needs a robot whose kinematic model slides; robot "
                              f"{robot.name!r} assumes rolling without slipping (use computed_torque)")
         self._J, self._N, geoms = slip
-        self._flat = [(tuple(J.ravel().tolist()), float(N)) for J, N in zip(self._J, self._N)]
+        #: per contact (J_00, J_01, J_10, J_11, N): :func:`friction_term`'s rows
+        self._contacts = [(*J.ravel().tolist(), float(N)) for J, N in zip(self._J, self._N)]
         if self.params.mu is not None:
             self.mu = self.params.mu
         else:
@@ -110,14 +126,7 @@ class FrictionComputedTorque(ComputedTorque):
             return super().step_inputs(v_c, omega_c, dv_c, domega_c, plant)
         (f0, f1), Bbar, target = self._sparse_terms(v_c, omega_c, dv_c, domega_c, plant)
         a0, a1 = target if self.params.friction_at is FrictionAt.command else (plant.v, plant.omega)
-        mu, eps2 = self.mu, self.params.slip_velocity ** 2
-        q0 = q1 = 0.0
-        for (j00, j01, j10, j11), load in self._flat:  # friction_force, contact by contact
-            s0, s1 = j00 * a0 + j01 * a1, j10 * a0 + j11 * a1
-            scale = -mu * load / math.sqrt(s0 * s0 + s1 * s1 + eps2)
-            w0, w1 = s0 * scale, s1 * scale
-            q0 += j00 * w0 + j10 * w1
-            q1 += j01 * w0 + j11 * w1
+        q0, q1 = friction_term(self._contacts, self.mu, self.params.slip_velocity ** 2, a0, a1)
         k = self.params.friction_scale
         return self._add_feedforward(self._solve((f0 - k * q0, f1 - k * q1), Bbar), target)
 
