@@ -564,11 +564,13 @@ def test_the_measured_release_change_passes_and_is_reported_apart(monkeypatch: p
     change = f"mujoco {version} -> {INSTALLED_BASELINE['environment']['mujoco']}"
     assert f"changed with {change}" in out and "REGRESSION" not in out and "IMPROVEMENT" not in out
     assert f"cross-version comparison: {change}" in out
-    # a chaotic metric is named as such; a sub-micron one as within the band
-    assert "CHANGED: goalkeeper_shots case 3: kinematic_deviation" in out and "chaotic" in out
+    # a sub-micron one is named as within the band (the goalkeeper's twin, facing the MuJoCo run's ball,
+    # no longer moves its kinematic_deviation beyond the default band: 7.7e-4 at most)
+    assert "CHANGED: skid_turn_in_place case 0: path_length" in out and "within the cross-version band" in out
+    assert "goalkeeper" not in out.split(f"changed with {change}")[1]
     # --strict keeps the exact comparison: the same replay regresses
     assert main(["bench", "--baseline", str(baseline), "--workers", "1", "--strict"]) == 1
-    assert "REGRESSION: goalkeeper_shots case 5: kinematic_deviation" in capsys.readouterr().out  # 4.0.1 gives 3.5 % more
+    assert "REGRESSION: skid_turn_in_place case 0: path_length" in capsys.readouterr().out  # 1.04e-10 m on 4.0.1
 
 
 def _across_worsened(scenario: str, case: int, metric: str, value, side: int = 1):  # noqa: ANN001, ANN202
