@@ -125,7 +125,7 @@ cross_version:
       alpha_error_rms: {rel: 2.0e-2}            # spread 0.0032, release change 0.00027
       effort: {rel: 4.0e-3}                     # spread 0.00084, release change 6.3e-05
       energy: {rel: 3.0e-2}                     # spread 0.0062, release change 8.7e-05
-      kinematic_deviation: {compare: outcome}   # spread 0.25, release change 0.14
+      kinematic_deviation: {rel: 1.1e-1}        # spread 0.026, release change 0.00077 (the twin faces the run's ball)
       max_lateral_slip: {compare: outcome}      # spread 0.17
       path_length: {rel: 8.0e-3}                # spread 0.0019, release change 6.9e-05
       peak_torque: {rel: 1.0e-3}                # spread 9.8e-06 (the default band covers it)
@@ -136,7 +136,7 @@ cross_version:
       alpha_error_rms: {rel: 1.0e-3}            # spread 8e-05, release change 1.4e-06 (the default band covers it)
       effort: {rel: 1.0e-2}                     # spread 0.0023, release change 1.1e-06
       energy: {rel: 3.0e-3}                     # spread 0.0006, release change 6.5e-08
-      kinematic_deviation: {rel: 3.0e-1}        # spread 0.096, release change 0.11: 3x the spread, below 1/3 (a 1.5x change)
+      kinematic_deviation: {rel: 3.0e-2}        # spread 0.0058, release change 7.3e-06 (the twin faces the run's ball)
       path_length: {rel: 2.0e-3}                # spread 0.00028, release change 7.4e-07
       radial_error_rms: {rel: 1.0e-3}           # spread 1.4e-05, release change 3.1e-08 (the default band covers it)
       rms_omega_tracking_error: {rel: 2.0e-1}   # spread 0.026, release change 2.7e-06
