@@ -97,6 +97,18 @@ def test_kernel_records_the_python_trajectory_of_the_car(monkeypatch, name, robo
         assert 1e-3 < np.abs(fast.inputs[:, 1]).max() <= loop.robot.servo_torque
 
 
+def _both_paths(monkeypatch, name, overrides, *, duration):
+    """The scenario on the kernel and on the Python path, neither diverging, recording the same bit for
+    bit; (the kernel's loop, its trajectory, the Python path's loop)."""
+    scenario = dataclasses.replace(wmrsim.load_scenario(name, overrides=overrides), duration=duration)
+    loop, fast, diverged, _ = _run(monkeypatch, scenario, True)
+    assert loop._kernel is not None, compiled._why_not(loop)
+    slow_loop, slow, reference, _ = _run(monkeypatch, scenario, False)
+    assert slow_loop._kernel is None and diverged is None and reference is None
+    _assert_identical(slow, fast)
+    return loop, fast, slow_loop
+
+
 @pytest.mark.parametrize("name, overrides", [
     ("parking_model_error", []),
     ("parking_model_error", ["inner_loop.switching=sign"]),  # the ideal sliding mode: it chatters
@@ -108,12 +120,7 @@ def test_kernel_records_the_python_trajectory_of_the_car(monkeypatch, name, robo
 def test_kernel_records_the_python_trajectory_of_a_model_error(monkeypatch, name, overrides):
     """A model error (its perturbed MjModel stepped forward at the plant's state each update) and the
     robust term, on the kernel: bit for bit the Python path's."""
-    scenario = dataclasses.replace(wmrsim.load_scenario(name, overrides=overrides), duration=1.5)
-    loop, fast, diverged, _ = _run(monkeypatch, scenario, True)
-    assert loop._kernel is not None, compiled._why_not(loop)
-    slow_loop, slow, reference, _ = _run(monkeypatch, scenario, False)
-    assert slow_loop._kernel is None and diverged is None and reference is None
-    _assert_identical(slow, fast)
+    loop, fast, _ = _both_paths(monkeypatch, name, overrides, duration=1.5)
     assert loop.inner._sparse.perturbed == (name != "parking")
     assert np.abs(fast.inputs[:, 0]).max() > 0.05  # it drove [N m]
 
@@ -125,12 +132,7 @@ def test_kernel_records_the_python_trajectory_of_a_model_error(monkeypatch, name
 def test_kernel_records_the_python_trajectory_of_the_pi_loops(monkeypatch, name, overrides):
     """The wheel-speed PI loops (dynamics.pid.speed_pi, its integral and anti-windup) on the kernel: bit
     for bit the Python path's, the integral handed back included."""
-    scenario = dataclasses.replace(wmrsim.load_scenario(name, overrides=overrides), duration=2.0)
-    loop, fast, diverged, _ = _run(monkeypatch, scenario, True)
-    assert loop._kernel is not None, compiled._why_not(loop)
-    slow_loop, slow, reference, _ = _run(monkeypatch, scenario, False)
-    assert slow_loop._kernel is None and diverged is None and reference is None
-    _assert_identical(slow, fast)
+    loop, fast, slow_loop = _both_paths(monkeypatch, name, overrides, duration=2.0)
     np.testing.assert_array_equal(loop.inner._integral, slow_loop.inner._integral)
     assert np.abs(fast.inputs).max() > 0.05 and np.abs(loop.inner._integral).max() > 0
     if "wheel_torque" in str(overrides):
