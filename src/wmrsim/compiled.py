@@ -6,11 +6,19 @@ Where the loop qualifies (:func:`plan`), this module runs the same steps of one 
 compiled code, in the same floating-point order, calling MuJoCo's C API (``mj_step1``,
 ``mj_mulM``, ``mj_step2``) from the ``libmujoco`` of the ``mujoco`` wheel:
 
-  step1 (not on the period's first step, which ``observe()`` sensed) -> pose, twist, lateral
-  velocity of the free joint -> divergence checks -> first-order hold and rate limit of the command
-  -> computed torque tau = Bbar^-1 (Mbar u + Vbar nu + Fbar [- Q_f]) with u = dnu_c/dt + K (nu_c - nu)
-  (Fierro & Lewis 1997; the friction term Q_f of Kozlowski & Pazderski 2004 for
-  ``computed_torque_friction``) -> input limits -> ctrl -> record -> step2.
+  friction patches -> step1 (not on the period's first step, which ``observe()`` sensed) -> pose,
+  twist, lateral velocity of the free joint -> divergence checks -> first-order hold and rate limit
+  of the command -> [a model error's perturbed model stepped forward at the plant's state] ->
+  computed torque tau = Bbar^-1 (Mbar u + Vbar nu + Fbar [- Q_f] [+ the robust term]) with
+  u = dnu_c/dt + K (nu_c - nu) (Fierro & Lewis 1997; the friction term Q_f of Kozlowski & Pazderski
+  2004 for ``computed_torque_friction``; Slotine & Li 1991 for ``robust_computed_torque``), or the
+  wheel-speed PI loops of ``pid`` -> input limits -> the drive train -> ctrl -> record (every step,
+  or every ``record_period`` with the every-step counts) -> tyres -> step2.
+
+Each of those laws is a plain-float function of the module it belongs to (``limits``, ``plants``,
+``dynamics.computed_torque``, ``dynamics.friction_torque``, ``dynamics.pid``, ``robots.carlike``,
+``disturbances``, ``tyres``, ``actuators``, ``trajectory``, ``kinematics``), which the Python path
+calls and :func:`_build` compiles: this module strings them into a period.
 
 Two kinds of robot: those whose maps S, S_dot nu are affine in cos/sin of the heading, given as a
 coefficient table (``Robot.sparse_coefficients``: the differential drive, the skid-steer), and the
@@ -23,8 +31,8 @@ the servo's torque recorded. Both kinds are checked against the robot's Python m
 
 The Python path stays the reference (tests/test_compiled.py checks that both record the same
 trajectories); this is an accelerator. It is used when numba is installed (``pip install
-'wmrsim[jit]'``) and the environment variable ``WMRSIM_JIT`` is not ``0``; numba is imported only
-when a loop qualifies, so a plain install never loads it.
+'wmrsim[jit]'``), ``WMRSIM_JIT`` is not ``0`` and the run is long enough to pay for numba's load
+(:func:`worth_loading`); numba is imported only then, so a plain install never loads it.
 """
 
 from __future__ import annotations
