@@ -269,7 +269,7 @@ def test_the_break_even_counts_every_case_of_the_run(monkeypatch):
     monkeypatch.delenv(compiled.JIT_ENV, raising=False)
     scenario = wmrsim.load_scenario("parking", overrides=["duration=1.0"])  # 8 cases of 1000 steps
     loop = ClosedLoop(scenario, scenario.starts[0])
-    assert compiled.scenario_steps(loop) == 1000 * len(scenario.starts) == 8000
+    assert compiled.scenario_steps(loop.scenario) == loop.n_steps * len(scenario.starts) == 8000
     assert not compiled.worth_loading(compiled.BREAK_EVEN_STEPS - 1) or "numba" in sys.modules
     assert compiled.worth_loading(compiled.BREAK_EVEN_STEPS)
 

@@ -99,9 +99,9 @@ def worth_loading(steps: int) -> bool:
     return os.environ.get(JIT_ENV) == "1" or "numba" in sys.modules or steps >= BREAK_EVEN_STEPS
 
 
-def scenario_steps(loop: ClosedLoop) -> int:
-    """The physics steps of the whole run ``loop`` belongs to: its steps times the scenario's cases."""
-    return loop.n_steps * max(1, len(loop.scenario.starts))
+def scenario_steps(scenario: Any) -> int:
+    """The physics steps of a whole run of ``scenario`` (a ``wmrsim.Scenario``): per case, times its cases."""
+    return round(scenario.duration / scenario.timestep) * max(1, len(scenario.starts))
 
 
 def _why_not(loop: ClosedLoop) -> str | None:
@@ -280,7 +280,7 @@ def _ready(dispatcher: Any, arguments: tuple) -> None:
 def plan(loop: ClosedLoop) -> "Kernel | None":
     """The kernel for ``loop`` where it qualifies and pays for its load (:func:`worth_loading`); None:
     the Python path."""
-    if not worth_loading(scenario_steps(loop)) or _why_not(loop) is not None:
+    if not worth_loading(scenario_steps(loop.scenario)) or _why_not(loop) is not None:
         return None
     try:
         return Kernel(loop)
@@ -886,7 +886,7 @@ def plan_twin(loop: ClosedLoop) -> "TwinKernel | None":
     applies and :func:`available`: a robot that integrates as a unicycle or under the ICR model,
     with no command map or the car's (``CarLike.update_command``, moving at v tan(phi_c) / L), and
     no speed-profile limits, and that pays for its load (:func:`worth_loading`); None: the Python path."""
-    if not worth_loading(scenario_steps(loop)):
+    if not worth_loading(scenario_steps(loop.scenario)):
         return None
     from wmrsim.robots.base import Robot
     from wmrsim.robots.carlike import CarLike

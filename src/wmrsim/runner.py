@@ -24,7 +24,7 @@ from wmrsim import compute_time
 from wmrsim import metrics as metric_fns
 from wmrsim.actuators import MotorModel
 from wmrsim.compiled import plan as plan_kernel
-from wmrsim.compiled import plan_twin, worth_loading
+from wmrsim.compiled import plan_twin, scenario_steps, worth_loading
 from wmrsim.controllers import CONTROLLERS, ControllerContext, Observation
 from wmrsim.disturbances import FrictionPatches, Pushes, decorate_patches
 from wmrsim.dynamics import INNER_LOOPS, InnerLoop
@@ -313,8 +313,7 @@ class ClosedLoop:
             "motor": motor if motor is not None and (motor.lagged or motor.band) else None,
             "friction": FrictionPatches(scenario.surface, model, robot) if scenario.surface.patches else None,
             "pushes": Pushes(scenario.disturbances, robot.base_body_id) if scenario.disturbances.enabled else None,
-            "tyres": TyreLayer(model, data, robot, scenario.tyres, compiled=worth_loading(
-                round(scenario.duration / scenario.timestep) * len(scenario.starts)))
+            "tyres": TyreLayer(model, data, robot, scenario.tyres, compiled=worth_loading(scenario_steps(scenario)))
             if scenario.tyres is not None and scenario.tyres.slip else None,
         }
 
@@ -434,11 +433,11 @@ class ClosedLoop:
                 torques, saturated, rates = hold()
             if totals is not None:
                 accumulate(totals, t, transient, saturated, torques, rates, sim.lateral)
-            if rec == 1 or i % rec == 0 or i == n_steps:
+            row = i if rec == 1 else self.row_of(i)
+            if row >= 0:
                 record((t, sim.x, sim.y, sim.theta, sim.v, sim.omega, sim.lateral, v_c, omega_c, saturated))
                 record_inputs(torques)
                 record_rates(rates)
-                row = i // rec if i % rec == 0 else self.n_rows - 1
                 if qpos_rows is not None:
                     qpos_rows[row] = qpos
                 if estimate is not None:
@@ -474,7 +473,7 @@ class ClosedLoop:
                 if map_command is not None:
                     limited = map_command(Twist(v_c, omega_c), inner_dt) or limited
                 twist = kinematic_twist(Twist(v_c, omega_c)) if kinematic_twist is not None else Twist(v_c, omega_c)
-            if rec == 1 or i % rec == 0 or i == n_steps:
+            if rec == 1 or self.row_of(i) >= 0:
                 record((t, pose.x, pose.y, pose.theta, twist.v, twist.omega, 0.0, v_c, omega_c, limited))
                 record_inputs(zeros)
                 record_rates(zeros)
